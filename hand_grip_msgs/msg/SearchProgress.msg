@@ -1,0 +1,9 @@
+# Progress of one FindMaxForce goal, recorded to MCAP (mirrors the action feedback).
+
+builtin_interfaces/Time stamp
+uint32 generation
+uint32 evaluations
+uint32 max_evaluations
+float64 best_force        # [N]
+float64 best_objective
+float64 sigma
