@@ -1,0 +1,40 @@
+# hand-grip: the two commands a newcomer runs are `make demo` and `make test` (README.md).
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+# Every target after setup runs inside the project environment (venv + colcon install + config dir).
+IN_ENV := source scripts/env.sh &&
+PYTEST_ARGS ?=
+
+.PHONY: help setup demo test test-fast bench reproduce clean
+
+help:
+	@echo "make demo    set up on first use, start the node, run one FindMaxForce goal, show the result"
+	@echo "make test    set up if needed, run the whole test suite"
+	@echo "make bench   benchmarks, one JSON line per figure"
+	@echo "make setup   only the setup (idempotent; HAND_GRIP_FORCE=1 redoes every step)"
+	@echo "make clean   remove build output (.venv, build/, install/, log/, .stamps/)"
+
+setup:
+	@bash scripts/bootstrap.sh
+
+demo: setup
+	@$(IN_ENV) if command -v hand-grip >/dev/null && hand-grip demo --help >/dev/null 2>&1; then \
+	  hand-grip demo; \
+	else echo "make demo: the hand_grip_node demo is not built yet (issue 5); setup finished"; fi
+
+test: setup
+	@$(IN_ENV) python -m pytest test $(PYTEST_ARGS)
+
+# Unit tests only (no ROS graph, no slow suites): a quick loop while developing.
+test-fast: setup
+	@$(IN_ENV) python -m pytest test/unit -m "not slow" $(PYTEST_ARGS)
+
+bench: setup
+	@$(IN_ENV) for b in simcore/bench/bench_simcore.py hand_grip_node/bench/*.py; do \
+	  [ -f "$$b" ] && python "$$b"; done; true
+
+reproduce: setup
+	@$(IN_ENV) hand-grip reproduce $(ARGS)
+
+clean:
+	rm -rf .venv build install log .stamps
