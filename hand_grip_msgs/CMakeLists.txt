@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SearchProgress.msg"
   "msg/SearchOutcome.msg"
   "srv/EvaluateGrip.srv"
+  "srv/LookupMaxForce.srv"
   "action/FindMaxForce.action"
   DEPENDENCIES builtin_interfaces geometry_msgs
 )
