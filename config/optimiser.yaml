@@ -1,0 +1,78 @@
+# Grip search (issue 4): Eq. 2 objective, failure penalty, CMA-ES (Algorithm 2) defaults,
+# the initial palm placement rule, and the Table 2 case sampler of `hand-grip reproduce`.
+# Units SI (m, N, rad) unless a key ends in _deg. Every number says where it came from.
+
+objective:
+  # Eq. 2: f = |r_init - r_final| * travel_scale - F_max * w_fingertips.
+  # The paper adds metres to newtons as they are (scale 1 N/m), which makes the travel term
+  # vanish next to ~100 N. Estimate: 1000 N/m, i.e. 1 mm of palm travel costs as much as 1 N of
+  # force, so 1 cm (a typical stage-1 settling shift) is worth ~10 % of a typical F_max: the term
+  # decides between grips of similar force and punishes large displacements, as the paper
+  # intends ("large hand displacement indicates simulation problems").
+  travel_scale: 1000.0      # N per m
+  # w_fingertips by the number of fingertips on the handle. Paper: 1.0 for five, lower for
+  # fewer. Estimate: each missing fingertip costs ~10-20 %; four of five is still a firm climbing
+  # grip (Fig. 3 b, d), so 0.9; zero fingertips (Fig. 5a) keeps only 0.1.
+  fingertip_weight: {5: 1.0, 4: 0.9, 3: 0.7, 2: 0.5, 1: 0.3, 0: 0.1}
+  # Failed evaluation (status != OK), the paper's rule: a large penalty that grows with the
+  # distance travelled and falls with the progress the simulation made:
+  #   f_fail = penalty_base + penalty_travel_scale * |r_init - r_final| - penalty_progress * progress
+  # Estimate: penalty_base - penalty_progress = 5000 exceeds any OK objective (|F| < 5 kN
+  # grips never occur, and the travel term stays < 1000 for < 1 m), so every failure ranks
+  # below every success; inside the failures progress (0..1) is worth 5000 and 1 m of travel
+  # 1000, so CMA-ES climbs from failing regions towards ones that get further.
+  penalty_base: 10000.0
+  penalty_travel_scale: 1000.0   # per m
+  penalty_progress: 5000.0       # per unit of progress (0..1)
+
+search:
+  # Population: pycma's default 4 + floor(3 ln n) = 10 for the n = 10 variables of Algorithm 2
+  # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
+  population_size: 10
+  # Evaluation budget. Estimate: 200 evaluations = 20 generations of 10; at the simcore
+  # benchmark's <= 60 ms per evaluation this is ~6 s of CPU, a few seconds of wall on 2 cores,
+  # well inside the issue's 60 s bar, and leaves room for the 2 x 57 runs of `reproduce`.
+  max_evaluations: 200
+  seed: 1                   # default seed of one search (results depend only on the seed)
+  workers: 0                # threads evaluating a generation in parallel; 0 = os.cpu_count()
+  stage2: fast              # simcore stage-2 mode: fast (default) or ramp (paper-faithful)
+  # Search space (normalised for CMA-ES): palm offset / palm_step_m and raw synergy coefficients.
+  # palm_step_m: estimate, 1 cm = a finger's width, the scale at which a grip changes.
+  palm_step_m: 0.01
+  # Palm offset bounds: +-3 cm around the placement rule (estimate: beyond that the palm is off
+  # the handle or inside the wall; stage 1's PI holding force keeps it near r_init).
+  palm_bound_m: 0.03
+  # Synergy coefficient bounds: +-2.5 standard deviations (estimate: covers every database
+  # posture, whose coefficients lie within +-2.5 for 8 samples, while the ROM clip guards the rest).
+  coefficient_bound: 2.5
+  # sigma0 in normalised units: 0.5 = 5 mm of palm and half a standard deviation of posture
+  # (estimate: a fifth of the bound, pycma's advice of ~1/4-1/5 of the search range).
+  sigma0: 0.5
+  # pycma tolerances (pycma option names). tolfun: 0.1 in objective units = 0.1 N of force;
+  # tolx: 1e-3 normalised = 10 um of palm. Estimates well below what the simulation resolves.
+  tolfun: 0.1
+  tolx: 0.001
+  tolstagnation_generations: 30   # estimate: stop after 30 generations without improvement
+
+placement:
+  # Initial palm position r_init (CMA-ES mean): palm centre = grip point on the handle +
+  # R(hand_orientation) @ offset_palm_frame_m. The grip point is the centre of the handle's outer
+  # edge that the fingers wrap: its top edge for a pull down, its bottom edge for a pull up.
+  # Offset in the palm frame (x across, y towards the fingers, z palmar normal). Estimate:
+  # y = -(palm height/2 + 2 cm) puts the finger bases ~2 cm below the edge so the proximal
+  # phalanxes lie along the outer face and the distal ones curl over the edge; z = -(palm
+  # depth/2 + 12 mm capsule radius) keeps the palm surface one phalanx radius off the handle.
+  offset_palm_frame_m: [0.0, -0.0723, -0.032]
+
+sampler:
+  # Table 2 inputs: N random hand orientations, pull up or pull down, never sideways
+  # (paper section 3). The force acts along the palm, pulling (e_force = -y_palm).
+  cases: 57                 # the paper's 57
+  seed: 2020                # the paper's year; any fixed seed
+  pull_up_probability: 0.5  # estimate: paper got 25 up / 32 down of 57, i.e. ~even
+  # Angle of the pull from the wall plane: 0 = along the wall, 90 = straight out of it.
+  # Estimate: 0..60 deg; beyond ~60 deg the palm would face away from the handle's edge.
+  pull_angle_deg: [0.0, 60.0]
+  # Twist of the palm about the pull axis (which keeps the pull in the wall's vertical plane).
+  # Estimate: +-15 deg, a climber's natural wrist pronation/supination on an edge.
+  twist_deg: [-15.0, 15.0]

@@ -1,0 +1,372 @@
+"""Algorithm 2: CMA-ES (pycma, ask/tell) over Algorithm 1 (``simcore.evaluate``).
+
+x = [palm offset (3, in units of ``palm_step_m`` around the placement rule),
+     7 normalised synergy coefficients]. Each x becomes an ``EvaluationRequest``
+(r_init = placement + offset, theta_init = synergy angles); the population is evaluated in
+parallel threads (simcore releases the GIL) and the results are assigned by index, so a search
+depends only on its seed, never on the number of workers. The fitness is Eq. 2
+(:mod:`hand_grip_node.objective`). The best evaluation (smallest f) is returned with all its
+outputs. No ROS in here.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Callable, Mapping, Sequence
+
+import numpy as np
+
+from .objective import STATUS_OK, Objective
+from .synergies import PostureSynergies, load_yaml
+
+N_PALM = 3
+
+
+# ----------------------------------------------------------------------------- settings
+@dataclass(frozen=True)
+class SearchSettings:
+    """CMA-ES settings; defaults are the ``search:`` section of ``config/optimiser.yaml``."""
+
+    max_evaluations: int = 200
+    population_size: int = 10
+    seed: int = 1
+    workers: int = 0                 # 0 = os.cpu_count()
+    stage2: str = "fast"
+    sigma0: float = 0.5
+    palm_step_m: float = 0.01
+    palm_bound_m: float = 0.03
+    coefficient_bound: float = 2.5
+    tolfun: float = 0.1
+    tolx: float = 1e-3
+    tolstagnation_generations: int = 30
+    strength: float | None = None    # None = the strength of config/joints.yaml
+    placement_offset_m: tuple[float, float, float] = (0.0, -0.0723, -0.032)
+
+    @classmethod
+    def from_config(cls, config_dir=None, **overrides) -> "SearchSettings":
+        """Defaults from ``optimiser.yaml``; keyword overrides win (None values are ignored)."""
+        data = load_yaml("optimiser.yaml", config_dir)
+        values: dict[str, Any] = dict(data.get("search", {}))
+        offset = data.get("placement", {}).get("offset_palm_frame_m")
+        if offset is not None:
+            values["placement_offset_m"] = tuple(float(v) for v in offset)
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        names = {f.name for f in fields(cls)}
+        unknown = set(values) - names
+        if unknown:
+            raise ValueError(f"unknown search settings: {sorted(unknown)}")
+        return cls(**values).validated()
+
+    def validated(self) -> "SearchSettings":
+        if int(self.max_evaluations) < 1:
+            raise ValueError("max_evaluations must be >= 1")
+        if int(self.population_size) < 2:
+            raise ValueError("population_size must be >= 2")
+        if int(self.workers) < 0:
+            raise ValueError("workers must be >= 0")
+        if self.stage2 not in ("fast", "ramp"):
+            raise ValueError("stage2 must be 'fast' or 'ramp'")
+        for name in ("sigma0", "palm_step_m", "palm_bound_m", "coefficient_bound"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ValueError(f"{name} must be a positive number")
+        if self.strength is not None and not (math.isfinite(self.strength) and self.strength > 0):
+            raise ValueError("strength must be a positive number")
+        return replace(self, max_evaluations=int(self.max_evaluations),
+                       population_size=int(self.population_size), seed=int(self.seed),
+                       workers=int(self.workers))
+
+    @property
+    def worker_count(self) -> int:
+        return self.workers if self.workers > 0 else (os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class SearchProgress:
+    """Reported once per CMA-ES generation."""
+
+    generation: int
+    evaluations: int
+    max_evaluations: int
+    best_force: float          # F_max of the best evaluation so far (0.0 while none succeeded)
+    best_objective: float
+    sigma: float
+
+
+@dataclass
+class SearchResult:
+    """Outcome of Algorithm 2: the evaluation with the smallest objective, with all its outputs."""
+
+    success: bool
+    message: str
+    max_force: float
+    best_request: Any          # simcore.EvaluationRequest of the best evaluation (None if none ran)
+    best_result: Any           # its simcore result
+    best_objective: float
+    evaluations: int
+    failed_evaluations: int
+    generations: int
+    canceled: bool
+    wall_time: float
+    best_coefficients: tuple[float, ...] = ()   # the 7 synergy coefficients of the best x
+    palm_position_start: tuple[float, ...] = ()  # placement-rule r_init (the CMA-ES mean at start)
+    stop_reason: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+# ----------------------------------------------------------------------------- geometry
+def quaternion_matrix(q: Sequence[float]) -> np.ndarray:
+    """Rotation matrix of a quaternion (x, y, z, w); normalises it; raises on zero/non-finite."""
+    q = np.asarray(q, dtype=float)
+    if q.shape != (4,) or not np.all(np.isfinite(q)):
+        raise ValueError("hand_orientation must be 4 finite numbers (x, y, z, w)")
+    n = float(np.linalg.norm(q))
+    if n < 1e-9:
+        raise ValueError("hand_orientation is a zero quaternion")
+    x, y, z, w = q / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def effective_force_direction(hand_orientation, force_direction) -> np.ndarray:
+    """e_force as a unit vector; all-zero means -y_palm ("along the palm, pulling")."""
+    e = np.asarray(force_direction, dtype=float)
+    if e.shape != (3,) or not np.all(np.isfinite(e)):
+        raise ValueError("force_direction must be 3 finite numbers")
+    n = float(np.linalg.norm(e))
+    if n == 0.0:
+        return -quaternion_matrix(hand_orientation)[:, 1]
+    return e / n
+
+
+def handle_geometry(handle, config=None) -> dict:
+    """{width, height, depth, inclination} of a request's handle (None/"preset" -> the preset)."""
+    if isinstance(handle, Mapping):
+        return {k: float(handle[k]) for k in ("width", "height", "depth", "inclination")}
+    data = load_yaml("handles.yaml")
+    presets = data.get("presets", data)
+    name = handle if isinstance(handle, str) and handle != "preset" else data.get("default")
+    if name is None:
+        name = next(iter(presets))
+    entry = presets[name]
+    out = {}
+    for key in ("width", "height", "depth", "inclination"):
+        if key in entry:
+            out[key] = float(entry[key])
+        elif key + "_deg" in entry:
+            out[key] = math.radians(float(entry[key + "_deg"]))
+        elif key + "_m" in entry:
+            out[key] = float(entry[key + "_m"])
+        elif key + "_mm" in entry:
+            out[key] = float(entry[key + "_mm"]) / 1000.0
+        elif key == "inclination":
+            out[key] = 0.0
+        else:
+            raise ValueError(f"handles.yaml: preset {name!r} has no {key}")
+    return out
+
+
+def grip_point(handle: Mapping[str, float], pull_up: bool) -> np.ndarray:
+    """Centre of the handle's outer edge that the fingers wrap (wall frame).
+
+    The handle is a cuboid on the wall at the origin (x across its width, y up its height,
+    z out by its depth), rotated about x by ``inclination`` (positive: top face down and away
+    from the wall). The outer top edge for a pull down, the outer bottom edge for a pull up.
+    """
+    y = -0.5 * handle["height"] if pull_up else 0.5 * handle["height"]
+    z = handle["depth"]
+    a = handle["inclination"]
+    return np.array([0.0, y * math.cos(a) - z * math.sin(a), y * math.sin(a) + z * math.cos(a)])
+
+
+def initial_palm_position(hand_orientation, force_direction=(0.0, 0.0, 0.0), handle=None,
+                          offset=None, config=None) -> np.ndarray:
+    """The placement rule: the CMA-ES start for r_init.
+
+    palm centre = grip_point(handle, pull up?) + R(hand_orientation) @ offset, with ``offset``
+    in the palm frame (``placement.offset_palm_frame_m`` of optimiser.yaml by default).
+    """
+    if offset is None:
+        offset = SearchSettings.from_config().placement_offset_m
+    rot = quaternion_matrix(hand_orientation)
+    e = effective_force_direction(hand_orientation, force_direction)
+    geom = handle_geometry(handle, config)
+    return grip_point(geom, pull_up=bool(e[1] > 0.0)) + rot @ np.asarray(offset, dtype=float)
+
+
+# ----------------------------------------------------------------------------- search
+def _load_simulator(simulator):
+    if simulator is not None:
+        return simulator
+    import simcore  # noqa: PLC0415 - imported lazily so the pure-Python parts work without it
+
+    return simcore
+
+
+class _Search:
+    """One run of Algorithm 2 (kept in an object so find_max_force stays readable)."""
+
+    def __init__(self, sim, config, settings, synergies, objective, base_request, palm0):
+        self.sim, self.config, self.settings = sim, config, settings
+        self.synergies, self.objective = synergies, objective
+        self.base_request, self.palm0 = base_request, palm0
+        n_c = synergies.n_components
+        bound = np.r_[np.full(N_PALM, settings.palm_bound_m / settings.palm_step_m),
+                      np.full(n_c, settings.coefficient_bound)]
+        self.lower, self.upper = -bound, bound
+        self.best_x = None
+        self.best_request = self.best_result = None
+        self.best_objective = math.inf
+        self.evaluations = self.failed = 0
+
+    def request_of(self, x: np.ndarray):
+        palm = self.palm0 + np.asarray(x[:N_PALM]) * self.settings.palm_step_m
+        angles = self.synergies.angles(np.asarray(x[N_PALM:]))
+        kwargs = dict(self.base_request)
+        kwargs["palm_position_init"] = tuple(float(v) for v in palm)
+        kwargs["finger_angles_target"] = [float(v) for v in angles]
+        return self.sim.EvaluationRequest(**kwargs)
+
+    def record(self, x, request, result, value, on_evaluation):
+        self.evaluations += 1
+        if int(result.status) != STATUS_OK:
+            self.failed += 1
+        if on_evaluation is not None:
+            on_evaluation(request, result, value)
+        if value < self.best_objective:
+            self.best_objective = value
+            self.best_x = np.array(x, dtype=float)
+            self.best_request, self.best_result = request, result
+
+    @property
+    def best_force(self) -> float:
+        ok = self.best_result is not None and int(self.best_result.status) == STATUS_OK
+        return float(self.best_result.max_force) if ok else 0.0
+
+
+def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: bool = False,
+                   handle=None, settings: SearchSettings | None = None,
+                   on_generation: Callable[[SearchProgress], None] | None = None,
+                   on_evaluation: Callable[[Any, Any, float], None] | None = None,
+                   should_stop: Callable[[], bool] | None = None, config=None,
+                   simulator=None, palm_position_start=None) -> SearchResult:
+    """Algorithm 2: the maximum force for a hand orientation and pull direction, with its grip.
+
+    ``on_evaluation(request, result, objective)`` is called for every evaluation in a
+    deterministic order (generation, then index in the population), from the calling thread;
+    ``on_generation(SearchProgress)`` after every generation; ``should_stop()`` is polled before
+    each evaluation starts and between generations: when it returns True the search ends and
+    returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore module
+    (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is its
+    configuration (None: ``simulator.load_config()``). ``palm_position_start`` overrides the
+    placement rule.
+    """
+    import cma  # noqa: PLC0415
+
+    t_start = time.monotonic()
+    settings = (settings or SearchSettings.from_config()).validated()
+    sim = _load_simulator(simulator)
+    if config is None:
+        config = sim.load_config()
+    hand_orientation = tuple(float(v) for v in hand_orientation)
+    effective_force_direction(hand_orientation, force_direction)   # validates both
+    force_direction = tuple(float(v) for v in force_direction)    # all-zero stays: simcore's -y_palm
+    if palm_position_start is None:
+        palm0 = initial_palm_position(hand_orientation, force_direction, handle,
+                                      settings.placement_offset_m, config)
+    else:
+        palm0 = np.asarray(palm_position_start, dtype=float)
+    base_request = dict(hand_orientation=hand_orientation, force_direction=force_direction,
+                        gravity=bool(gravity), handle=handle, strength=settings.strength,
+                        stage2=settings.stage2, trajectory_every=0)
+    search = _Search(sim, config, settings, PostureSynergies.from_config(),
+                     Objective.from_config(), base_request, palm0)
+
+    n_dim = N_PALM + search.synergies.n_components
+    rng = np.random.default_rng(settings.seed)
+    options = {
+        "popsize": settings.population_size,
+        "bounds": [list(search.lower), list(search.upper)],
+        "maxfevals": settings.max_evaluations,
+        "tolfun": settings.tolfun,
+        "tolx": settings.tolx,
+        "tolstagnation": settings.tolstagnation_generations,
+        # our own generator instead of numpy's global one: reproducible and thread-safe
+        "randn": lambda *shape: rng.standard_normal(shape),
+        "verbose": -9, "verb_log": 0, "verb_disp": 0,
+    }
+    es = cma.CMAEvolutionStrategy(np.zeros(n_dim), settings.sigma0, options)
+
+    stop = should_stop or (lambda: False)
+    canceled = False
+    generations = 0
+    stop_reason = ""
+
+    def run_one(x):
+        if stop():
+            return None
+        request = search.request_of(x)
+        return request, sim.evaluate(request, config)
+
+    with ThreadPoolExecutor(max_workers=min(settings.worker_count, settings.population_size),
+                            thread_name_prefix="grip-eval") as pool:
+        while True:
+            remaining = settings.max_evaluations - search.evaluations
+            if remaining <= 0:
+                stop_reason = "max_evaluations"
+                break
+            if es.stop():
+                stop_reason = ",".join(sorted(es.stop()))
+                break
+            if stop():
+                canceled = True
+                break
+            xs = es.ask()
+            batch = xs[:remaining]
+            outcomes = list(pool.map(run_one, batch))   # results assigned by index
+            values = []
+            for x, outcome in zip(batch, outcomes):
+                if outcome is None:
+                    canceled = True
+                    continue
+                request, result = outcome
+                value = search.objective.value(request.palm_position_init, result)
+                values.append(value)
+                search.record(x, request, result, value, on_evaluation)
+            generations += 1
+            if not canceled and len(batch) == len(xs):
+                es.tell(xs, values)
+            if on_generation is not None:
+                on_generation(SearchProgress(generations, search.evaluations, settings.max_evaluations,
+                                             search.best_force, search.best_objective, float(es.sigma)))
+            if canceled:
+                break
+
+    wall = time.monotonic() - t_start
+    best = search.best_result
+    success = best is not None and int(best.status) == STATUS_OK
+    if canceled:
+        stop_reason = "canceled"
+    if success:
+        message = (f"{'canceled: ' if canceled else ''}best F_max {best.max_force:.1f} N with "
+                   f"{int(best.fingertips_in_contact)} fingertips after {search.evaluations} evaluations "
+                   f"({search.failed} failed; stop: {stop_reason})")
+    elif best is None:
+        message = "canceled before any evaluation" if canceled else "no evaluation ran"
+    else:
+        message = (f"{'canceled: ' if canceled else ''}no successful evaluation in "
+                   f"{search.evaluations}; best failure: {best.status_name}: {best.status_message}")
+    coeffs = tuple(float(v) for v in search.best_x[N_PALM:]) if search.best_x is not None else ()
+    return SearchResult(
+        success=success, message=message, max_force=float(best.max_force) if success else 0.0,
+        best_request=search.best_request, best_result=best,
+        best_objective=float(search.best_objective), evaluations=search.evaluations,
+        failed_evaluations=search.failed, generations=generations, canceled=canceled,
+        wall_time=wall, best_coefficients=coeffs,
+        palm_position_start=tuple(float(v) for v in palm0), stop_reason=stop_reason)

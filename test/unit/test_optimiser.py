@@ -1,0 +1,173 @@
+"""Algorithm 2 (issue 4): CMA-ES determinism across worker counts, cancellation, callbacks.
+
+Runs against a stand-in simulator with the simcore API (fast, analytic, jittered timing so the
+threads finish out of order); one test repeats the determinism check on the real simcore when it
+is importable.
+"""
+
+import random
+import threading
+import time
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hand_grip_node.optimiser import (SearchProgress, SearchSettings, find_max_force,
+                                      initial_palm_position)
+from hand_grip_node.synergies import PostureSynergies
+
+HANDLE = {"width": 0.2, "height": 0.03, "depth": 0.03, "inclination": 0.0}
+PULL_DOWN = (0.0, 0.0, 0.0, 1.0)          # palm y up the wall ... rotated below
+# palm facing the wall, fingers up: x_palm = -x_wall, y_palm = +y_wall, z_palm = -z_wall
+FACING_WALL = (0.0, 1.0, 0.0, 0.0)
+
+
+class FakeSimulator:
+    """simcore stand-in: an analytic F_max peaking at a target palm position and posture."""
+
+    def __init__(self, synergies, palm_target):
+        self.target_angles = synergies.angles(np.array([0.8, -0.5, 0.3, 0.0, 0.2, 0.0, -0.1]))
+        self.palm_target = np.asarray(palm_target)
+        self.calls = 0
+        self.lock = threading.Lock()
+
+    class EvaluationRequest(SimpleNamespace):
+        pass
+
+    @staticmethod
+    def load_config():
+        return {"fake": True}
+
+    def evaluate(self, request, config):
+        assert config == {"fake": True}
+        with self.lock:
+            self.calls += 1
+        time.sleep(random.uniform(0.0, 0.003))   # threads finish out of order
+        palm = np.asarray(request.palm_position_init)
+        off = float(np.linalg.norm(palm - self.palm_target))
+        posture = float(np.linalg.norm(np.asarray(request.finger_angles_target) - self.target_angles))
+        if off > 0.02:
+            return SimpleNamespace(status=1, status_name="NO_HANDLE_CONTACT", status_message="far",
+                                   max_force=0.0, palm_position=tuple(palm + 0.01), progress=0.3,
+                                   fingertips_in_contact=0)
+        force = 150.0 - 2000.0 * off - 20.0 * posture ** 2
+        tips = 5 if posture < 0.4 else 3
+        return SimpleNamespace(status=0, status_name="OK", status_message="", max_force=force,
+                               palm_position=tuple(palm + [0.0, 0.001, 0.0]), progress=1.0,
+                               fingertips_in_contact=tips)
+
+
+@pytest.fixture(scope="module")
+def synergies():
+    return PostureSynergies.from_config()
+
+
+@pytest.fixture
+def fake(synergies):
+    start = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
+    return FakeSimulator(synergies, start + [0.004, -0.006, 0.003])
+
+
+def run(fake, workers, seed=3, max_evaluations=80, **kw):
+    settings = SearchSettings.from_config(max_evaluations=max_evaluations, population_size=8,
+                                          seed=seed, workers=workers)
+    return find_max_force(FACING_WALL, (0, 0, 0), handle=HANDLE, settings=settings,
+                          simulator=fake, **kw)
+
+
+def test_settings_defaults_from_config():
+    s = SearchSettings.from_config()
+    assert s.population_size >= 2 and s.max_evaluations >= s.population_size
+    assert s.stage2 in ("fast", "ramp")
+    assert SearchSettings.from_config(seed=9, workers=None).seed == 9
+    with pytest.raises(ValueError):
+        SearchSettings.from_config(max_evaluations=0)
+    with pytest.raises(ValueError):
+        SearchSettings.from_config(no_such_option=1)
+
+
+def test_placement_rule_puts_palm_in_front_of_the_handle_edge():
+    r = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
+    assert r[2] > HANDLE["depth"]            # in front of the handle's outer face
+    assert r[1] < HANDLE["height"] / 2       # below the top edge for a pull down
+    up = (1.0, 0.0, 0.0, 0.0)                # fingers down, palm facing the wall: a pull up
+    r_up = initial_palm_position(up, (0, 0, 0), HANDLE)
+    assert r_up[1] > -HANDLE["height"] / 2 and r_up[2] > HANDLE["depth"]
+
+
+def test_search_improves_and_reports(fake):
+    generations, evaluations = [], []
+    result = run(fake, 2, on_generation=generations.append,
+                 on_evaluation=lambda req, res, f: evaluations.append((req, res, f)))
+    assert result.success and not result.canceled
+    assert result.evaluations == len(evaluations) == fake.calls <= 80
+    assert result.generations == len(generations)
+    assert all(isinstance(p, SearchProgress) for p in generations)
+    assert [p.evaluations for p in generations] == sorted(p.evaluations for p in generations)
+    assert result.best_objective == min(f for _, _, f in evaluations)
+    assert result.max_force == pytest.approx(result.best_result.max_force)
+    first_gen_best = max(res.max_force for _, res, _ in evaluations[:8])
+    assert result.max_force > first_gen_best
+    assert len(result.best_request.finger_angles_target) == 16
+
+
+def test_same_seed_same_best_with_one_and_two_workers(fake, synergies):
+    seen = {}
+    for workers in (1, 2):
+        order = []
+        result = run(fake, workers, on_evaluation=lambda req, res, f: order.append(f))
+        seen[workers] = (result, order)
+    (r1, o1), (r2, o2) = seen[1], seen[2]
+    assert o1 == o2                                   # every evaluation, in the same order
+    assert r1.best_objective == r2.best_objective
+    assert r1.best_request.palm_position_init == r2.best_request.palm_position_init
+    assert r1.best_request.finger_angles_target == r2.best_request.finger_angles_target
+    assert run(fake, 2, seed=4).best_objective != r1.best_objective
+
+
+def test_cancellation_returns_within_one_generation(fake):
+    generations = []
+    stop_after = 2
+
+    def should_stop():
+        return len(generations) >= stop_after
+
+    result = run(fake, 2, max_evaluations=400, on_generation=generations.append,
+                 should_stop=should_stop)
+    assert result.canceled
+    assert result.generations <= stop_after + 1
+    assert result.evaluations <= 8 * (stop_after + 1)
+    assert result.best_result is not None       # the best so far comes back
+
+
+def test_cancellation_between_evaluations(fake):
+    calls = []
+
+    def should_stop():
+        calls.append(1)
+        return len(calls) > 3          # stop inside the first generation
+
+    result = run(fake, 1, should_stop=should_stop)
+    assert result.canceled and result.generations == 1 and result.evaluations == 2
+
+
+def test_budget_is_respected_with_partial_last_generation(fake):
+    result = run(fake, 2, max_evaluations=13)
+    assert result.evaluations == 13 and fake.calls == 13
+
+
+def test_same_seed_same_best_on_real_simcore():
+    simcore = pytest.importorskip("simcore")
+    if not hasattr(simcore, "evaluate"):
+        pytest.skip("simcore is not built")
+    req = simcore.reference_request()
+    results = []
+    for workers in (1, 2):
+        settings = SearchSettings.from_config(max_evaluations=12, population_size=6, seed=5,
+                                              workers=workers)
+        results.append(find_max_force(req.hand_orientation, req.force_direction, handle=req.handle,
+                                      settings=settings))
+    a, b = results
+    assert a.best_objective == b.best_objective
+    assert a.best_request.palm_position_init == b.best_request.palm_position_init
