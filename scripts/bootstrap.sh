@@ -30,6 +30,10 @@ hash_of() {
 up_to_date() { [ -z "${HAND_GRIP_FORCE:-}" ] && [ -f "$STAMPS/$1" ] && [ "$(cat "$STAMPS/$1")" = "$2" ]; }
 stamp() { printf '%s\n' "$2" > "$STAMPS/$1"; }
 
+# One bootstrap at a time per checkout: concurrent colcon/pip runs would corrupt install/ and .venv.
+exec 9>"$STAMPS/.lock"
+flock 9 || fail "lock" "could not lock $STAMPS/.lock"
+
 # ---- 1. system packages -------------------------------------------------------------------------
 need_apt=()
 pkg-config --exists ode 2>/dev/null || need_apt+=(libode-dev)
