@@ -1,0 +1,188 @@
+"""Fig. 3-style render of a grip: wall, handle, palm box, phalanx capsules, contact points.
+
+``render_grip(ax_or_path, result_like, handle, ...)`` draws into a matplotlib 3-D axes or writes
+a PNG (Agg backend, no display needed). ``result_like`` is a simcore result or anything with
+``body_poses`` ({body: (position, quaternion xyzw)}, wall frame) and optionally ``contacts``
+(objects or dicts with ``position``, ``force``, ``fingertip``) and ``max_force``.
+Body shapes come from the simcore config (``bodies=None``) or an explicit mapping
+``{name: {"shape": "box", "size": (x, y, z)} | {"shape": "capsule", "radius": r, "length": h}}``
+(capsule axis = the body's local z, box size = full extents).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any, Mapping
+
+import numpy as np
+
+from .optimiser import handle_geometry, quaternion_matrix
+
+
+def _get(obj, name, default=None):
+    if isinstance(obj, Mapping):
+        return obj.get(name, default)
+    return getattr(obj, name, default)
+
+
+def body_shapes(config=None) -> dict:
+    """{body name: shape dict} from the simcore config (its hand model bodies)."""
+    if config is None:
+        import simcore  # noqa: PLC0415
+
+        config = simcore.load_config()
+    model = _get(config, "hand_model", config)
+    bodies = _get(model, "bodies")
+    if bodies is None:
+        raise ValueError("render: the config has no hand_model.bodies; pass bodies=...")
+    out = {}
+    items = bodies.items() if isinstance(bodies, Mapping) else ((_get(b, "name"), b) for b in bodies)
+    for name, b in items:
+        shape = str(_get(b, "shape", "capsule"))
+        if shape == "box":
+            out[name] = {"shape": "box", "size": tuple(float(v) for v in _get(b, "size"))}
+        else:
+            out[name] = {"shape": "capsule", "radius": float(_get(b, "radius")),
+                         "length": float(_get(b, "length"))}
+    return out
+
+
+def _poses(result_like) -> dict:
+    poses = _get(result_like, "body_poses")
+    if poses is None:
+        raise ValueError("render: result has no body_poses")
+    out = {}
+    for name, pose in dict(poses).items():
+        pos = _get(pose, "position", None)
+        quat = _get(pose, "orientation", None)
+        if pos is None:
+            pos, quat = pose
+        out[name] = (np.asarray(pos, float), quaternion_matrix(quat))
+    return out
+
+
+def _box_faces(centre, rot, size):
+    hx, hy, hz = (0.5 * float(s) for s in size)
+    corners = np.array([[sx * hx, sy * hy, sz * hz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    pts = corners @ rot.T + centre
+    idx = [(0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5)]
+    return [[pts[i] for i in face] for face in idx]
+
+
+def _capsule_mesh(centre, rot, radius, length, n_around=14, n_along=9):
+    """A capsule surface (x, y, z grids): cylinder of ``length`` along local z with hemispheres."""
+    u = np.linspace(0, 2 * math.pi, n_around)
+    v = np.linspace(-math.pi / 2, math.pi / 2, n_along)
+    # rows: bottom hemisphere then top hemisphere, joined by the cylinder
+    rows = []
+    for vv in v:
+        z = radius * math.sin(vv) + (0.5 * length if vv > 0 else -0.5 * length)
+        rows.append(np.stack([radius * math.cos(vv) * np.cos(u), radius * math.cos(vv) * np.sin(u),
+                              np.full_like(u, z)], axis=-1))
+        if abs(vv) < 1e-12:   # equator: duplicate for the cylinder's other end
+            rows.append(np.stack([radius * np.cos(u), radius * np.sin(u),
+                                  np.full_like(u, 0.5 * length)], axis=-1))
+    grid = np.array(rows) @ rot.T + centre
+    return grid[..., 0], grid[..., 1], grid[..., 2]
+
+
+def _axes_equal(ax, points):
+    points = np.asarray(points)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre, half = 0.5 * (lo + hi), 0.5 * float(np.max(hi - lo)) + 0.01
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+
+
+def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = None,
+                title: str | None = None, config=None, show_forces: bool = True,
+                view=(20.0, -60.0), dpi: int = 120) -> Any:
+    """Draw a grip. ``ax_or_path``: a matplotlib 3-D axes, or a PNG path to write.
+
+    ``handle``: the request's handle (None/"preset"/name/dict). Returns the axes (or the path).
+    Axes of the plot are the wall frame in metres (x across, y up, z out of the wall).
+    """
+    import matplotlib  # noqa: PLC0415
+
+    if not isinstance(ax_or_path, (str, os.PathLike)):
+        ax = ax_or_path
+        fig = None
+    else:
+        matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt  # noqa: PLC0415
+
+        fig = plt.figure(figsize=(6, 6))
+        ax = fig.add_subplot(projection="3d")
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: PLC0415
+
+    shapes = dict(bodies) if bodies is not None else body_shapes(config)
+    poses = _poses(result_like)
+    geom = handle_geometry(handle) if not isinstance(handle, Mapping) else \
+        {k: float(handle[k]) for k in ("width", "height", "depth", "inclination")}
+    extent = []
+
+    # handle: cuboid on the wall, base centre at the origin, rotated about x by its inclination
+    a = geom["inclination"]
+    rot_h = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+    handle_centre = rot_h @ np.array([0.0, 0.0, 0.5 * geom["depth"]])
+    faces = _box_faces(handle_centre, rot_h, (geom["width"], geom["height"], geom["depth"]))
+    ax.add_collection3d(Poly3DCollection(faces, facecolor="#c8a165", edgecolor="#6b4f2a",
+                                         alpha=0.55, linewidths=0.6))
+    extent += [p for f in faces for p in f]
+
+    for name, (pos, rot) in poses.items():
+        shape = shapes.get(name)
+        if shape is None:
+            continue
+        if shape["shape"] == "box":
+            faces = _box_faces(pos, rot, shape["size"])
+            ax.add_collection3d(Poly3DCollection(faces, facecolor="#e9b99b", edgecolor="#8a5a44",
+                                                 alpha=0.8, linewidths=0.6))
+            extent += [p for f in faces for p in f]
+        else:
+            x, y, z = _capsule_mesh(pos, rot, shape["radius"], shape["length"])
+            ax.plot_surface(x, y, z, color="#f0c8a8", alpha=0.9, linewidth=0, shade=True)
+            extent += list(np.stack([x.ravel(), y.ravel(), z.ravel()], axis=-1))
+
+    # wall: a translucent patch in z = 0 around the hand
+    pts = np.asarray(extent)
+    lo, hi = pts.min(axis=0) - 0.02, pts.max(axis=0) + 0.02
+    wall = [[(lo[0], lo[1], 0.0), (hi[0], lo[1], 0.0), (hi[0], hi[1], 0.0), (lo[0], hi[1], 0.0)]]
+    ax.add_collection3d(Poly3DCollection(wall, facecolor="#9aa5b1", alpha=0.25, edgecolor="none"))
+
+    contacts = _get(result_like, "contacts", None) or []
+    if contacts:
+        cpos = np.array([np.asarray(_get(c, "position"), float) for c in contacts])
+        tips = np.array([bool(_get(c, "fingertip", False)) for c in contacts])
+        if np.any(~tips):
+            ax.scatter(*cpos[~tips].T, color="#1f77b4", s=14, depthshade=False, label="contact")
+        if np.any(tips):
+            ax.scatter(*cpos[tips].T, color="#d62728", s=24, depthshade=False, label="fingertip contact")
+        if show_forces:
+            forces = np.array([np.asarray(_get(c, "force", (0, 0, 0)), float) for c in contacts])
+            scale = 0.03 / max(1e-9, float(np.max(np.linalg.norm(forces, axis=1))))
+            ax.quiver(*cpos.T, *(forces * scale).T, color="#2ca02c", linewidth=0.8)
+        ax.legend(loc="upper left", fontsize=7)
+
+    _axes_equal(ax, np.r_[pts, [[0, 0, 0]]])
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.view_init(elev=view[0], azim=view[1], vertical_axis="y")
+    if title is None:
+        force = _get(result_like, "max_force", None)
+        tips_n = _get(result_like, "fingertips_in_contact", None)
+        if force is not None:
+            title = f"F_max = {float(force):.1f} N" + (f", {int(tips_n)} fingertips" if tips_n is not None else "")
+    if title:
+        ax.set_title(title, fontsize=10)
+    if fig is not None:
+        fig.tight_layout()
+        fig.savefig(os.fspath(ax_or_path), dpi=dpi)
+        import matplotlib.pyplot as plt  # noqa: PLC0415
+
+        plt.close(fig)
+        return ax_or_path
+    return ax
