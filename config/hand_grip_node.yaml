@@ -1,0 +1,73 @@
+# Parameters of the ROS 2 node `hand_grip` (issue 5).
+#   hand-grip-node --ros-args --params-file config/hand_grip_node.yaml
+# The node also reads this file (from the config folder: HAND_GRIP_CONFIG_DIR / simcore.config_dir(),
+# else the copy installed in share/hand_grip_node/config) for the defaults of every parameter, so
+# starting it without --params-file gives the same values. Ranges are enforced by the parameter
+# descriptors. Units SI (m, N, rad, s). Every number says where it came from.
+hand_grip:
+  ros__parameters:
+    # Handle for requests whose HandleGeometry is empty (preset "" and all sizes 0).
+    # "" = the `default:` preset of config/handles.yaml (single source of truth for handles).
+    default_handle: ""
+    # Gravity for every request: true switches gravity on even when a request leaves it false
+    # (a node-wide "with gravity" mode, as in the paper's second Table 2 run); false = as requested.
+    gravity: false
+
+    search:
+      # CMA-ES settings of FindMaxForce goals whose field is 0. 0 here = the `search:` section of
+      # config/optimiser.yaml (200 evaluations, population 10, workers = cores; issue 4's numbers).
+      max_evaluations: 0
+      population_size: 0
+      # Threads evaluating one CMA-ES generation in parallel; 0 = optimiser.yaml (os.cpu_count()).
+      workers: 0
+      # Caps: a goal asking for more is refused with a message naming the field.
+      # Estimate: 2000 evaluations x <= 60 ms (simcore benchmark) = 2 min of CPU, 10x the
+      # default budget; enough for a careful search, short enough not to monopolise 2 cores.
+      max_evaluations_cap: 2000
+      # Estimate: pycma's default for n = 10 variables is 10; 20x that is far past any use.
+      population_size_cap: 200
+
+    service:
+      # EvaluateGrip calls simulated at the same time; more wait for a slot (none is refused).
+      # Estimate: one per core on the 2-core machines; a goal's workers run besides these.
+      workers: 2
+
+    # Threads of the MultiThreadedExecutor. Estimate: 8 concurrent service clients (the
+    # issue's test) + the running goal + cancel/goal/result handling + timers = 12.
+    executor_threads: 12
+
+    limits:
+      # |q| of hand_orientation may differ from 1 by this much (then it is normalised); more is
+      # refused. Estimate: float32 round trips and hand-typed 4-decimal quaternions stay < 1e-3.
+      quaternion_norm_tolerance: 0.01
+      # |coordinate| of palm_position_init [m]. Estimate: the hand is 0.2 m long, the largest
+      # handle preset < 0.3 m; 1 m from the handle can never touch it.
+      position_limit: 1.0
+      # Handle sizes [m]. Estimate: 2 mm is thinner than any crimp edge (~5 mm on training
+      # boards); 1 m is larger than any climbing-wall volume a hand can grip.
+      handle_size_min: 0.002
+      handle_size_max: 1.0
+      # |inclination| [rad]: pi/2 turns the top face straight down (DESIGN.md handle convention).
+      handle_inclination_max: 1.5707963267948966
+      # |synergy coefficient| of EvaluateGrip. Estimate: optimiser.yaml bounds the search at 2.5
+      # standard deviations; 100 is only a sanity bound (angles are clipped to the ROM anyway).
+      synergy_coefficient_limit: 100.0
+
+    recording:
+      enabled: true
+      # Folder for bags, relative to the node's working directory (the repository root under
+      # `make demo`); every bag is created inside it with a name the node derives.
+      bag_dir: bags/
+      # Seconds between chunk flushes: a SIGKILL loses at most this much (issue: <= 1 s).
+      flush_period: 0.5
+
+    markers:
+      enabled: true
+      # Contact force arrows [m per N]. Estimate: 100 N (the paper's typical F_max is 109 N)
+      # split over ~5 contacts draws 2 cm arrows next to 2-5 cm phalanxes.
+      force_scale: 0.001
+      # Side of the square wall patch drawn behind the handle [m]. Estimate: 2-3 hand lengths.
+      wall_size: 0.5
+      # Diameter of the contact point spheres [m]; fingertip ones are drawn 1.5x and red.
+      # Estimate: a bit smaller than a fingertip capsule (~16-18 mm diameter, Table 1).
+      contact_diameter: 0.006

@@ -1,0 +1,1 @@
+"""hand_grip_node: posture synergies, CMA-ES grip search, the rclpy node, MCAP recorder and CLI."""

@@ -1,0 +1,303 @@
+"""Conversions between hand_grip_msgs and simcore, and input validation.
+
+Every check raises :class:`InvalidInput` whose message starts with the offending field's name
+(``hand_orientation: ...``), so a client learns exactly what to fix.  Nothing here talks to ROS
+beyond building message objects.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Iterable, Optional, Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import Point, Quaternion, Vector3
+from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry, SearchOutcome, SearchProgress
+from sensor_msgs.msg import JointState
+
+from .optimiser import handle_geometry
+from .synergies import JOINT_NAMES, load_yaml
+
+
+class InvalidInput(ValueError):
+    """A request field failed validation; ``field`` names it, the text says why."""
+
+    def __init__(self, field: str, why: str):
+        super().__init__(f"{field}: {why}")
+        self.field = field
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Input limits, from the node parameters (config/hand_grip_node.yaml)."""
+
+    quaternion_norm_tolerance: float = 0.01
+    position_limit: float = 1.0
+    handle_size_min: float = 0.002
+    handle_size_max: float = 1.0
+    handle_inclination_max: float = math.pi / 2
+    synergy_coefficient_limit: float = 100.0
+    synergy_count: int = 7
+    max_evaluations_cap: int = 2000
+    population_size_cap: int = 256
+
+
+# ---------------------------------------------------------------- small checks
+
+def _finite(values: Iterable[float], field: str) -> np.ndarray:
+    arr = np.asarray(list(values), dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInput(field, "must be finite (got NaN or inf)")
+    return arr
+
+
+def quaternion(q: Quaternion, limits: Limits, field: str = "hand_orientation") -> tuple:
+    """(x, y, z, w), normalised; rejects zero and far-from-unit quaternions."""
+    arr = _finite((q.x, q.y, q.z, q.w), field)
+    norm = float(np.linalg.norm(arr))
+    if norm == 0.0:
+        raise InvalidInput(field, "is the zero quaternion; give a unit quaternion (x, y, z, w)")
+    if abs(norm - 1.0) > limits.quaternion_norm_tolerance:
+        raise InvalidInput(field, f"has norm {norm:.6g}; must be a unit quaternion "
+                                  f"(|norm - 1| <= {limits.quaternion_norm_tolerance:g})")
+    return tuple(float(v) for v in arr / norm)
+
+
+def force_direction(v: Vector3, field: str = "force_direction") -> tuple:
+    """Unit vector, or all zero (= -y_palm, the paper's 'along the palm, pulling')."""
+    arr = _finite((v.x, v.y, v.z), field)
+    norm = float(np.linalg.norm(arr))
+    if norm == 0.0:
+        return (0.0, 0.0, 0.0)
+    if norm < 1e-9:
+        raise InvalidInput(field, f"has norm {norm:.3g}: too short to give a direction "
+                                  "(use all zero for the default -y_palm)")
+    return tuple(float(c) for c in arr / norm)
+
+
+def position(p: Point, limits: Limits, field: str = "palm_position_init") -> tuple:
+    arr = _finite((p.x, p.y, p.z), field)
+    if np.any(np.abs(arr) > limits.position_limit):
+        raise InvalidInput(field, f"is {arr.tolist()} m; each coordinate must be within "
+                                  f"±{limits.position_limit:g} m of the handle")
+    return tuple(float(c) for c in arr)
+
+
+def finger_angles(values: Sequence[float], field: str = "finger_angles_target") -> list:
+    arr = _finite(values, field)
+    if arr.shape != (len(JOINT_NAMES),):
+        raise InvalidInput(field, f"has {arr.size} values; needs {len(JOINT_NAMES)} "
+                                  f"(joints {', '.join(JOINT_NAMES)})")
+    if np.any(np.abs(arr) > math.pi):
+        bad = JOINT_NAMES[int(np.argmax(np.abs(arr)))]
+        raise InvalidInput(field, f"{bad} is {arr[JOINT_NAMES.index(bad)]:.4g} rad; "
+                                  "angles must be within ±pi")
+    return arr.tolist()
+
+
+def synergy_coefficients(values: Sequence[float], limits: Limits,
+                         field: str = "synergy_coefficients") -> np.ndarray:
+    arr = _finite(values, field)
+    if arr.size > limits.synergy_count:
+        raise InvalidInput(field, f"has {arr.size} values; at most {limits.synergy_count}")
+    if np.any(np.abs(arr) > limits.synergy_coefficient_limit):
+        raise InvalidInput(field, f"values must be within ±{limits.synergy_coefficient_limit:g}")
+    out = np.zeros(limits.synergy_count)
+    out[:arr.size] = arr
+    return out
+
+
+def load_handle_presets(config_dir=None) -> tuple[dict, str]:
+    """(presets {name: {width, height, depth, inclination}}, default name) from handles.yaml."""
+    data = load_yaml("handles.yaml", config_dir)
+    table = data.get("presets") if isinstance(data.get("presets"), dict) else data
+    presets = {str(name): handle_geometry(str(name)) for name, entry in table.items()
+               if isinstance(entry, dict) and name != "default"}
+    return presets, str(data.get("default", ""))
+
+
+def handle(h: HandleGeometry, presets: dict, default_preset: str, limits: Limits,
+           field: str = "handle"):
+    """simcore's handle argument: a preset name or a {width, height, depth, inclination} dict."""
+    sizes = _finite((h.width, h.height, h.depth, h.inclination), field)
+    name = h.preset.strip()
+    if not np.any(sizes):
+        name = name or default_preset
+        if name not in presets:
+            raise InvalidInput(f"{field}.preset",
+                               f"unknown preset '{name}'; known: {', '.join(sorted(presets))}")
+        return name
+    if name:
+        raise InvalidInput(f"{field}.preset", f"is '{name}' but sizes are also given; "
+                                              "use either a preset (sizes all zero) or sizes (preset empty)")
+    for key, value in zip(("width", "height", "depth"), sizes[:3]):
+        if not (limits.handle_size_min <= value <= limits.handle_size_max):
+            raise InvalidInput(f"{field}.{key}", f"is {value:.4g} m; must be within "
+                                                  f"[{limits.handle_size_min:g}, {limits.handle_size_max:g}] m")
+    if abs(sizes[3]) > limits.handle_inclination_max:
+        raise InvalidInput(f"{field}.inclination", f"is {sizes[3]:.4g} rad; must be within "
+                                                    f"±{limits.handle_inclination_max:.4g} rad")
+    return {"width": float(sizes[0]), "height": float(sizes[1]), "depth": float(sizes[2]),
+            "inclination": float(sizes[3])}
+
+
+def handle_msg(handle_arg, presets: dict) -> HandleGeometry:
+    """HandleGeometry as evaluated: the preset name with its sizes, or the custom sizes."""
+    msg = HandleGeometry()
+    if isinstance(handle_arg, str):
+        msg.preset = handle_arg
+        sizes = presets.get(handle_arg, {})
+    else:
+        sizes = handle_arg or {}
+    msg.width = float(sizes.get("width", 0.0))
+    msg.height = float(sizes.get("height", 0.0))
+    msg.depth = float(sizes.get("depth", 0.0))
+    msg.inclination = float(sizes.get("inclination", 0.0))
+    return msg
+
+
+def count(value: int, cap: int, field: str) -> int:
+    if value > cap:
+        raise InvalidInput(field, f"is {value}; the node's cap is {cap} (parameter {field}_cap)")
+    return int(value)
+
+
+# ---------------------------------------------------------------- messages
+
+def stamp_msg(ns: int) -> Time:
+    return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
+
+
+def _vec(values, cls):
+    x, y, z = (float(v) for v in values)
+    return cls(x=x, y=y, z=z)
+
+
+def _quat(values) -> Quaternion:
+    x, y, z, w = (float(v) for v in values)
+    return Quaternion(x=x, y=y, z=z, w=w)
+
+
+def evaluation_msg(request, result, eval_id: int, stamp_ns: int, handle_geometry: HandleGeometry,
+                   objective: float = math.nan) -> GripEvaluation:
+    """GripEvaluation from a simcore.EvaluationRequest and its simcore result."""
+    msg = GripEvaluation()
+    msg.stamp = stamp_msg(stamp_ns)
+    msg.id = int(eval_id)
+    msg.hand_orientation = _quat(request.hand_orientation)
+    msg.force_direction = _vec(request.force_direction, Vector3)
+    msg.palm_position_init = _vec(request.palm_position_init, Point)
+    msg.finger_angles_target = [float(a) for a in request.finger_angles_target]
+    msg.gravity = bool(request.gravity)
+    msg.handle = handle_geometry
+    msg.status = int(result.status)
+    msg.status_message = str(result.status_message or result.status_name)
+    msg.max_force = float(result.max_force)
+    msg.palm_position = _vec(result.palm_position, Point)
+    msg.finger_angles = [float(a) for a in result.finger_angles]
+    msg.contacts = [Contact(body=str(c.body), fingertip=bool(c.fingertip),
+                            position=_vec(c.position, Point), normal=_vec(c.normal, Vector3),
+                            force=_vec(c.force, Vector3)) for c in result.contacts]
+    msg.fingertips_in_contact = int(result.fingertips_in_contact)
+    msg.objective = float(objective) if objective is not None else math.nan
+    msg.steps = int(result.steps)
+    msg.cpu_time = float(result.cpu_time)
+    return msg
+
+
+def rejected_evaluation(why: str, eval_id: int, stamp_ns: int) -> GripEvaluation:
+    """GripEvaluation for a request refused before simulating (status INVALID_INPUT)."""
+    msg = GripEvaluation()
+    msg.stamp = stamp_msg(stamp_ns)
+    msg.id = int(eval_id)
+    msg.status = GripEvaluation.STATUS_INVALID_INPUT
+    msg.status_message = why
+    msg.max_force = 0.0
+    msg.objective = math.nan
+    return msg
+
+
+def joint_state(angles: Sequence[float], stamp_ns: int) -> JointState:
+    msg = JointState()
+    msg.header.stamp = stamp_msg(stamp_ns)
+    msg.name = list(JOINT_NAMES)
+    msg.position = [float(a) for a in angles]
+    return msg
+
+
+def progress_msg(progress, max_evaluations: int, stamp_ns: int) -> SearchProgress:
+    """SearchProgress from the optimiser's per-generation progress."""
+    msg = SearchProgress()
+    msg.stamp = stamp_msg(stamp_ns)
+    msg.generation = int(progress.generation)
+    msg.evaluations = int(progress.evaluations)
+    msg.max_evaluations = int(max_evaluations)
+    msg.best_force = _finite_or(progress.best_force, 0.0)
+    msg.best_objective = _finite_or(progress.best_objective, math.nan)
+    msg.sigma = _finite_or(getattr(progress, "sigma", math.nan), math.nan)
+    return msg
+
+
+def _finite_or(value, fallback: float) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        return fallback
+    return value if math.isfinite(value) or math.isnan(fallback) else fallback
+
+
+def outcome_msg(result, stamp_ns: int) -> SearchOutcome:
+    """SearchOutcome (recorded) from a FindMaxForce.Result."""
+    msg = SearchOutcome()
+    msg.stamp = stamp_msg(stamp_ns)
+    for key in ("success", "message", "max_force", "best", "evaluations", "failed_evaluations",
+                "bag_path"):
+        setattr(msg, key, getattr(result, key))
+    return msg
+
+
+def to_plain(msg):
+    """A ROS message as plain Python (dicts, lists, numbers, strings), for YAML output."""
+    if hasattr(msg, "get_fields_and_field_types"):
+        return {name: to_plain(getattr(msg, name)) for name in msg.get_fields_and_field_types()}
+    if isinstance(msg, (list, tuple)) or type(msg).__name__ == "array":
+        return [to_plain(v) for v in msg]
+    if isinstance(msg, np.ndarray):
+        return [to_plain(v) for v in msg.tolist()]
+    if isinstance(msg, (np.floating, float)):
+        return float(msg)
+    if isinstance(msg, (np.integer,)):
+        return int(msg)
+    if isinstance(msg, bytes):
+        return list(msg)
+    return msg
+
+
+def attr(obj, *names, default=None):
+    """First of ``names`` present on ``obj`` as an attribute or a mapping key."""
+    for name in names:
+        if isinstance(obj, dict) and name in obj:
+            return obj[name]
+        if not isinstance(obj, dict) and hasattr(obj, name):
+            return getattr(obj, name)
+    return default
+
+
+def pose_of(pose) -> tuple:
+    """((x, y, z), (qx, qy, qz, qw)) from a (position, quaternion) pair or an object/dict with
+    position/orientation."""
+    position = attr(pose, "position", "pos")
+    if position is None:
+        position, orientation = pose[0], pose[1]
+    else:
+        orientation = attr(pose, "orientation", "quaternion", "quat", default=(0, 0, 0, 1))
+    return tuple(float(v) for v in position), tuple(float(v) for v in orientation)
+
+
+def body_poses(result, body_names: Sequence[str]) -> dict:
+    """{body: (position, quaternion)} of a simcore result (a dict, or a list in body order)."""
+    poses = attr(result, "body_poses", default={}) or {}
+    if isinstance(poses, dict):
+        return {str(k): pose_of(v) for k, v in poses.items()}
+    return {name: pose_of(p) for name, p in zip(body_names, poses)}

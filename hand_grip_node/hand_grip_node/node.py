@@ -1,0 +1,441 @@
+"""The ROS 2 node ``hand_grip``: Algorithm 1 as a service, Algorithm 2 as an action.
+
+* service ``/hand_grip/evaluate_grip`` (hand_grip_msgs/srv/EvaluateGrip): one evaluation.
+* action ``/hand_grip/find_max_force`` (hand_grip_msgs/action/FindMaxForce): the CMA-ES search,
+  feedback after every generation; a cancel stops it before the next evaluation starts and the
+  goal ends canceled with the best grip so far.  One goal runs at a time: a goal arriving while
+  another runs is accepted and at once aborted with ``success=false`` and a message saying so
+  (no queue: the client decides whether to resend).  Goals with bad fields are accepted and
+  aborted the same way with the field named in ``message`` (a rejection in the goal callback
+  could not tell the client why).
+* publishes ``/hand_grip/evaluations`` (every GripEvaluation), ``/joint_states`` and
+  ``/hand_grip/markers`` (the latest grip), ``/robot_description`` (URDF, transient local).
+* records one rosbag2/MCAP bag per goal and one per node run for service calls, in ``bag_dir``.
+
+Callbacks stay short: validation and message building live in :mod:`messages`, the search in
+:mod:`optimiser`, the bag in :mod:`recorder`.  Everything runs on one MultiThreadedExecutor; the
+service and the action share a ReentrantCallbackGroup, so service calls are answered while a
+goal runs and up to ``service.workers`` of them simulate at the same time.
+"""
+from __future__ import annotations
+
+import math
+import os
+import threading
+import time
+import uuid
+from datetime import datetime, timezone
+from pathlib import Path
+
+import rclpy
+import simcore
+import yaml
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from visualization_msgs.msg import MarkerArray
+
+from hand_grip_msgs.action import FindMaxForce
+from hand_grip_msgs.msg import GripEvaluation, SearchOutcome, SearchProgress
+from hand_grip_msgs.srv import EvaluateGrip
+
+from . import messages as m
+from .markers import MarkerSettings, grip_markers
+from .objective import Objective
+from .optimiser import SearchSettings, find_max_force
+from .recorder import BagWriter, Qos
+from .synergies import PostureSynergies, resolve_config_dir
+from .urdf import generate_urdf
+
+NODE_NAME = "hand_grip"
+SERVICE = "/hand_grip/evaluate_grip"
+ACTION = "/hand_grip/find_max_force"
+TOPIC_EVALUATIONS = "/hand_grip/evaluations"
+TOPIC_MARKERS = "/hand_grip/markers"
+TOPIC_JOINT_STATES = "/joint_states"
+TOPIC_ROBOT_DESCRIPTION = "/robot_description"
+# recorded only (the action's own feedback/result topics carry the same data live)
+TOPIC_PROGRESS = "/hand_grip/find_max_force/progress"
+TOPIC_OUTCOME = "/hand_grip/find_max_force/outcome"
+CONFIG_FILE = "hand_grip_node.yaml"
+
+QOS_LATCHED = Qos(depth=1, transient_local=True)
+QOS_EVENTS = Qos(depth=100)
+QOS_STATE = Qos(depth=10)
+RECORDED_TOPICS = {
+    TOPIC_ROBOT_DESCRIPTION: (String, QOS_LATCHED),
+    TOPIC_EVALUATIONS: (GripEvaluation, QOS_EVENTS),
+    TOPIC_JOINT_STATES: (JointState, QOS_STATE),
+    TOPIC_MARKERS: (MarkerArray, QOS_STATE),
+    TOPIC_PROGRESS: (SearchProgress, QOS_EVENTS),
+    TOPIC_OUTCOME: (SearchOutcome, QOS_LATCHED),
+}
+
+_INT_MAX = 2 ** 31 - 1
+# name -> (description, range (lo, hi) or None); defaults come from config/hand_grip_node.yaml
+PARAMETERS = {
+    "default_handle": ("handle preset for requests with an empty HandleGeometry; '' = the "
+                       "default of config/handles.yaml", None),
+    "gravity": ("true: gravity on for every request; false: as each request says", None),
+    "search.max_evaluations": ("evaluations of a goal whose max_evaluations is 0; 0 = "
+                               "config/optimiser.yaml", (0, _INT_MAX)),
+    "search.population_size": ("CMA-ES population of a goal whose population_size is 0; 0 = "
+                               "config/optimiser.yaml", (0, _INT_MAX)),
+    "search.workers": ("threads evaluating a generation; 0 = config/optimiser.yaml", (0, 64)),
+    "search.max_evaluations_cap": ("largest max_evaluations a goal may ask for", (1, _INT_MAX)),
+    "search.population_size_cap": ("largest population_size a goal may ask for", (2, 10000)),
+    "service.workers": ("EvaluateGrip calls simulated at the same time", (1, 64)),
+    "executor_threads": ("threads of the MultiThreadedExecutor (read at start)", (2, 256)),
+    "limits.quaternion_norm_tolerance": ("allowed | |q| - 1 | of hand_orientation", (0.0, 0.5)),
+    "limits.position_limit": ("largest |coordinate| of palm_position_init [m]", (0.0, 10.0)),
+    "limits.handle_size_min": ("smallest handle width/height/depth [m]", (0.0, 1.0)),
+    "limits.handle_size_max": ("largest handle width/height/depth [m]", (0.0, 10.0)),
+    "limits.handle_inclination_max": ("largest |handle inclination| [rad]", (0.0, math.pi)),
+    "limits.synergy_coefficient_limit": ("largest |synergy coefficient|", (0.0, 1e6)),
+    "recording.enabled": ("record bags (one per goal, one per run for service calls)", None),
+    "recording.bag_dir": ("folder for bags, relative to the working directory", None),
+    "recording.flush_period": ("seconds between chunk flushes (what a SIGKILL can lose)",
+                               (0.05, 1.0)),
+    "markers.enabled": ("publish /hand_grip/markers", None),
+    "markers.force_scale": ("contact force arrow length [m per N]", (0.0, 1.0)),
+    "markers.wall_size": ("side of the drawn wall patch [m]", (0.0, 10.0)),
+    "markers.contact_diameter": ("diameter of contact spheres [m]", (0.0, 1.0)),
+}
+
+
+def load_defaults() -> dict:
+    """Flat {dotted name: value} of config/hand_grip_node.yaml (checkout, then installed copy)."""
+    candidates = [resolve_config_dir() / CONFIG_FILE]
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory("hand_grip_node")) / "config" / CONFIG_FILE)
+    except (ImportError, LookupError):
+        pass
+    for path in candidates:
+        if path.exists():
+            data = yaml.safe_load(path.read_text())["hand_grip"]["ros__parameters"]
+            return _flatten(data)
+    raise FileNotFoundError(f"{CONFIG_FILE} not found in {[str(c) for c in candidates]}")
+
+
+def _flatten(data: dict, prefix: str = "") -> dict:
+    out = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            out.update(_flatten(value, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = value
+    return out
+
+
+def _descriptor(description: str, limits) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=description)
+    if limits is not None:
+        lo, hi = limits
+        if isinstance(lo, int) and isinstance(hi, int):
+            d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi))]
+    return d
+
+
+def _utc_name(prefix: str, suffix: str) -> str:
+    return f"{prefix}_{datetime.now(timezone.utc).strftime('%Y%m%d_%H%M%S')}_{suffix}"
+
+
+class HandGripNode(Node):
+    def __init__(self):
+        super().__init__(NODE_NAME)
+        defaults = load_defaults()
+        for name, (description, limits) in PARAMETERS.items():
+            self.declare_parameter(name, defaults[name], _descriptor(description, limits))
+
+        self._sim_config = simcore.load_config()
+        self._description = simcore.hand_description(self._sim_config)
+        self._urdf = generate_urdf(self._description)
+        self._synergies = PostureSynergies.from_config()
+        self._objective = Objective.from_config()
+        self._presets, self._default_preset = m.load_handle_presets()
+
+        self._ids = iter(range(1, 2 ** 63))
+        self._id_lock = threading.Lock()
+        self._goal_lock = threading.Lock()
+        self._service_bag = None
+        self._service_bag_lock = threading.Lock()
+        self._service_slots = threading.BoundedSemaphore(self.p("service.workers"))
+
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+        self._pub_description = self.create_publisher(String, TOPIC_ROBOT_DESCRIPTION, latched)
+        self._pub_evaluations = self.create_publisher(GripEvaluation, TOPIC_EVALUATIONS,
+                                                      QOS_EVENTS.rclpy())
+        self._pub_joints = self.create_publisher(JointState, TOPIC_JOINT_STATES, QOS_STATE.rclpy())
+        self._pub_markers = self.create_publisher(MarkerArray, TOPIC_MARKERS, QOS_STATE.rclpy())
+        self._pub_description.publish(String(data=self._urdf))
+
+        group = ReentrantCallbackGroup()
+        self.create_service(EvaluateGrip, SERVICE, self.on_evaluate_grip, callback_group=group)
+        self._action = ActionServer(self, FindMaxForce, ACTION, execute_callback=self.on_execute,
+                                    goal_callback=self.on_goal, cancel_callback=self.on_cancel,
+                                    callback_group=group)
+        self.get_logger().info(f"ready: service {SERVICE}, action {ACTION}; bags in "
+                               f"{self.bag_dir()} (recording {'on' if self.p('recording.enabled') else 'off'})")
+
+    # ------------------------------------------------------------ parameters and helpers
+    def p(self, name: str):
+        return self.get_parameter(name).value
+
+    def limits(self) -> m.Limits:
+        return m.Limits(
+            quaternion_norm_tolerance=self.p("limits.quaternion_norm_tolerance"),
+            position_limit=self.p("limits.position_limit"),
+            handle_size_min=self.p("limits.handle_size_min"),
+            handle_size_max=self.p("limits.handle_size_max"),
+            handle_inclination_max=self.p("limits.handle_inclination_max"),
+            synergy_coefficient_limit=self.p("limits.synergy_coefficient_limit"),
+            synergy_count=self._synergies.n_components,
+            max_evaluations_cap=self.p("search.max_evaluations_cap"),
+            population_size_cap=self.p("search.population_size_cap"))
+
+    def bag_dir(self) -> Path:
+        return Path(self.p("recording.bag_dir")).expanduser().resolve()
+
+    def next_id(self) -> int:
+        with self._id_lock:
+            return next(self._ids)
+
+    def now_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def open_bag(self, name: str):
+        """A new bag ``bag_dir/name`` (name derived by the node), with every topic registered."""
+        if not self.p("recording.enabled"):
+            return None
+        root = self.bag_dir()
+        path = (root / name).resolve()
+        if path.parent != root:
+            raise ValueError(f"bag {name!r} would leave bag_dir")
+        root.mkdir(parents=True, exist_ok=True)
+        bag = BagWriter(path, flush_period=self.p("recording.flush_period"))
+        for topic, (msg_type, qos) in RECORDED_TOPICS.items():
+            bag.add_topic(topic, msg_type, qos)
+        bag.write(TOPIC_ROBOT_DESCRIPTION, String(data=self._urdf), time.time_ns())
+        return bag
+
+    def service_bag(self):
+        with self._service_bag_lock:
+            if self._service_bag is None and self.p("recording.enabled"):
+                self._service_bag = self.open_bag(_utc_name("service", f"pid{os.getpid()}"))
+            return self._service_bag
+
+    def request_handle(self, handle_msg):
+        return m.handle(handle_msg, self._presets, self.p("default_handle") or self._default_preset,
+                        self.limits())
+
+    # ------------------------------------------------------------ one evaluation out
+    def publish_evaluation(self, request, result, objective: float, bag) -> GripEvaluation:
+        """Publish (and record) an evaluation: GripEvaluation, JointState, MarkerArray."""
+        stamp = self.now_ns()
+        handle_arg = request.handle
+        evaluation = m.evaluation_msg(request, result, self.next_id(), stamp,
+                                      m.handle_msg(handle_arg, self._presets), objective)
+        joints = m.joint_state(evaluation.finger_angles or evaluation.finger_angles_target, stamp)
+        self._pub_evaluations.publish(evaluation)
+        self._pub_joints.publish(joints)
+        markers = None
+        if self.p("markers.enabled"):
+            geometry = self._presets.get(handle_arg) if isinstance(handle_arg, str) else handle_arg
+            markers = grip_markers(result, self._description, geometry, stamp, MarkerSettings(
+                force_scale=self.p("markers.force_scale"), wall_size=self.p("markers.wall_size"),
+                contact_diameter=self.p("markers.contact_diameter")))
+            self._pub_markers.publish(markers)
+        if bag is not None:
+            t = time.time_ns()
+            bag.write(TOPIC_EVALUATIONS, evaluation, t)
+            bag.write(TOPIC_JOINT_STATES, joints, t)
+            if markers is not None:
+                bag.write(TOPIC_MARKERS, markers, t)
+        return evaluation
+
+    # ------------------------------------------------------------ service
+    def on_evaluate_grip(self, request, response):
+        try:
+            sim_request = self.evaluation_request(request)
+        except m.InvalidInput as exc:
+            return self.refuse(response, str(exc))
+        with self._service_slots:
+            try:
+                result = simcore.evaluate(sim_request, self._sim_config)
+            except ValueError as exc:  # simcore's own input checks name the field too
+                return self.refuse(response, str(exc))
+            except Exception as exc:  # never die of a request
+                self.get_logger().error(f"evaluate_grip: simulation failed: {exc!r}")
+                return self.refuse(response, f"simulation failed: {exc}")
+        objective = self._objective.value(sim_request.palm_position_init, result)
+        response.evaluation = self.publish_evaluation(sim_request, result, objective,
+                                                      self.service_bag())
+        response.success = response.evaluation.status == GripEvaluation.STATUS_OK
+        response.message = (f"F_max {result.max_force:.2f} N, {result.fingertips_in_contact} "
+                            "fingertips" if response.success
+                            else f"{result.status_name}: {result.status_message}")
+        return response
+
+    def refuse(self, response, why: str):
+        self.get_logger().warning(f"evaluate_grip refused: {why}")
+        response.success = False
+        response.message = why
+        response.evaluation = m.rejected_evaluation(why, self.next_id(), self.now_ns())
+        return response
+
+    def evaluation_request(self, req):
+        limits = self.limits()
+        orientation = m.quaternion(req.hand_orientation, limits)
+        if len(req.finger_angles_target):
+            angles = m.finger_angles(req.finger_angles_target)
+            if len(req.synergy_coefficients):
+                raise m.InvalidInput("synergy_coefficients", "give either finger_angles_target "
+                                                             "or synergy_coefficients, not both")
+        else:
+            coefficients = m.synergy_coefficients(req.synergy_coefficients, limits)
+            angles = [float(a) for a in self._synergies.angles(coefficients)]
+        return simcore.EvaluationRequest(
+            hand_orientation=orientation, force_direction=m.force_direction(req.force_direction),
+            palm_position_init=m.position(req.palm_position_init, limits),
+            finger_angles_target=angles, gravity=bool(req.gravity or self.p("gravity")),
+            handle=self.request_handle(req.handle))
+
+    # ------------------------------------------------------------ action
+    def on_goal(self, goal):
+        self.get_logger().info("find_max_force: goal received")
+        return GoalResponse.ACCEPT
+
+    def on_cancel(self, goal_handle):
+        self.get_logger().info("find_max_force: cancel requested")
+        return CancelResponse.ACCEPT
+
+    def on_execute(self, goal_handle):
+        if not self._goal_lock.acquire(blocking=False):
+            return self.abort(goal_handle, "busy: another FindMaxForce goal is running; this node "
+                                           "runs one goal at a time (resend when it has finished)")
+        try:
+            return self.run_goal(goal_handle)
+        except Exception as exc:  # never die of a request
+            self.get_logger().error(f"find_max_force failed: {exc!r}")
+            return self.abort(goal_handle, f"search failed: {exc}")
+        finally:
+            self._goal_lock.release()
+
+    def abort(self, goal_handle, why: str, result=None):
+        self.get_logger().warning(f"find_max_force aborted: {why}")
+        result = result or FindMaxForce.Result()
+        result.success = False
+        result.message = why
+        goal_handle.abort()
+        return result
+
+    def search_arguments(self, goal) -> dict:
+        limits = self.limits()
+        overrides = dict(
+            max_evaluations=m.count(goal.max_evaluations or self.p("search.max_evaluations"),
+                                    limits.max_evaluations_cap, "max_evaluations") or None,
+            population_size=m.count(goal.population_size or self.p("search.population_size"),
+                                    limits.population_size_cap, "population_size") or None,
+            workers=self.p("search.workers") or None, seed=int(goal.seed))
+        try:
+            settings = SearchSettings.from_config(**overrides)
+        except ValueError as exc:
+            raise m.InvalidInput("goal", str(exc)) from exc
+        if settings.max_evaluations > limits.max_evaluations_cap:
+            raise m.InvalidInput("max_evaluations", f"the default {settings.max_evaluations} "
+                                                    "exceeds the cap")
+        return dict(hand_orientation=m.quaternion(goal.hand_orientation, limits),
+                    force_direction=m.force_direction(goal.force_direction),
+                    gravity=bool(goal.gravity or self.p("gravity")),
+                    handle=self.request_handle(goal.handle), settings=settings)
+
+    def run_goal(self, goal_handle):
+        try:
+            arguments = self.search_arguments(goal_handle.request)
+        except m.InvalidInput as exc:
+            return self.abort(goal_handle, str(exc))
+        settings = arguments["settings"]
+        goal_id = uuid.UUID(bytes=bytes(goal_handle.goal_id.uuid)).hex[:8]
+        bag = self.open_bag(_utc_name("goal", goal_id))
+        bag_path = str(bag.path) if bag is not None else ""
+        self.get_logger().info(f"find_max_force {goal_id}: {settings.max_evaluations} evaluations, "
+                               f"population {settings.population_size}, bag {bag_path or 'off'}")
+
+        def on_generation(progress):
+            feedback = FindMaxForce.Feedback()
+            msg = m.progress_msg(progress, settings.max_evaluations, self.now_ns())
+            for key in ("generation", "evaluations", "max_evaluations", "best_force",
+                        "best_objective", "sigma"):
+                setattr(feedback, key, getattr(msg, key))
+            goal_handle.publish_feedback(feedback)
+            if bag is not None:
+                bag.write(TOPIC_PROGRESS, msg)
+
+        best = {}
+
+        def on_evaluation(request, result, objective):
+            evaluation = self.publish_evaluation(request, result, objective, bag)
+            if objective < best.get("objective", math.inf):  # the optimiser's rule for its best
+                best.update(objective=objective, msg=evaluation)
+
+        def should_stop():
+            return goal_handle.is_cancel_requested or not goal_handle.is_active or not rclpy.ok()
+
+        try:
+            outcome = find_max_force(on_generation=on_generation, on_evaluation=on_evaluation,
+                                     should_stop=should_stop, config=self._sim_config, **arguments)
+            result = FindMaxForce.Result(
+                success=bool(outcome.success and not outcome.canceled), message=outcome.message,
+                max_force=float(outcome.max_force), evaluations=int(outcome.evaluations),
+                failed_evaluations=int(outcome.failed_evaluations), bag_path=bag_path)
+            if "msg" in best:
+                result.best = best["msg"]
+            if outcome.canceled and goal_handle.is_cancel_requested:
+                goal_handle.canceled()
+            elif outcome.success:
+                goal_handle.succeed()
+            else:
+                goal_handle.abort()
+            self.get_logger().info(f"find_max_force {goal_id}: {outcome.message}")
+            if bag is not None:
+                bag.write(TOPIC_OUTCOME, m.outcome_msg(result, self.now_ns()))
+            return result
+        finally:
+            if bag is not None:
+                bag.close()
+
+    def close(self):
+        with self._service_bag_lock:
+            if self._service_bag is not None:
+                self._service_bag.close()
+
+
+def main(args=None):
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = HandGripNode()
+        executor = MultiThreadedExecutor(num_threads=node.p("executor_threads"))
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,175 @@
+"""URDF of the hand, generated from ``simcore.hand_description`` (config/hand_model.yaml).
+
+Root link ``palm``. Each body becomes a link whose frame sits on the joint that moves it (the
+anchor, oriented like the body), so a revolute joint turns the link about the right point;
+visuals, collisions and inertials carry the body's offset from that anchor. Capsules (radius,
+cylinder length along local z) are drawn as a cylinder and two spheres. A universal joint (two
+consecutive axes with the same parent and child: the thumb CMC) becomes two revolute joints with
+a massless link ``<child>_<first axis>`` between them. Joint names are the 16 DESIGN.md joints,
+so robot_state_publisher can pose the model from ``/joint_states``.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+from .messages import attr, pose_of
+
+
+def quat_matrix(q: Sequence[float]) -> np.ndarray:
+    x, y, z, w = (float(v) for v in q)
+    n = math.sqrt(x * x + y * y + z * z + w * w) or 1.0
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def matrix_quat(m: np.ndarray) -> tuple:
+    """(x, y, z, w) of a rotation matrix."""
+    t = np.trace(m)
+    if t > 0:
+        s = 2.0 * math.sqrt(t + 1.0)
+        return ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s)
+    i = int(np.argmax(np.diag(m)))
+    j, k = (i + 1) % 3, (i + 2) % 3
+    s = 2.0 * math.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-300))
+    q = [0.0, 0.0, 0.0, 0.0]
+    q[i] = 0.25 * s
+    q[j] = (m[j, i] + m[i, j]) / s
+    q[k] = (m[k, i] + m[i, k]) / s
+    q[3] = (m[k, j] - m[j, k]) / s
+    return tuple(q)
+
+
+def rpy(m: np.ndarray) -> tuple:
+    """URDF roll-pitch-yaw (fixed x, y, z) of a rotation matrix."""
+    pitch = math.asin(max(-1.0, min(1.0, -m[2, 0])))
+    if abs(m[2, 0]) < 1 - 1e-9:
+        return math.atan2(m[2, 1], m[2, 2]), pitch, math.atan2(m[1, 0], m[0, 0])
+    return math.atan2(-m[1, 2], m[1, 1]), pitch, 0.0
+
+
+def _origin(pos, rot) -> str:
+    return ('<origin xyz="%.6g %.6g %.6g" rpy="%.6g %.6g %.6g"/>'
+            % (*(float(v) for v in pos), *rpy(rot)))
+
+
+def body_shape(body) -> tuple:
+    """('box', (x, y, z) full extents) or ('capsule', (radius, length))."""
+    shape = str(attr(body, "shape", default="box"))
+    if shape == "capsule":
+        radius = attr(body, "radius")
+        length = attr(body, "length")
+        if radius is None:
+            radius, length = attr(body, "sizes", "size")[:2]
+        return "capsule", (float(radius), float(length))
+    size = attr(body, "size", "sizes")
+    return "box", tuple(float(v) for v in size[:3])
+
+
+def _inertia(body, shape, dims) -> tuple:
+    mass = float(attr(body, "mass", default=0.0) or 0.0)
+    given = attr(body, "inertia")
+    if given is not None and len(given) >= 3:
+        return mass, tuple(float(v) for v in given[:3])
+    if shape == "box":
+        x, y, z = dims
+        return mass, (mass * (y * y + z * z) / 12, mass * (x * x + z * z) / 12, mass * (x * x + y * y) / 12)
+    r, h = dims  # capsule approximated by a cylinder of length h + 2r
+    length = h + 2 * r
+    side = mass * (3 * r * r + length * length) / 12
+    return mass, (side, side, mass * r * r / 2)
+
+
+def _geometry(shape, dims, offset, rot, colour: str, collision: bool) -> list:
+    out = []
+    tag = "collision" if collision else "visual"
+    material = "" if collision else f'<material name="{colour}"/>'
+    if shape == "box":
+        out.append(f'<{tag}>{_origin(offset, rot)}<geometry><box size="%.6g %.6g %.6g"/></geometry>'
+                   % dims + f'{material}</{tag}>')
+        return out
+    r, h = dims
+    out.append(f'<{tag}>{_origin(offset, rot)}<geometry><cylinder radius="{r:.6g}" '
+               f'length="{h:.6g}"/></geometry>{material}</{tag}>')
+    for sign in (-1.0, 1.0):
+        end = np.asarray(offset) + rot @ np.array([0.0, 0.0, sign * h / 2])
+        out.append(f'<{tag}>{_origin(end, rot)}<geometry><sphere radius="{r:.6g}"/></geometry>'
+                   f'{material}</{tag}>')
+    return out
+
+
+def generate_urdf(description, name: str = "hand_grip_hand") -> str:
+    """URDF text of the hand from ``simcore.hand_description(cfg)``."""
+    bodies = list(attr(description, "bodies"))
+    joints = list(attr(description, "joints", "axes"))
+    body_names = [str(attr(b, "name")) for b in bodies]
+
+    def body_name(ref):
+        return body_names[ref] if isinstance(ref, (int, np.integer)) else str(ref)
+
+    poses = {}
+    for b in bodies:
+        pos, quat = pose_of(attr(b, "pose", default=None) or
+                            (attr(b, "position", default=(0, 0, 0)),
+                             attr(b, "orientation", default=(0, 0, 0, 1))))
+        poses[str(attr(b, "name"))] = (np.asarray(pos), quat_matrix(quat))
+
+    # link frames: palm at its body pose; other bodies at their (first) joint anchor
+    link_frame = {body_names[0]: poses[body_names[0]]}
+    chains = {}   # child -> list of joints moving it (1, or 2 for a universal joint)
+    for j in joints:
+        chains.setdefault(body_name(attr(j, "child")), []).append(j)
+    for child, chain in chains.items():
+        anchor = np.asarray([float(v) for v in attr(chain[0], "anchor")])
+        link_frame[child] = (anchor, poses[child][1])
+
+    lines = [f'<?xml version="1.0"?>', f'<robot name={quoteattr(name)}>',
+             '<material name="skin"><color rgba="0.93 0.76 0.62 1"/></material>',
+             '<material name="palm"><color rgba="0.85 0.66 0.52 1"/></material>']
+    for b in bodies:
+        bname = str(attr(b, "name"))
+        shape, dims = body_shape(b)
+        frame_pos, frame_rot = link_frame.get(bname, poses[bname])
+        body_pos, body_rot = poses[bname]
+        offset = frame_rot.T @ (body_pos - frame_pos)
+        rel_rot = frame_rot.T @ body_rot
+        mass, (ixx, iyy, izz) = _inertia(b, shape, dims)
+        colour = "palm" if bname == body_names[0] else "skin"
+        lines.append(f'<link name={quoteattr(bname)}>')
+        lines.append(f'<inertial>{_origin(offset, rel_rot)}<mass value="{mass:.6g}"/>'
+                     f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" '
+                     f'izz="{izz:.6g}"/></inertial>')
+        lines += _geometry(shape, dims, offset, rel_rot, colour, collision=False)
+        lines += _geometry(shape, dims, offset, rel_rot, colour, collision=True)
+        lines.append('</link>')
+
+    for child, chain in chains.items():
+        parent = body_name(attr(chain[0], "parent"))
+        parent_pos, parent_rot = link_frame[parent]
+        child_pos, child_rot = link_frame[child]
+        links = [parent] + [f"{child}_{attr(j, 'name')}" for j in chain[:-1]] + [child]
+        for k, j in enumerate(chain):
+            if k == 0:
+                origin = _origin(parent_rot.T @ (child_pos - parent_pos), parent_rot.T @ child_rot)
+            else:  # universal joint: second axis at the same point
+                origin = _origin((0, 0, 0), np.eye(3))
+            if k < len(chain) - 1:  # the massless link between the two axes
+                lines.append(f'<link name={quoteattr(links[k + 1])}/>')
+            axis = child_rot.T @ np.asarray([float(v) for v in attr(j, "axis")])
+            axis = axis / (np.linalg.norm(axis) or 1.0)
+            effort = float(attr(j, "max_torque", "effort", default=1.0) or 1.0)
+            lines.append(
+                f'<joint name={quoteattr(str(attr(j, "name")))} type="revolute">'
+                f'<parent link={quoteattr(links[k])}/><child link={quoteattr(links[k + 1])}/>'
+                f'{origin}<axis xyz="%.6g %.6g %.6g"/>' % tuple(axis)
+                + f'<limit lower="{float(attr(j, "lower")):.6g}" upper="{float(attr(j, "upper")):.6g}" '
+                  f'effort="{effort:.6g}" velocity="20"/></joint>')
+    lines.append('</robot>')
+    return "\n".join(lines) + "\n"
