@@ -3,6 +3,8 @@
 Order: a DELETEALL (so the previous grip disappears), the wall patch, the handle, the palm box,
 each phalanx capsule (a cylinder and two spheres) in its final pose, then per contact a sphere
 (fingertip contacts larger and red) and an arrow of the contact force scaled by its magnitude.
+Body markers carry the body name in ``text`` (RViz ignores it for shapes), so a recorded
+MarkerArray gives back the final body poses (:func:`poses_from_markers`, used by the report).
 """
 from __future__ import annotations
 
@@ -90,10 +92,11 @@ def grip_markers(result, description, handle: dict, stamp_ns: int,
         shape, dims = body_shape(body)
         if shape == "box":
             out.add("palm" if name == names[0] else "bodies", Marker.CUBE,
-                    _pose(position, quaternion), dims, PALM)
+                    _pose(position, quaternion), dims, PALM).text = name
             continue
         r, h = dims
-        out.add("phalanxes", Marker.CYLINDER, _pose(position, quaternion), (2 * r, 2 * r, h), SKIN)
+        out.add("phalanxes", Marker.CYLINDER, _pose(position, quaternion), (2 * r, 2 * r, h),
+                SKIN).text = name
         axis = quat_matrix(quaternion)[:, 2]
         for sign in (-1.0, 1.0):
             end = np.asarray(position) + sign * 0.5 * h * axis
@@ -115,3 +118,13 @@ def grip_markers(result, description, handle: dict, stamp_ns: int,
                             Point(x=float(tail[0]), y=float(tail[1]), z=float(tail[2]))])
     array.markers.extend(out.markers)
     return array
+
+
+def poses_from_markers(array: MarkerArray) -> dict:
+    """{body: (position, quaternion)} of the body markers of a grip_markers() array."""
+    out = {}
+    for marker in array.markers:
+        if marker.ns in ("palm", "bodies", "phalanxes") and marker.text:
+            p, q = marker.pose.position, marker.pose.orientation
+            out[marker.text] = ((p.x, p.y, p.z), (q.x, q.y, q.z, q.w))
+    return out

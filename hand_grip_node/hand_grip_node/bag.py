@@ -1,0 +1,88 @@
+"""``hand-grip bag info`` and ``hand-grip bag play``: what ``ros2 bag info/play`` would do for our
+bags, reading finished and unfinished (killed) MCAP files alike."""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from .recorder import message_class, read_bag
+
+EVALUATIONS = "/hand_grip/evaluations"
+OUTCOME = "/hand_grip/find_max_force/outcome"
+
+
+def info(path) -> dict:
+    """Summary of a bag: file, finished?, topics with types and counts, duration, best force."""
+    contents = read_bag(path)
+    counts = {}
+    for msg in contents.messages:
+        counts[msg.topic] = counts.get(msg.topic, 0) + 1
+    times = [msg.log_time for msg in contents.messages]
+    evaluations = contents.decoded(EVALUATIONS)
+    ok = [e for e in evaluations if e.status == 0]
+    summary = {
+        "bag": str(Path(path)),
+        "file": str(contents.mcap_path),
+        "finished": contents.finished,
+        "messages": len(contents.messages),
+        "duration_s": round((max(times) - min(times)) / 1e9, 6) if times else 0.0,
+        "start_ns": min(times) if times else 0,
+        "topics": [{"name": topic, "type": kind, "count": counts.get(topic, 0),
+                    "durability": "transient_local" if qos.transient_local else "volatile"}
+                   for topic, (kind, qos) in contents.topics.items()],
+        "evaluations": len(evaluations),
+        "failed_evaluations": len(evaluations) - len(ok),
+        "best_force": max((e.max_force for e in ok), default=0.0),
+    }
+    outcomes = contents.decoded(OUTCOME)
+    if outcomes:
+        summary["outcome"] = {"success": outcomes[-1].success, "message": outcomes[-1].message,
+                              "max_force": outcomes[-1].max_force}
+    if not contents.finished:
+        summary["note"] = ("unfinished file (no footer: the writer was killed or is still "
+                           "running); read up to the last complete chunk"
+                           + (f" ({contents.error})" if contents.error else ""))
+    return summary
+
+
+def play(path, rate: float = 1.0, loop: bool = False, topics=None, start_delay: float = 1.0,
+         node_name: str = "hand_grip_bag_player", log=print) -> int:
+    """Republish a bag's messages with their recorded timing (scaled by 1/rate), like
+    ``ros2 bag play``: each topic with its recorded type and offered QoS.  Returns the number of
+    messages published."""
+    import rclpy
+    from rclpy.node import Node
+
+    if rate <= 0:
+        raise ValueError("--rate must be > 0")
+    contents = read_bag(path)
+    messages = [m for m in contents.messages if topics is None or m.topic in topics]
+    messages.sort(key=lambda m: m.log_time)
+    own_context = not rclpy.ok()
+    if own_context:
+        rclpy.init()
+    node = Node(node_name)
+    published = 0
+    try:
+        publishers = {topic: node.create_publisher(message_class(kind), topic, qos.rclpy())
+                      for topic, (kind, qos) in contents.topics.items()
+                      if topics is None or topic in topics}
+        time.sleep(start_delay)  # let subscribers discover the publishers first
+        while True:
+            if messages:
+                t0, wall0 = messages[0].log_time, time.monotonic()
+                for msg in messages:
+                    delay = wall0 + (msg.log_time - t0) / 1e9 / rate - time.monotonic()
+                    if delay > 0:
+                        time.sleep(delay)
+                    publishers[msg.topic].publish(msg.data)
+                    published += 1
+            log(f"played {len(messages)} messages from {contents.mcap_path}")
+            if not loop:
+                break
+        time.sleep(0.2)  # let the last messages leave before the publishers go
+    finally:
+        node.destroy_node()
+        if own_context and rclpy.ok():
+            rclpy.shutdown()
+    return published

@@ -1,0 +1,96 @@
+"""``hand-grip report BAG``: one PNG per bag — force per evaluation, best-so-far curve and the
+best grip rendered from its recorded markers."""
+from __future__ import annotations
+
+from pathlib import Path
+from types import SimpleNamespace
+
+from .bag import EVALUATIONS
+from .markers import poses_from_markers
+from .recorder import read_bag
+
+MARKERS = "/hand_grip/markers"
+
+
+def _vector(v) -> tuple:
+    return (v.x, v.y, v.z)
+
+
+def write_report(bag, output=None, title: str | None = None) -> Path:
+    """Write the report PNG (default ``<bag>/report.png``); returns its path."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .render import render_grip
+
+    contents = read_bag(bag)
+    evaluations = contents.decoded(EVALUATIONS)
+    if not evaluations:
+        raise ValueError(f"{bag}: no {EVALUATIONS} messages to report on")
+    # an evaluation and its MarkerArray share their stamp (node.publish_evaluation)
+    markers = {}
+    for array in contents.decoded(MARKERS):
+        if array.markers:
+            stamp = array.markers[0].header.stamp
+            markers[(stamp.sec, stamp.nanosec)] = array
+
+    ok = [e for e in evaluations if e.status == 0]
+    best = max(ok, key=lambda e: e.max_force) if ok else None
+    index = list(range(1, len(evaluations) + 1))
+    forces = [e.max_force if e.status == 0 else float("nan") for e in evaluations]
+    best_so_far, running = [], 0.0
+    for e in evaluations:
+        running = max(running, e.max_force) if e.status == 0 else running
+        best_so_far.append(running)
+
+    fig = plt.figure(figsize=(13, 5.5))
+    ax = fig.add_subplot(1, 2, 1)
+    ax.plot(index, forces, "o", ms=4, color="tab:blue", label="F_max of the evaluation")
+    failed = [i for i, e in zip(index, evaluations) if e.status != 0]
+    if failed:
+        ax.plot(failed, [0.0] * len(failed), "x", color="tab:red",
+                label=f"failed ({len(failed)})")
+    ax.step(index, best_so_far, where="post", color="tab:green", lw=2, label="best so far")
+    ax.set_xlabel("evaluation")
+    ax.set_ylabel("support force F_max [N]")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    ax.set_title(title or Path(bag).name)
+
+    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
+    key = (best.stamp.sec, best.stamp.nanosec) if best is not None else None
+    if key in markers:
+        grip = SimpleNamespace(
+            body_poses=poses_from_markers(markers[key]),
+            contacts=[SimpleNamespace(body=c.body, fingertip=c.fingertip,
+                                      position=_vector(c.position), normal=_vector(c.normal),
+                                      force=_vector(c.force)) for c in best.contacts],
+            max_force=best.max_force, fingertips_in_contact=best.fingertips_in_contact)
+        handle = {"width": best.handle.width, "height": best.handle.height,
+                  "depth": best.handle.depth, "inclination": best.handle.inclination}
+        render_grip(ax3, grip, handle=handle, bodies=_bodies(),
+                    title=f"best grip: F_max {best.max_force:.1f} N, "
+                          f"{best.fingertips_in_contact} fingertips (evaluation {best.id})")
+    else:
+        ax3.set_title("no successful evaluation (or no markers recorded)")
+    out = Path(output) if output else (Path(bag) if Path(bag).is_dir() else Path(bag).parent) / "report.png"
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def _bodies() -> dict:
+    """Body shapes for render_grip from simcore.hand_description."""
+    import simcore
+
+    from .urdf import body_shape
+    from .messages import attr
+
+    out = {}
+    for body in attr(simcore.hand_description(simcore.load_config()), "bodies"):
+        shape, dims = body_shape(body)
+        out[str(attr(body, "name"))] = ({"shape": "box", "size": dims} if shape == "box" else
+                                        {"shape": "capsule", "radius": dims[0], "length": dims[1]})
+    return out
