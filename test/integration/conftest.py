@@ -1,0 +1,158 @@
+"""Helpers for the node's integration tests: an isolated ROS graph per test session (random
+ROS_DOMAIN_ID, localhost-only discovery), the node in a separate process, an rclpy client."""
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+# Isolation must be in place before rclpy.init() in this process and in every child process.
+os.environ["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 200))
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+os.environ.pop("ROS_LOCALHOST_ONLY", None)
+
+REPO = Path(__file__).resolve().parents[2]
+# Small searches keep the suite short on 2 cores (issue 5: the whole suite <= ~4 min).
+SMALL = ["-p", "search.max_evaluations:=16", "-p", "search.population_size:=6",
+         "-p", "search.workers:=2", "-p", "recording.flush_period:=0.25"]
+
+
+def params_file() -> Path:
+    from hand_grip_node.synergies import resolve_config_dir
+    return resolve_config_dir() / "hand_grip_node.yaml"
+
+
+class NodeProcess:
+    """``hand-grip-node`` in its own process; ``bag_dir`` is a fresh folder."""
+
+    def __init__(self, bag_dir: Path, extra=(), log_path: Path | None = None):
+        self.bag_dir = Path(bag_dir)
+        self.log_path = log_path or self.bag_dir.parent / f"node_{time.time_ns()}.log"
+        cmd = [sys.executable, "-m", "hand_grip_node.node", "--ros-args",
+               "--params-file", str(params_file()),
+               "-p", f"recording.bag_dir:={self.bag_dir}", *SMALL, *extra]
+        self._log = open(self.log_path, "w")
+        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT)
+        deadline = time.monotonic() + 60
+        while "ready:" not in self.log():
+            if self.proc.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError(f"node did not start:\n{self.log()}")
+            time.sleep(0.1)
+
+    def log(self) -> str:
+        return self.log_path.read_text() if self.log_path.exists() else ""
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self) -> int:
+        for sig in (signal.SIGINT, signal.SIGKILL):
+            if self.proc.poll() is not None:
+                break
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                pass
+        self._log.close()
+        return self.proc.wait()
+
+
+@pytest.fixture(scope="session")
+def ros():
+    """rclpy initialised once per session; an executor spinning in a background thread."""
+    import rclpy
+    from rclpy.executors import MultiThreadedExecutor
+    rclpy.init()
+    executor = MultiThreadedExecutor(num_threads=4)
+    thread = threading.Thread(target=executor.spin, daemon=True)
+    thread.start()
+
+    class Ros:
+        def node(self, name: str):
+            node = rclpy.create_node(f"{name}_{os.getpid()}_{random.randint(0, 1 << 30)}")
+            executor.add_node(node)
+            return node
+
+    yield Ros()
+    executor.shutdown(timeout_sec=2)
+    rclpy.shutdown()
+
+
+def wait_for(future, timeout: float = 30.0):
+    """Block until an rclpy future (spun by the session executor) is done."""
+    deadline = time.monotonic() + timeout
+    while not future.done():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"no answer within {timeout} s")
+        time.sleep(0.005)
+    return future.result()
+
+
+def wait_until(predicate, timeout: float = 20.0, period: float = 0.02) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(period)
+    return predicate()
+
+
+@pytest.fixture(scope="module")
+def node(tmp_path_factory):
+    """One node process shared by a test module."""
+    bag_dir = tmp_path_factory.mktemp("bags")
+    proc = NodeProcess(bag_dir)
+    yield proc
+    code = proc.stop()
+    assert code == 0, f"node exited with {code}:\n{proc.log()[-3000:]}"
+
+
+def reference_service_request():
+    """EvaluateGrip request of simcore.reference_request() (a known-good pull-down grip)."""
+    import simcore
+    from hand_grip_msgs.srv import EvaluateGrip
+    ref = simcore.reference_request()
+    req = EvaluateGrip.Request()
+    (req.hand_orientation.x, req.hand_orientation.y, req.hand_orientation.z,
+     req.hand_orientation.w) = (float(v) for v in ref.hand_orientation)
+    req.force_direction.x, req.force_direction.y, req.force_direction.z = \
+        (float(v) for v in ref.force_direction)
+    req.palm_position_init.x, req.palm_position_init.y, req.palm_position_init.z = \
+        (float(v) for v in ref.palm_position_init)
+    req.finger_angles_target = [float(a) for a in ref.finger_angles_target]
+    req.gravity = bool(ref.gravity)
+    if isinstance(ref.handle, str) and ref.handle != "preset":
+        req.handle.preset = ref.handle
+    return req
+
+
+def reference_goal(max_evaluations: int = 0, population_size: int = 0, seed: int = 1):
+    import simcore
+    from hand_grip_msgs.action import FindMaxForce
+    ref = simcore.reference_request()
+    goal = FindMaxForce.Goal()
+    (goal.hand_orientation.x, goal.hand_orientation.y, goal.hand_orientation.z,
+     goal.hand_orientation.w) = (float(v) for v in ref.hand_orientation)
+    goal.force_direction.x, goal.force_direction.y, goal.force_direction.z = \
+        (float(v) for v in ref.force_direction)
+    goal.max_evaluations = max_evaluations
+    goal.population_size = population_size
+    goal.seed = seed
+    return goal
+
+
+@pytest.fixture(scope="session")
+def h():
+    """The helpers above, for test modules (pytest's importlib mode cannot import conftest)."""
+    from types import SimpleNamespace
+    return SimpleNamespace(NodeProcess=NodeProcess, wait_for=wait_for, wait_until=wait_until,
+                           reference_service_request=reference_service_request,
+                           reference_goal=reference_goal)

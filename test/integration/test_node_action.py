@@ -1,0 +1,139 @@
+"""FindMaxForce over real Fast DDS: feedback, result, cancel, bad goals, one goal at a time, and
+the goal's bag read back (issue 5)."""
+import math
+import time
+from pathlib import Path
+
+import pytest
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient
+
+from hand_grip_msgs.action import FindMaxForce
+from hand_grip_msgs.msg import GripEvaluation, SearchOutcome, SearchProgress
+from hand_grip_node.recorder import read_bag
+
+pytestmark = pytest.mark.integration
+ACTION = "/hand_grip/find_max_force"
+
+
+@pytest.fixture(scope="module")
+def action(ros, node):
+    client = ActionClient(ros.node("action_client"), FindMaxForce, ACTION)
+    assert client.wait_for_server(timeout_sec=20)
+    return client
+
+
+def send(h, action, goal, feedback=None):
+    handle = h.wait_for(action.send_goal_async(
+        goal, feedback_callback=(lambda m: feedback.append((time.monotonic(), m.feedback)))
+        if feedback is not None else None), 20)
+    assert handle.accepted
+    return handle
+
+
+@pytest.fixture(scope="module")
+def finished_goal(h, action):
+    feedback = []
+    handle = send(h, action, h.reference_goal(max_evaluations=18, population_size=6), feedback)
+    answer = h.wait_for(handle.get_result_async(), 120)
+    return answer, feedback
+
+
+def test_goal_gives_feedback_and_result(finished_goal, node):
+    answer, feedback = finished_goal
+    result = answer.result
+    assert answer.status == GoalStatus.STATUS_SUCCEEDED, result.message
+    assert result.success and result.max_force > 0
+    assert len(feedback) >= 3
+    assert [f.generation for _, f in feedback] == list(range(1, len(feedback) + 1))
+    assert feedback[-1][1].evaluations == result.evaluations == 18
+    assert result.best.status == GripEvaluation.STATUS_OK
+    assert math.isclose(result.best.max_force, result.max_force)
+    assert len(result.best.finger_angles) == 16
+    assert Path(result.bag_path).parent == node.bag_dir.resolve()
+
+
+def test_goal_bag_has_every_evaluation_in_order(finished_goal):
+    answer, feedback = finished_goal
+    bag = read_bag(answer.result.bag_path)
+    assert bag.finished
+    assert (Path(answer.result.bag_path) / "metadata.yaml").exists()
+    evaluations = bag.decoded("/hand_grip/evaluations")
+    assert len(evaluations) == answer.result.evaluations
+    assert all(isinstance(e, GripEvaluation) for e in evaluations)
+    ids = [e.id for e in evaluations]
+    assert ids == sorted(ids) and len(set(ids)) == len(ids)
+    times = [m.log_time for m in bag.of("/hand_grip/evaluations")]
+    assert times == sorted(times)
+    assert answer.result.best.id in ids
+    joints = bag.decoded("/joint_states")
+    markers = bag.decoded("/hand_grip/markers")
+    assert len(joints) == len(markers) == len(evaluations)
+    assert all(len(j.name) == 16 for j in joints)
+    assert all(m.markers[0].action == m.markers[0].DELETEALL for m in markers)
+    assert len(bag.of("/robot_description")) == 1
+    assert bag.topics["/robot_description"][1].transient_local
+    progress = bag.decoded("/hand_grip/find_max_force/progress")
+    assert all(isinstance(p, SearchProgress) for p in progress)
+    assert [p.generation for p in progress] == [f.generation for _, f in feedback]
+    outcome = bag.decoded("/hand_grip/find_max_force/outcome")
+    assert len(outcome) == 1 and isinstance(outcome[0], SearchOutcome)
+    assert outcome[0].max_force == answer.result.max_force
+    assert outcome[0].best.id == answer.result.best.id
+
+
+def test_cancel_mid_goal_within_one_second(h, action):
+    feedback = []
+    handle = send(h, action, h.reference_goal(max_evaluations=2000, population_size=6), feedback)
+    assert h.wait_until(lambda: len(feedback) >= 1, 60)
+    t_cancel = time.monotonic()
+    h.wait_for(handle.cancel_goal_async(), 5)
+    answer = h.wait_for(handle.get_result_async(), 5)
+    latency = time.monotonic() - t_cancel
+    print(f"cancel latency {latency * 1000:.0f} ms")
+    assert answer.status == GoalStatus.STATUS_CANCELED
+    assert latency < 1.0
+    assert answer.result.evaluations >= 6
+    assert answer.result.message.startswith("canceled")
+    assert answer.result.best.id > 0          # the best grip so far
+    assert read_bag(answer.result.bag_path).finished
+
+
+BAD_GOALS = {
+    "max_evaluations": lambda g: setattr(g, "max_evaluations", 10 ** 6),
+    "population_size": lambda g: setattr(g, "population_size", 10 ** 5),
+    "hand_orientation": lambda g: setattr(g.hand_orientation, "w", math.nan),
+    "force_direction": lambda g: setattr(g.force_direction, "x", math.inf),
+    "handle.preset": lambda g: setattr(g.handle, "preset", "no_such_hold"),
+    "handle.height": lambda g: (setattr(g.handle, "width", 0.2), setattr(g.handle, "height", -1.0),
+                                setattr(g.handle, "depth", 0.03)),
+}
+
+
+@pytest.mark.parametrize("field", sorted(BAD_GOALS))
+def test_bad_goal_aborted_with_the_field(h, action, node, field):
+    goal = h.reference_goal(max_evaluations=6, population_size=6)
+    BAD_GOALS[field](goal)
+    answer = h.wait_for(send(h, action, goal).get_result_async(), 20)
+    assert answer.status == GoalStatus.STATUS_ABORTED
+    assert not answer.result.success
+    assert answer.result.message.startswith(field), answer.result.message
+    assert node.alive()
+
+
+def test_second_goal_is_refused_while_one_runs_and_service_answers(h, action, ros):
+    from hand_grip_msgs.srv import EvaluateGrip
+    feedback = []
+    first = send(h, action, h.reference_goal(max_evaluations=2000, population_size=6), feedback)
+    assert h.wait_until(lambda: len(feedback) >= 1, 60)
+    second = h.wait_for(send(h, action, h.reference_goal(max_evaluations=6)).get_result_async(), 10)
+    assert second.status == GoalStatus.STATUS_ABORTED
+    assert second.result.message.startswith("busy"), second.result.message
+    client = ros.node("svc_during_goal").create_client(EvaluateGrip, "/hand_grip/evaluate_grip")
+    assert client.wait_for_service(timeout_sec=10)
+    t0 = time.monotonic()
+    response = h.wait_for(client.call_async(h.reference_service_request()), 30)
+    print(f"service latency while a goal runs {1000 * (time.monotonic() - t0):.0f} ms")
+    assert response.success, response.message
+    h.wait_for(first.cancel_goal_async(), 5)
+    assert h.wait_for(first.get_result_async(), 5).status == GoalStatus.STATUS_CANCELED

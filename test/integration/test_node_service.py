@@ -1,0 +1,112 @@
+"""EvaluateGrip over real Fast DDS against the node in a separate process (issue 5)."""
+import math
+import time
+
+import pytest
+
+from hand_grip_msgs.msg import GripEvaluation
+from hand_grip_msgs.srv import EvaluateGrip
+
+pytestmark = pytest.mark.integration
+SERVICE = "/hand_grip/evaluate_grip"
+
+
+@pytest.fixture(scope="module")
+def client(ros, node):
+    c = ros.node("svc_client").create_client(EvaluateGrip, SERVICE)
+    assert c.wait_for_service(timeout_sec=20)
+    return c
+
+
+def call(h, client, request, timeout=60.0):
+    return h.wait_for(client.call_async(request), timeout)
+
+
+def test_round_trip_is_physically_sane(h, client, node):
+    t0 = time.monotonic()
+    response = call(h, client, h.reference_service_request())
+    latency = time.monotonic() - t0
+    print(f"service latency {latency * 1000:.0f} ms")
+    ev = response.evaluation
+    assert response.success, response.message
+    assert ev.status == GripEvaluation.STATUS_OK
+    # a human hand on a jug: tens to a few hundred newtons (paper Table 2: 53.9-178.4 N)
+    assert 5.0 < ev.max_force < 2000.0
+    assert len(ev.finger_angles) == 16 and all(math.isfinite(a) for a in ev.finger_angles)
+    assert ev.contacts and ev.fingertips_in_contact >= 1
+    assert any(c.fingertip for c in ev.contacts)
+    travel = math.dist((ev.palm_position.x, ev.palm_position.y, ev.palm_position.z),
+                       (ev.palm_position_init.x, ev.palm_position_init.y, ev.palm_position_init.z))
+    assert travel < 0.05
+    assert ev.steps > 0 and ev.cpu_time > 0 and math.isfinite(ev.objective)
+    assert ev.handle.width > 0 and ev.handle.preset
+    for c in ev.contacts:  # forces of the environment on the hand, normals unit length
+        assert abs(math.hypot(c.normal.x, c.normal.y, c.normal.z) - 1.0) < 1e-3
+
+
+def _bad(h, mutate):
+    req = h.reference_service_request()
+    mutate(req)
+    return req
+
+
+BAD_INPUTS = {
+    "nan orientation": (lambda r: setattr(r.hand_orientation, "x", math.nan), "hand_orientation"),
+    "inf force direction": (lambda r: setattr(r.force_direction, "y", -math.inf), "force_direction"),
+    "zero quaternion": (lambda r: [setattr(r.hand_orientation, k, 0.0) for k in "xyzw"],
+                        "hand_orientation"),
+    "far-from-unit quaternion": (lambda r: setattr(r.hand_orientation, "w", 3.0), "hand_orientation"),
+    "nan palm position": (lambda r: setattr(r.palm_position_init, "z", math.nan), "palm_position_init"),
+    "palm far away": (lambda r: setattr(r.palm_position_init, "x", 25.0), "palm_position_init"),
+    "negative handle width": (lambda r: (setattr(r.handle, "preset", ""), setattr(r.handle, "width", -0.1),
+                                         setattr(r.handle, "height", 0.03), setattr(r.handle, "depth", 0.03)),
+                              "handle.width"),
+    "absurd handle depth": (lambda r: (setattr(r.handle, "preset", ""), setattr(r.handle, "width", 0.2),
+                                       setattr(r.handle, "height", 0.03), setattr(r.handle, "depth", 40.0)),
+                            "handle.depth"),
+    "unknown preset": (lambda r: setattr(r.handle, "preset", "no_such_hold"), "handle.preset"),
+    "15 finger angles": (lambda r: setattr(r, "finger_angles_target", [0.1] * 15), "finger_angles_target"),
+    "nan finger angle": (lambda r: setattr(r, "finger_angles_target", [0.1] * 15 + [math.nan]),
+                         "finger_angles_target"),
+    "8 synergy coefficients": (lambda r: (setattr(r, "finger_angles_target", []),
+                                          setattr(r, "synergy_coefficients", [0.1] * 8)),
+                               "synergy_coefficients"),
+}
+
+
+@pytest.mark.parametrize("kind", sorted(BAD_INPUTS))
+def test_bad_input_is_answered_with_the_field(h, client, node, kind):
+    mutate, field = BAD_INPUTS[kind]
+    response = call(h, client, _bad(h, mutate))
+    assert not response.success
+    assert response.message.startswith(field), response.message
+    assert response.evaluation.status == GripEvaluation.STATUS_INVALID_INPUT
+    assert node.alive()
+
+
+def test_node_keeps_serving_after_bad_inputs(h, client, node):
+    for kind in sorted(BAD_INPUTS):
+        call(h, client, _bad(h, BAD_INPUTS[kind][0]))
+    assert call(h, client, h.reference_service_request()).success
+    assert node.alive()
+
+
+def test_synergy_coefficients_instead_of_angles(h, client):
+    req = h.reference_service_request()
+    req.finger_angles_target = []
+    req.synergy_coefficients = [0.0, 0.5]
+    response = call(h, client, req)
+    assert response.evaluation.status != GripEvaluation.STATUS_INVALID_INPUT, response.message
+    assert len(response.evaluation.finger_angles_target) == 16
+
+
+def test_eight_concurrent_clients_all_answered(h, ros, node):
+    clients = [ros.node(f"concurrent_{i}").create_client(EvaluateGrip, SERVICE) for i in range(8)]
+    for c in clients:
+        assert c.wait_for_service(timeout_sec=20)
+    t0 = time.monotonic()
+    futures = [c.call_async(h.reference_service_request()) for c in clients]
+    responses = [h.wait_for(f, 120) for f in futures]
+    print(f"8 concurrent calls answered in {time.monotonic() - t0:.2f} s")
+    assert all(r.success for r in responses), [r.message for r in responses]
+    assert len({r.evaluation.id for r in responses}) == 8
