@@ -1,0 +1,174 @@
+"""The MCAP recorder: rosbag2 (Jazzy) bag layout, MCAP ros2 profile details, crash safety."""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from std_msgs.msg import String
+
+from hand_grip_msgs.msg import Contact, GripEvaluation, SearchProgress
+from hand_grip_node.recorder import (BagWriter, Qos, find_mcap, message_definition, read_bag,
+                                     type_hash)
+
+
+def _evaluation(i: int) -> GripEvaluation:
+    return GripEvaluation(id=i, max_force=10.0 + i, finger_angles=[0.1 * i] * 16,
+                          contacts=[Contact(body="index_3", fingertip=True)])
+
+
+def _write(path, n=5, close=True):
+    bag = BagWriter(path, flush_period=0)
+    bag.add_topic("/robot_description", String, Qos(depth=1, transient_local=True))
+    bag.add_topic("/hand_grip/evaluations", GripEvaluation, Qos(depth=100))
+    bag.add_topic("/hand_grip/find_max_force/progress", "hand_grip_msgs/msg/SearchProgress")
+    t0 = 1_700_000_000_000_000_000
+    bag.write("/robot_description", String(data="<robot/>"), t0)
+    for i in range(1, n + 1):
+        bag.write("/hand_grip/evaluations", _evaluation(i), t0 + i * 1_000_000)
+    bag.write("/hand_grip/find_max_force/progress", SearchProgress(generation=1), t0 + 10**9)
+    if close:
+        bag.close()
+    return bag
+
+
+def test_bag_directory_and_metadata(tmp_path):
+    _write(tmp_path / "b1")
+    files = sorted(p.name for p in (tmp_path / "b1").iterdir())
+    assert files == ["b1_0.mcap", "metadata.yaml"]
+    info = yaml.safe_load((tmp_path / "b1" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap"
+    assert info["message_count"] == 7
+    assert info["relative_file_paths"] == ["b1_0.mcap"]
+    assert info["files"][0]["path"] == "b1_0.mcap" and info["files"][0]["message_count"] == 7
+    assert info["duration"]["nanoseconds"] == 10**9
+    assert info["starting_time"]["nanoseconds_since_epoch"] == 1_700_000_000_000_000_000
+    assert info["ros_distro"] == "jazzy" and info["custom_data"] is None
+    topics = {t["topic_metadata"]["name"]: t for t in info["topics_with_message_count"]}
+    assert topics["/hand_grip/evaluations"]["message_count"] == 5
+    meta = topics["/hand_grip/evaluations"]["topic_metadata"]
+    assert meta["type"] == "hand_grip_msgs/msg/GripEvaluation"
+    assert meta["serialization_format"] == "cdr"
+    assert meta["type_description_hash"].startswith("RIHS01_")
+    profile = meta["offered_qos_profiles"][0]
+    assert profile["durability"] == "volatile" and profile["reliability"] == "reliable"
+    latched = topics["/robot_description"]["topic_metadata"]["offered_qos_profiles"][0]
+    assert latched["durability"] == "transient_local" and latched["depth"] == 1
+    assert latched["deadline"] == {"sec": 9223372036, "nsec": 854775807}
+
+
+def test_mcap_follows_the_ros2_profile(tmp_path):
+    _write(tmp_path / "b2")
+    with open(find_mcap(tmp_path / "b2"), "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        assert summary.statistics.message_count == 7
+        assert all(c.compression == "zstd" for c in summary.chunk_indexes)
+        for channel in summary.channels.values():
+            schema = summary.schemas[channel.schema_id]
+            assert channel.message_encoding == "cdr"
+            assert schema.encoding == "ros2msg" and schema.name.count("/") == 2
+            qos = yaml.safe_load(channel.metadata["offered_qos_profiles"])
+            assert qos[0]["durability"] == ("transient_local" if channel.topic == "/robot_description"
+                                            else "volatile")
+            assert channel.metadata["topic_type_hash"] == type_hash(schema.name)
+        # the schema text carries every dependency: a generic ros2msg decoder can decode it
+        decoded = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/hand_grip/evaluations"])]
+        assert [d.id for d in decoded] == [1, 2, 3, 4, 5]
+        assert decoded[2].contacts[0].body == "index_3"
+
+
+def test_schema_text_lists_dependencies():
+    text = message_definition("hand_grip_msgs/msg/GripEvaluation")
+    for dep in ("builtin_interfaces/msg/Time", "geometry_msgs/msg/Quaternion",
+                "hand_grip_msgs/msg/HandleGeometry", "hand_grip_msgs/msg/Contact",
+                "geometry_msgs/msg/Point", "geometry_msgs/msg/Vector3"):
+        assert f"\n{'=' * 80}\nMSG: {dep}\n" in text
+    assert text.startswith("# One evaluation of Algorithm 1")
+
+
+def test_read_back_types_and_order(tmp_path):
+    _write(tmp_path / "b3")
+    bag = read_bag(tmp_path / "b3")
+    assert bag.finished and not bag.error
+    evaluations = bag.decoded("/hand_grip/evaluations")
+    assert all(isinstance(e, GripEvaluation) for e in evaluations)
+    assert [e.id for e in evaluations] == [1, 2, 3, 4, 5]
+    assert bag.topics["/robot_description"] == ("std_msgs/msg/String", Qos(depth=1, transient_local=True))
+
+
+def test_unfinished_and_truncated_files_are_readable(tmp_path):
+    bag = _write(tmp_path / "b4", close=False)
+    bag.flush()                     # what the background flusher does every flush_period
+    for i in range(6, 9):           # written after the last flush: may be lost
+        bag.write("/hand_grip/evaluations", _evaluation(i))
+    copy = tmp_path / "copy"
+    shutil.copytree(tmp_path / "b4", copy)          # the files as a SIGKILL would leave them
+    bag.close()
+    contents = read_bag(copy)
+    assert not contents.finished
+    assert [e.id for e in contents.decoded("/hand_grip/evaluations")] == [1, 2, 3, 4, 5]
+    info = yaml.safe_load((copy / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["message_count"] == 7           # metadata rewritten at each flush
+
+
+def test_file_cut_inside_a_chunk_keeps_the_earlier_chunks(tmp_path):
+    bag = _write(tmp_path / "b5", close=False)
+    bag.flush()
+    size_1 = find_mcap(tmp_path / "b5").stat().st_size
+    for i in range(6, 9):
+        bag.write("/hand_grip/evaluations", _evaluation(i))
+    bag.flush()
+    data = find_mcap(tmp_path / "b5").read_bytes()
+    bag.close()
+    truncated = tmp_path / "truncated.mcap"
+    truncated.write_bytes(data[: (size_1 + len(data)) // 2])   # inside the second chunk
+    partial = read_bag(truncated)
+    assert not partial.finished and partial.error
+    assert [e.id for e in partial.decoded("/hand_grip/evaluations")] == [1, 2, 3, 4, 5]
+
+
+WRITER = textwrap.dedent("""
+    import sys, time
+    from hand_grip_msgs.msg import GripEvaluation
+    from hand_grip_node.recorder import BagWriter
+    bag = BagWriter(sys.argv[1], flush_period=0.5)
+    bag.add_topic("/e", GripEvaluation)
+    i = 0
+    while True:
+        i += 1
+        bag.write("/e", GripEvaluation(id=i))
+        print(i, time.monotonic(), flush=True)
+        time.sleep(0.01)
+""")
+
+
+def test_sigkill_loses_at_most_one_second(tmp_path):
+    proc = subprocess.Popen([sys.executable, "-c", WRITER, str(tmp_path / "killed")],
+                            stdout=subprocess.PIPE, text=True)
+    written = []
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        i, t = proc.stdout.readline().split()
+        written.append((int(i), float(t)))
+        if len(written) > 1 and written[-1][1] - written[0][1] > 2.5:
+            break
+    t_kill = time.monotonic()
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    recorded = {e.id for e in read_bag(tmp_path / "killed").decoded("/e")}
+    old = [i for i, t in written if t < t_kill - 1.0]
+    assert old and set(old) <= recorded
+
+
+def test_writer_refuses_an_existing_directory(tmp_path):
+    (tmp_path / "exists").mkdir()
+    with pytest.raises(FileExistsError):
+        BagWriter(tmp_path / "exists")
