@@ -146,30 +146,24 @@ def effective_force_direction(hand_orientation, force_direction) -> np.ndarray:
 
 
 def handle_geometry(handle, config=None) -> dict:
-    """{width, height, depth, inclination} of a request's handle (None/"preset" -> the preset)."""
+    """{width, height, depth, inclination (rad)} of a request's handle.
+
+    A mapping is taken as it is (request convention: metres, radians); None, "preset" or a preset
+    name is looked up through the simcore config (``config.handle_geometry``) when given, else in
+    ``handles.yaml`` (sizes in m, inclination in degrees, ``default:`` names the preset).
+    """
     if isinstance(handle, Mapping):
-        return {k: float(handle[k]) for k in ("width", "height", "depth", "inclination")}
+        return {"width": float(handle["width"]), "height": float(handle["height"]),
+                "depth": float(handle["depth"]), "inclination": float(handle.get("inclination", 0.0))}
+    name = None if handle in (None, "preset") else str(handle)
+    if config is not None and hasattr(config, "handle_geometry"):
+        return dict(config.handle_geometry(name))
     data = load_yaml("handles.yaml")
-    presets = data.get("presets", data)
-    name = handle if isinstance(handle, str) and handle != "preset" else data.get("default")
-    if name is None:
-        name = next(iter(presets))
-    entry = presets[name]
-    out = {}
-    for key in ("width", "height", "depth", "inclination"):
-        if key in entry:
-            out[key] = float(entry[key])
-        elif key + "_deg" in entry:
-            out[key] = math.radians(float(entry[key + "_deg"]))
-        elif key + "_m" in entry:
-            out[key] = float(entry[key + "_m"])
-        elif key + "_mm" in entry:
-            out[key] = float(entry[key + "_mm"]) / 1000.0
-        elif key == "inclination":
-            out[key] = 0.0
-        else:
-            raise ValueError(f"handles.yaml: preset {name!r} has no {key}")
-    return out
+    name = name or data["default"]
+    entry = data["presets"][name]
+    return {"width": float(entry["width"]), "height": float(entry["height"]),
+            "depth": float(entry["depth"]),
+            "inclination": math.radians(float(entry.get("inclination", 0.0)))}
 
 
 def grip_point(handle: Mapping[str, float], pull_up: bool) -> np.ndarray:

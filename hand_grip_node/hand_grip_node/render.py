@@ -27,24 +27,16 @@ def _get(obj, name, default=None):
 
 
 def body_shapes(config=None) -> dict:
-    """{body name: shape dict} from the simcore config (its hand model bodies)."""
-    if config is None:
-        import simcore  # noqa: PLC0415
+    """{body name: shape dict} of the hand model (simcore's ``hand_description``)."""
+    import simcore  # noqa: PLC0415
 
-        config = simcore.load_config()
-    model = _get(config, "hand_model", config)
-    bodies = _get(model, "bodies")
-    if bodies is None:
-        raise ValueError("render: the config has no hand_model.bodies; pass bodies=...")
     out = {}
-    items = bodies.items() if isinstance(bodies, Mapping) else ((_get(b, "name"), b) for b in bodies)
-    for name, b in items:
-        shape = str(_get(b, "shape", "capsule"))
-        if shape == "box":
-            out[name] = {"shape": "box", "size": tuple(float(v) for v in _get(b, "size"))}
+    for b in simcore.hand_description(config)["bodies"]:
+        if b["shape"] == "box":
+            out[b["name"]] = {"shape": "box", "size": tuple(float(v) for v in b["size"])}
         else:
-            out[name] = {"shape": "capsule", "radius": float(_get(b, "radius")),
-                         "length": float(_get(b, "length"))}
+            out[b["name"]] = {"shape": "capsule", "radius": float(b["radius"]),
+                              "length": float(b["length"])}
     return out
 
 
@@ -119,8 +111,7 @@ def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = N
 
     shapes = dict(bodies) if bodies is not None else body_shapes(config)
     poses = _poses(result_like)
-    geom = handle_geometry(handle) if not isinstance(handle, Mapping) else \
-        {k: float(handle[k]) for k in ("width", "height", "depth", "inclination")}
+    geom = handle_geometry(handle, config)
     extent = []
 
     # handle: cuboid on the wall, base centre at the origin, rotated about x by its inclination
