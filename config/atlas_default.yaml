@@ -1,0 +1,46 @@
+# The small default grip atlas (issue 6): Algorithm 2 solved in advance on a grid of hand poses
+# for the default handle, so `lookup_max_force` works out of the box. Generated, never edited:
+#   hand-grip atlas config/atlas_default.yaml --out data/atlas_default.parquet
+#   (equivalently: python -m hand_grip_node.atlas config/atlas_default.yaml)
+# Rerunning after an interruption computes only the missing cases. Angles in degrees; the axes
+# are explained in hand_grip_node/atlas.py. An axis is a list, one value, or {from, to, num}
+# (inclusive, evenly spaced); every combination of the axis values is one case.
+name: default
+output: data/atlas_default.parquet
+# Base of the per-case seeds (each case's seed is a hash of this and the case's inputs).
+# Any fixed number; 6 = the issue number.
+seed: 6
+
+axes:
+  # "" = the `default:` preset of config/handles.yaml (the single source of truth for handles).
+  handle: [""]
+  # The paper advises relying on the no-gravity model (section 4: with gravity "the results are
+  # not consistent ... many of the simulations failed"), so the default atlas has none.
+  gravity: [false]
+  # Joint-torque factor: 1.0 = the average-population torques of config/joints.yaml
+  # (DESIGN.md: one `strength` factor scales them for a climber profile).
+  strength: [1.0]
+  # Pull down and pull up: the paper's two scenarios (section 3, Table 2).
+  direction: [down, up]
+  # Angle of the pull out of the wall plane. The range of the Table 2 sampler
+  # (config/optimiser.yaml `sampler.pull_angle_deg`: 0..60, beyond ~60 deg the palm would face
+  # away from the handle's edge). Estimate: 15 deg steps, 5 values; the paper's Fig. 4 fits
+  # the force against this angle with a straight line (force rises as the pull aligns with the
+  # wall), so linear interpolation between 15 deg neighbours follows its trend.
+  pull_angle_deg: {from: 0.0, to: 60.0, num: 5}
+  # Palm twist about the pull axis: the sampler's range (`sampler.twist_deg`: +-15 deg, a
+  # climber's natural pronation/supination on an edge); estimate: 3 values (-15, 0, 15).
+  twist_deg: [-15.0, 0.0, 15.0]
+  # The paper never pulls sideways and always along the palm (section 3): single values 0.
+  pull_side_deg: [0.0]
+  pull_palmar_deg: [0.0]
+  pull_radial_deg: [0.0]
+
+# Algorithm 2 settings per case; the rest comes from config/optimiser.yaml `search:`.
+# One thread per case (the sweep runs cases in parallel instead).
+search:
+  # Estimate: 100 evaluations = 10 generations of 10, half of optimiser.yaml's default 200, to
+  # keep the 30-case default atlas to minutes on 2 cores (bench/bench_atlas.py measures the
+  # cases per minute); a larger atlas spec can raise it.
+  max_evaluations: 100
+  population_size: 10     # optimiser.yaml's value: pycma's default for n = 10 variables

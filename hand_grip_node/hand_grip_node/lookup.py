@@ -1,0 +1,243 @@
+"""Grip atlas lookup (issue 6): the maximum force of a hand pose, interpolated from an atlas.
+
+A query (hand orientation, force direction, handle, gravity, strength) is turned into the
+atlas' coordinates (:func:`hand_grip_node.atlas.pose_coordinates`): the categorical ones
+(handle, gravity, pull up/down) select the cases it may use; the continuous ones (pull angle,
+sideways pull, twist, the pull's tilt in the palm frame, strength) are normalised by the atlas'
+range of each axis (an axis sampled at one value uses a nominal span: 90 deg, or 1.0 of
+strength) and the force is interpolated there:
+
+* **grid atlases** (every combination of the axis values present, the usual case):
+  multilinear interpolation between the 2^k surrounding cases; exact at every atlas point,
+  linear between two neighbours, never outside their forces;
+* **scattered atlases** (``samples:`` specs): inverse-distance weighting (power 2) over the
+  8 nearest cases, exact at atlas points.
+
+Cases whose search failed carry no force: they are left out and the weights of the others
+renormalised (the message says so). A query outside the sampled ranges of its cases (or with a
+handle, gravity or pull sense the atlas lacks) is **not extrapolated**: ``inside=False``,
+``success=False``, ``max_force=0`` and the message names the axis and its range; the nearest
+grip and its distance still come back. The grip returned is that of the nearest successful
+case, ``distance`` its distance in the normalised space.
+
+A query costs tens of microseconds (p99 < 1 ms, ``bench/bench_atlas.py``). No ROS in here.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from .atlas import (CONTINUOUS_AXES, NOMINAL_SPAN, NOMINAL_SPAN_DEG, pose_coordinates,
+                    read_metadata, read_rows)
+from .synergies import resolve_config_dir
+
+#: Default tolerance of the inside test, in normalised units (1e-4 of 90 deg = 0.009 deg): far
+#: above float32 round-off of a quaternion (~1e-5 deg), far below any atlas spacing.
+TOLERANCE = 1e-4
+IDW_NEIGHBOURS = 8
+#: A query inside the atlas gets a force only when the successful cases carry at least this share
+#: of its interpolation weights (estimate: a majority; nearer to failed cases = no grip known).
+MIN_SUCCESS_SHARE = 0.5
+#: Interpolation weights below this are dropped (round-off of a query on an atlas point).
+WEIGHT_EPS = 1e-9
+
+
+def default_atlas_path() -> Path:
+    """``$HAND_GRIP_ATLAS``, else ``data/atlas_default.parquet`` beside the config folder."""
+    env = os.environ.get("HAND_GRIP_ATLAS")
+    if env:
+        return Path(env)
+    return resolve_config_dir().parent / "data" / "atlas_default.parquet"
+
+
+@dataclass
+class LookupResult:
+    success: bool
+    message: str
+    max_force: float                 # [N] interpolated F_max; 0 when outside or failed
+    inside: bool                     # the query lies inside the atlas' sampled ranges
+    distance: float                  # to the nearest (successful) case, normalised space
+    grip: dict | None                # that case's atlas row (inputs, grip, force, ...)
+    coordinates: dict = field(default_factory=dict)   # the query in atlas coordinates
+    weights: list = field(default_factory=list)       # [(row index, weight)] used
+
+
+class _Group:
+    """The cases of one (handle, gravity, direction): points, forces, grid structure."""
+
+    def __init__(self, rows: list[int], x: np.ndarray, force: np.ndarray, ok: np.ndarray):
+        self.rows = np.asarray(rows)
+        self.x, self.force, self.ok = x, force, ok
+        self.lo, self.hi = x.min(axis=0), x.max(axis=0)
+        self.lo_list, self.hi_list = self.lo.tolist(), self.hi.tolist()
+        self.ok = ok.tolist()
+        self.ok_array = ok
+        self.force = force.tolist()
+        self.varying = [d for d in range(x.shape[1]) if self.hi[d] > self.lo[d]]
+        self.values = [sorted(set(x[:, d].tolist())) for d in self.varying]
+        n_grid = math.prod(len(v) for v in self.values)
+        self.grid = None
+        if n_grid == len(rows):
+            index = {}
+            for i, point in enumerate(x):
+                key = tuple(self.values[j].index(point[d]) for j, d in enumerate(self.varying))
+                index[key] = i
+            if len(index) == n_grid:
+                self.grid = index
+
+
+class GripAtlas:
+    """An atlas loaded for lookups. ``GripAtlas.load(path)`` or ``GripAtlas(rows, metadata)``."""
+
+    def __init__(self, rows: Sequence[Mapping], metadata: Mapping | None = None,
+                 tolerance: float = TOLERANCE, path: str | os.PathLike | None = None):
+        if not rows:
+            raise ValueError("the atlas has no cases")
+        self.rows = [dict(r) for r in rows]
+        self.metadata = dict(metadata or {})
+        self.path = Path(path) if path else None
+        self.tolerance = float(tolerance)
+        x = np.array([[float(r.get(k, 0.0)) for k in CONTINUOUS_AXES] for r in self.rows])
+        span = x.max(axis=0) - x.min(axis=0)
+        nominal = np.array([NOMINAL_SPAN.get(k, NOMINAL_SPAN_DEG) for k in CONTINUOUS_AXES])
+        self.span = np.where(span > 0, span, nominal)
+        self.origin = x.min(axis=0)
+        self.x = (x - self.origin) / self.span
+        self._origin, self._span = self.origin.tolist(), self.span.tolist()
+        self.force = np.array([float(r.get("max_force", 0.0)) for r in self.rows])
+        self.ok = np.array([bool(r.get("success", True)) for r in self.rows])
+        keys: dict[tuple, list[int]] = {}
+        for i, r in enumerate(self.rows):
+            keys.setdefault(self._key(r["handle"], r.get("gravity", False),
+                                      r.get("direction", "down")), []).append(i)
+        self.groups = {k: _Group(v, self.x[v], self.force[v], self.ok[v]) for k, v in keys.items()}
+        self.handles = sorted({r["handle"] for r in self.rows})
+        self.default_handle = str(self.metadata.get("default_handle") or self.rows[0]["handle"])
+        strengths = {float(r.get("strength", 1.0)) for r in self.rows}
+        self.default_strength = strengths.pop() if len(strengths) == 1 else 1.0
+
+    @staticmethod
+    def _key(handle, gravity, direction):
+        return (str(handle), bool(gravity), str(direction))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike | None = None, tolerance: float = TOLERANCE) -> "GripAtlas":
+        path = Path(path) if path else default_atlas_path()
+        if not path.exists():
+            raise FileNotFoundError(
+                f"{path}: no atlas there; build one with "
+                f"`hand-grip atlas config/atlas_default.yaml --out {path}`")
+        return cls(read_rows(path), read_metadata(path), tolerance, path)
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    # ------------------------------------------------------------------ queries
+    def lookup(self, hand_orientation: Sequence[float], force_direction=(0.0, 0.0, 0.0),
+               handle: str = "", gravity: bool = False, strength: float | None = None) -> LookupResult:
+        """F_max of a hand pose (quaternion x, y, z, w) and pull (all zero = -y_palm)."""
+        coords = pose_coordinates(hand_orientation, force_direction)
+        coords["strength"] = self.default_strength if strength is None else float(strength)
+        return self.lookup_coordinates(coords, handle, gravity)
+
+    def lookup_coordinates(self, coords: Mapping, handle: str = "", gravity: bool = False) -> LookupResult:
+        """The same from atlas coordinates (direction + the CONTINUOUS_AXES values)."""
+        handle = handle or self.default_handle
+        q = [float(coords.get(k, 0.0)) for k in CONTINUOUS_AXES]
+        u = [(v - o) / s for v, o, s in zip(q, self._origin, self._span)]
+        key = self._key(handle, gravity, coords.get("direction", "down"))
+        group = self.groups.get(key)
+        coords = dict(coords)
+        if group is None:
+            return self._missing_group(key, np.array(u), coords)
+        d2 = ((group.x - u) ** 2).sum(axis=1)
+        grip_i, dist = self._nearest(group, d2)
+        tol = self.tolerance
+        for d, (v, lo, hi) in enumerate(zip(u, group.lo_list, group.hi_list)):
+            if v < lo - tol or v > hi + tol:
+                return self._outside(d, q[d], group, key, dist, grip_i, coords)
+        weights = self._grid_weights(group, u) if group.grid is not None else self._idw(group, d2)
+        used = [(i, w) for i, w in weights if group.ok[i]]
+        total = sum(w for _, w in used)
+        share = total / sum(w for _, w in weights)
+        if share < MIN_SUCCESS_SHARE:
+            return LookupResult(False, "inside the atlas, but nearer to cases whose search failed "
+                                f"(successful share of the weights {share:.2f}): no grip known "
+                                "here", 0.0, True, dist, self.rows[grip_i], coords,
+                                [(int(group.rows[i]), w) for i, w in weights])
+        force = sum(group.force[i] * w for i, w in used) / total
+        failed = len(weights) - len(used)
+        message = (f"interpolated from {len(used)} atlas case{'s' if len(used) != 1 else ''}"
+                   + (f" ({failed} failed neighbour{'s' if failed != 1 else ''} left out)"
+                      if failed else ""))
+        return LookupResult(True, message, float(force), True, dist, self.rows[grip_i], coords,
+                            [(int(group.rows[i]), w / total) for i, w in used])
+
+    def _outside(self, d, value, group, key, dist, grip_i, coords) -> LookupResult:
+        lo = self.origin[d] + group.lo[d] * self.span[d]
+        hi = self.origin[d] + group.hi[d] * self.span[d]
+        rng = f"{lo:.6g}" if lo == hi else f"[{lo:.6g}, {hi:.6g}]"
+        return LookupResult(False, f"outside the atlas: {CONTINUOUS_AXES[d]} = {value:.6g}, atlas "
+                            f"has {rng} for handle '{key[0]}', gravity {key[1]}, pull {key[2]}; "
+                            "not extrapolated", 0.0, False, dist, self.rows[grip_i], coords)
+
+    # ------------------------------------------------------------------ helpers
+    def _nearest(self, group: _Group, d2: np.ndarray) -> tuple[int, float]:
+        masked = np.where(group.ok_array, d2, np.inf) if any(group.ok) else d2
+        i = int(np.argmin(masked))
+        return int(group.rows[i]), float(math.sqrt(d2[i]))
+
+    def _missing_group(self, key, u, coords) -> LookupResult:
+        handle, gravity, direction = key
+        have = sorted({k for k in self.groups}, key=str)
+        what = (f"handle '{handle}'" if handle not in self.handles else
+                f"gravity {gravity} with pull {direction} for handle '{handle}'")
+        d2 = ((self.x - u) ** 2).sum(axis=1)
+        i = int(np.argmin(np.where(self.ok, d2, np.inf) if self.ok.any() else d2))
+        return LookupResult(False, f"outside the atlas: it has no cases for {what} (has: "
+                            + ", ".join(f"{h}/{'gravity' if g else 'no gravity'}/{d}"
+                                        for h, g, d in have) + ")",
+                            0.0, False, float(math.sqrt(d2[i])), self.rows[i], coords)
+
+    @staticmethod
+    def _grid_weights(group: _Group, u: np.ndarray) -> list[tuple[int, float]]:
+        per_dim = []
+        for j, d in enumerate(group.varying):
+            vals = group.values[j]
+            v = min(max(u[d], vals[0]), vals[-1])      # inside by tolerance: clamp
+            k = min(max(bisect.bisect_right(vals, v) - 1, 0), len(vals) - 2)
+            t = (v - vals[k]) / (vals[k + 1] - vals[k])
+            if t <= WEIGHT_EPS:
+                per_dim.append(((k, 1.0),))
+            elif t >= 1.0 - WEIGHT_EPS:
+                per_dim.append(((k + 1, 1.0),))
+            else:
+                per_dim.append(((k, 1.0 - t), (k + 1, t)))
+        out = [((), 1.0)]
+        for options in per_dim:
+            out = [(idx + (k,), w * wk) for idx, w in out for k, wk in options]
+        return [(group.grid[idx], w) for idx, w in out if w > 0.0]
+
+    @staticmethod
+    def _idw(group: _Group, d2: np.ndarray) -> list[tuple[int, float]]:
+        n = min(IDW_NEIGHBOURS, len(d2))
+        near = np.argpartition(d2, n - 1)[:n] if n < len(d2) else np.arange(len(d2))
+        if d2[near].min() < 1e-24:
+            return [(int(near[np.argmin(d2[near])]), 1.0)]
+        return [(int(i), float(1.0 / d2[i])) for i in near]
+
+    def describe(self) -> dict[str, Any]:
+        """A summary: cases, failures, groups and the range of every continuous axis."""
+        ranges = {k: [float(self.origin[d]), float(self.origin[d] + self.x[:, d].max() * self.span[d])]
+                  for d, k in enumerate(CONTINUOUS_AXES)}
+        return {"path": str(self.path) if self.path else None, "cases": len(self.rows),
+                "failures": int((~self.ok).sum()), "handles": self.handles,
+                "default_handle": self.default_handle, "groups": len(self.groups),
+                "ranges": ranges}

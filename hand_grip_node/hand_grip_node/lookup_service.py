@@ -1,0 +1,165 @@
+"""ROS 2 service ``/hand_grip/lookup_max_force`` (hand_grip_msgs/srv/LookupMaxForce, issue 6).
+
+Answers from a grip atlas loaded once (:class:`hand_grip_node.lookup.GripAtlas`): the
+interpolated F_max, the grip of the nearest successful atlas case, the distance to it and
+whether the query was inside the atlas. ``add_lookup_service(node, atlas_path)`` puts it on an
+existing node (the ``hand_grip`` node, parameter ``atlas_path``); ``main()`` runs a node with
+only this service::
+
+    python -m hand_grip_node.lookup_service [--atlas data/atlas_default.parquet]
+
+A missing or unreadable atlas does not stop the node: the service then answers
+``success=False`` with the reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+from typing import Mapping, Sequence
+
+from .lookup import GripAtlas, default_atlas_path
+
+SERVICE_NAME = "/hand_grip/lookup_max_force"
+
+
+def _vector(values, cls):
+    x, y, z = (float(v) for v in (list(values or ()) + [math.nan] * 3)[:3])
+    return cls(x=x, y=y, z=z)
+
+
+def grip_msg(row: Mapping | None):
+    """GripEvaluation of an atlas row (the best evaluation of that case's search)."""
+    from geometry_msgs.msg import Point, Quaternion, Vector3  # noqa: PLC0415
+    from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry  # noqa: PLC0415
+
+    msg = GripEvaluation()
+    if row is None:
+        msg.status = GripEvaluation.STATUS_INVALID_INPUT
+        msg.status_message = "no atlas case"
+        msg.objective = math.nan
+        return msg
+    msg.id = int(row.get("case_index", 0))
+    x, y, z, w = (float(v) for v in row["hand_orientation"])
+    msg.hand_orientation = Quaternion(x=x, y=y, z=z, w=w)
+    msg.force_direction = _vector(row["force_direction"], Vector3)
+    msg.palm_position_init = _vector(row["palm_position_init"], Point)
+    msg.finger_angles_target = [float(v) for v in row["finger_angles_target"]]
+    msg.gravity = bool(row["gravity"])
+    msg.handle = HandleGeometry(preset=str(row["handle"]), width=float(row["handle_width"]),
+                                height=float(row["handle_height"]),
+                                depth=float(row["handle_depth"]),
+                                inclination=float(row["handle_inclination"]))
+    status = int(row["status"])
+    msg.status = status if 0 <= status <= 255 else GripEvaluation.STATUS_CANCELED
+    msg.status_message = str(row.get("message", ""))
+    msg.max_force = float(row["max_force"])
+    msg.palm_position = _vector(row["palm_position"], Point)
+    msg.finger_angles = [float(v) for v in row["finger_angles"]]
+    msg.contacts = [Contact(body=str(c["body"]), fingertip=bool(c["fingertip"]),
+                            position=_vector(c["position"], Point),
+                            normal=_vector(c["normal"], Vector3),
+                            force=_vector(c["force"], Vector3)) for c in row.get("contacts") or []]
+    msg.fingertips_in_contact = int(row["fingertips_in_contact"])
+    msg.objective = float(row["objective"])
+    msg.steps = int(row["steps"])
+    msg.cpu_time = float(row["cpu_time"])
+    return msg
+
+
+class LookupHandler:
+    """The service callback: one atlas, GripEvaluation messages cached per atlas row."""
+
+    def __init__(self, atlas: GripAtlas | None, error: str = ""):
+        self.atlas, self.error = atlas, error
+        self._grips: dict[int, object] = {}
+
+    @classmethod
+    def from_path(cls, atlas_path: str | Path | None) -> "LookupHandler":
+        path = Path(atlas_path) if atlas_path else default_atlas_path()
+        try:
+            return cls(GripAtlas.load(path))
+        except Exception as exc:  # noqa: BLE001 - the node keeps running, the service says why
+            return cls(None, f"no atlas loaded from {path}: {exc}")
+
+    def _grip(self, row):
+        if row is None:
+            return grip_msg(None)
+        key = int(row["case_index"])
+        if key not in self._grips:
+            self._grips[key] = grip_msg(row)
+        return self._grips[key]
+
+    def __call__(self, request, response):
+        if self.atlas is None:
+            response.success, response.message = False, self.error
+            response.grip = grip_msg(None)
+            response.distance, response.inside = math.inf, False
+            return response
+        q, e = request.hand_orientation, request.force_direction
+        try:
+            result = self.atlas.lookup((q.x, q.y, q.z, q.w), (e.x, e.y, e.z),
+                                       handle=request.handle_preset.strip(),
+                                       gravity=bool(request.gravity))
+        except ValueError as exc:
+            response.success, response.message = False, f"invalid request: {exc}"
+            response.grip = grip_msg(None)
+            response.distance, response.inside = math.inf, False
+            return response
+        response.success, response.message = bool(result.success), result.message
+        response.max_force = float(result.max_force)
+        response.grip = self._grip(result.grip)
+        response.distance = float(result.distance)
+        response.inside = bool(result.inside)
+        return response
+
+
+def add_lookup_service(node, atlas_path: str | Path | None = None, callback_group=None):
+    """Create ``/hand_grip/lookup_max_force`` on ``node``; returns the rclpy service.
+
+    ``atlas_path`` empty/None = :func:`default_atlas_path` (``data/atlas_default.parquet``).
+    The handler (with the loaded atlas) is ``service.lookup_handler``.
+    """
+    from hand_grip_msgs.srv import LookupMaxForce  # noqa: PLC0415
+
+    handler = LookupHandler.from_path(atlas_path)
+    if handler.atlas is None:
+        node.get_logger().warning(f"lookup_max_force: {handler.error}")
+    else:
+        info = handler.atlas.describe()
+        node.get_logger().info(f"lookup_max_force: atlas {info['path']} with {info['cases']} "
+                               f"cases ({info['failures']} without a grip)")
+    service = node.create_service(LookupMaxForce, SERVICE_NAME, handler,
+                                  callback_group=callback_group)
+    service.lookup_handler = handler
+    return service
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """A node ``hand_grip_lookup`` with only the lookup service (for tests and light use)."""
+    import rclpy  # noqa: PLC0415
+    from rclpy.executors import ExternalShutdownException  # noqa: PLC0415
+
+    parser = argparse.ArgumentParser(prog="hand_grip_node.lookup_service",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("--atlas", default="", help="atlas Parquet file (default: %(default)r = "
+                                                    "data/atlas_default.parquet)")
+    args, ros_args = parser.parse_known_args(argv)
+    rclpy.init(args=[sys.argv[0], *ros_args])
+    node = rclpy.create_node("hand_grip_lookup")
+    add_lookup_service(node, args.atlas or None)
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        if rclpy.ok():
+            rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,171 @@
+"""Grip atlas sweeps (issue 6): Dask equals serial, resume after a kill, the default spec.
+
+The sweeps run a stand-in simulator with simcore's API (analytic, fast, deterministic) so they
+stay within seconds on 2 shared cores; one test repeats the Dask-equals-serial check on the real
+simcore with a tiny budget when it is built.
+"""
+
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from hand_grip_node import atlas
+from hand_grip_node.lookup import GripAtlas
+
+pytestmark = pytest.mark.slow
+ROOT = Path(__file__).resolve().parents[2]
+# Columns that depend on the machine or the clock, not on the case: left out of comparisons.
+VOLATILE = {"wall_time", "worker", "cpu_time"}
+
+
+class FakeSimulator:
+    """simcore stand-in: F_max falls as the pull turns out of the wall and away from a posture.
+
+    ``FAKE_SIM_SLEEP`` (seconds per evaluation) slows it down for the interruption test.
+    """
+
+    EvaluationRequest = SimpleNamespace
+
+    def __init__(self):
+        self.sleep = float(os.environ.get("FAKE_SIM_SLEEP", "0"))
+        self.lock = threading.Lock()
+
+    @staticmethod
+    def load_config():
+        return {"fake": True}
+
+    def evaluate(self, request, config):
+        if self.sleep:
+            time.sleep(self.sleep)
+        palm = np.asarray(request.palm_position_init, dtype=float)
+        angles = np.asarray(request.finger_angles_target, dtype=float)
+        e = np.asarray(request.force_direction, dtype=float)
+        posture = float(np.linalg.norm(angles - 0.6))
+        force = 160.0 - 80.0 * float(e[2]) - 10.0 * posture ** 2 + 200.0 * float(palm[1])
+        ok = force > 20.0 and e[1] < 0.95
+        return SimpleNamespace(
+            status=0 if ok else 5, status_name="OK" if ok else "TORQUE_LIMIT",
+            status_message="" if ok else "fake torque limit", max_force=force if ok else 0.0,
+            palm_position=tuple(palm + [0.0, 0.001, 0.0]), finger_angles=list(angles),
+            fingertips_in_contact=5 if posture < 1.5 else 3, progress=1.0 if ok else 0.2,
+            contacts=[SimpleNamespace(body="index_distal", other="handle", fingertip=True,
+                                      position=(0.0, 0.015, 0.03), normal=(0.0, -1.0, 0.0),
+                                      force=(0.0, -float(force) / 5, 0.0))],
+            steps=100, cpu_time=0.001)
+
+
+FAKE = f"{Path(__file__).resolve()}:FakeSimulator"   # loaded by path on the workers
+SPEC6 = {
+    "name": "six", "seed": 11,
+    "axes": {"handle": ["jug"], "direction": ["down", "up"],
+             "pull_angle_deg": [0.0, 30.0, 60.0]},
+    "search": {"max_evaluations": 12, "population_size": 4},
+}
+
+
+def comparable(rows):
+    return [{k: v for k, v in r.items() if k not in VOLATILE} for r in rows]
+
+
+def test_spec_cases_and_seeds_depend_on_inputs_only():
+    spec = atlas.load_spec(SPEC6)
+    assert len(spec.cases) == 6
+    assert {c.direction for c in spec.cases} == {"down", "up"}
+    reordered = dict(SPEC6, axes=dict(SPEC6["axes"], direction=["up", "down"]))
+    other = {c.case_id: c.seed for c in atlas.load_spec(reordered).cases}
+    assert other == {c.case_id: c.seed for c in spec.cases}      # order does not change seeds
+    assert len({c.seed for c in spec.cases}) == 6
+
+
+def test_dask_sweep_equals_serial_sweep(tmp_path):
+    serial = atlas.sweep(SPEC6, tmp_path / "serial.parquet", serial=True, simulator=FAKE,
+                         progress=False)
+    dask = atlas.sweep(SPEC6, tmp_path / "dask.parquet", workers=2, simulator=FAKE,
+                       progress=False)
+    assert serial.computed == dask.computed == 6 and not serial.errors and not dask.errors
+    a = atlas.read_rows(serial.output)
+    b = atlas.read_rows(dask.output)
+    assert comparable(a) == comparable(b)
+    assert len({r["worker"] for r in b}) == 2                      # both workers took cases
+    assert any(r["success"] for r in a) and any(not r["success"] for r in a)
+    meta = atlas.read_metadata(dask.output)
+    assert meta["config_hash"] == atlas.config_hash()
+    assert meta["spec"] == SPEC6 and meta["cases"] == 6
+    assert meta["package_versions"]["dask"] not in ("", "not installed")
+    assert not atlas.parts_dir(dask.output).exists()
+    again = atlas.sweep(SPEC6, tmp_path / "dask.parquet", workers=2, simulator=FAKE,
+                        progress=False)
+    assert again.computed == 0 and again.skipped == 6              # complete: nothing to do
+
+
+def test_killed_sweep_resumes_with_only_the_missing_cases(tmp_path):
+    spec_path = tmp_path / "six.yaml"
+    import yaml
+    spec_path.write_text(yaml.safe_dump(SPEC6))
+    out = tmp_path / "six.parquet"
+    cmd = [sys.executable, "-m", "hand_grip_node.atlas", str(spec_path), "--out", str(out),
+           "--workers", "1", "--simulator", FAKE, "--no-progress"]
+    env = dict(os.environ, FAKE_SIM_SLEEP="0.05")                # ~0.6 s per case
+    proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    parts = atlas.parts_dir(out)
+    deadline = time.monotonic() + 90
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if parts.is_dir() and len(list(parts.glob("*.parquet"))) >= 2:
+                break
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)                      # the sweep and its workers
+        proc.wait(timeout=30)
+    assert proc.returncode != 0, proc.stdout.read()
+    finished = {p.stem: atlas.read_rows(p)[0] for p in parts.glob("*.parquet")}
+    assert 2 <= len(finished) < 6 and not out.exists()
+    seen = []
+    report = atlas.sweep(spec_path, out, serial=True, simulator=FAKE, progress=False,
+                         on_case=lambda row: seen.append(row["case_id"]))
+    assert report.skipped == len(finished) and report.computed == 6 - len(finished)
+    assert not set(seen) & set(finished)                           # only the rest ran
+    rows = {r["case_id"]: r for r in atlas.read_rows(out)}
+    assert len(rows) == 6
+    for case_id, row in finished.items():                          # finished ones kept as they were
+        assert rows[case_id]["wall_time"] == row["wall_time"]
+    fresh = atlas.sweep(SPEC6, tmp_path / "fresh.parquet", serial=True, simulator=FAKE,
+                        progress=False)
+    assert comparable(atlas.read_rows(fresh.output)) == comparable(atlas.read_rows(out))
+
+
+def test_sweep_output_feeds_the_lookup(tmp_path):
+    report = atlas.sweep(SPEC6, tmp_path / "a.parquet", serial=True, simulator=FAKE,
+                         progress=False)
+    grid = GripAtlas.load(report.output)
+    for row in grid.rows:
+        got = grid.lookup(row["hand_orientation"], row["force_direction"], handle="jug")
+        assert got.inside and got.success == row["success"]
+        if row["success"]:
+            assert got.max_force == pytest.approx(row["max_force"], rel=1e-9)
+
+
+def test_default_spec_expands():
+    spec = atlas.load_spec(ROOT / "config" / "atlas_default.yaml")
+    assert 10 <= len(spec.cases) <= 60
+    assert spec.default_handle == atlas._handle_entries("", None)[0][0]
+
+
+def test_dask_equals_serial_on_real_simcore(tmp_path):
+    simcore = pytest.importorskip("simcore")
+    if not hasattr(simcore, "evaluate"):
+        pytest.skip("simcore is not built")
+    spec = dict(SPEC6, search={"max_evaluations": 6, "population_size": 3})
+    serial = atlas.sweep(spec, tmp_path / "s.parquet", serial=True, progress=False)
+    dask = atlas.sweep(spec, tmp_path / "d.parquet", workers=2, progress=False)
+    assert not serial.errors and not dask.errors
+    assert comparable(atlas.read_rows(serial.output)) == comparable(atlas.read_rows(dask.output))
