@@ -58,11 +58,11 @@ placement:
   # Initial palm position r_init (CMA-ES mean): palm centre = grip point on the handle +
   # R(hand_orientation) @ offset_palm_frame_m. The grip point is the centre of the handle's outer
   # edge that the fingers wrap: its top edge for a pull down, its bottom edge for a pull up.
-  # Offset in the palm frame (x across, y towards the fingers, z palmar normal). Estimate:
-  # y = -(palm height/2 + 2 cm) puts the finger bases ~2 cm below the edge so the proximal
-  # phalanxes lie along the outer face and the distal ones curl over the edge; z = -(palm
-  # depth/2 + 12 mm capsule radius) keeps the palm surface one phalanx radius off the handle.
-  offset_palm_frame_m: [0.0, -0.0723, -0.032]
+  # Offset in the palm frame (x across, y towards the fingers, z palmar normal), taken from
+  # simcore's known-good reference grip (simcore.reference_placement: finger bases 18 mm past
+  # the edge, palmar face 4 mm off the handle's outer face): y = -(0.1046/2) + 0.018,
+  # z = -(0.040/2 + 0.004). The same rule, mirrored by the orientation, serves a pull up.
+  offset_palm_frame_m: [0.0, -0.0343, -0.024]
 
 sampler:
   # Table 2 inputs: N random hand orientations, pull up or pull down, never sideways

@@ -44,7 +44,7 @@ class SearchSettings:
     tolx: float = 1e-3
     tolstagnation_generations: int = 30
     strength: float | None = None    # None = the strength of config/joints.yaml
-    placement_offset_m: tuple[float, float, float] = (0.0, -0.0723, -0.032)
+    placement_offset_m: tuple[float, float, float] = (0.0, -0.0343, -0.024)
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "SearchSettings":
@@ -276,6 +276,8 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
                                       settings.placement_offset_m, config)
     else:
         palm0 = np.asarray(palm_position_start, dtype=float)
+    if handle == "preset":          # the default preset; simcore spells it None
+        handle = None
     base_request = dict(hand_orientation=hand_orientation, force_direction=force_direction,
                         gravity=bool(gravity), handle=handle, strength=settings.strength,
                         stage2=settings.stage2, trajectory_every=0)

@@ -158,7 +158,7 @@ def run(args: argparse.Namespace) -> int:
                                       strength=args.strength, workers=1)
     seed0 = base.seed if args.search_seed is None else args.search_seed
     gravities = {"off": (False,), "on": (True,), "both": (False, True)}[args.gravity]
-    handle = args.handle
+    handle = None if args.handle in ("preset", "") else args.handle
     jobs = [(case, g) for g in gravities for case in cases]
     n_jobs = args.jobs if args.jobs > 0 else (os.cpu_count() or 1)
     progress = _Progress(len(jobs), args.quiet)
