@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import signal
 import sys
 import time
 
@@ -174,6 +175,9 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
         if progress:
             bar.update(msg.feedback)
 
+    # Ctrl-C (and SIGTERM) cancel the goal, even where the shell started us with SIGINT ignored
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     handle = ros.wait(client.send_goal_async(goal, feedback_callback=on_feedback), timeout)
     if not handle.accepted:
         raise RuntimeError("goal rejected by the node")

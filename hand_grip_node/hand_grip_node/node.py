@@ -265,6 +265,13 @@ class HandGripNode(Node):
     # ------------------------------------------------------------ service
     def on_evaluate_grip(self, request, response):
         try:
+            return self.evaluate_grip(request, response)
+        except Exception as exc:  # an exception escaping a callback would end the executor
+            self.get_logger().error(f"evaluate_grip: internal error: {exc!r}")
+            return self.refuse(EvaluateGrip.Response(), f"internal error: {exc}")
+
+    def evaluate_grip(self, request, response):
+        try:
             sim_request = self.evaluation_request(request)
         except m.InvalidInput as exc:
             return self.refuse(response, str(exc))
@@ -335,7 +342,8 @@ class HandGripNode(Node):
         result = result or FindMaxForce.Result()
         result.success = False
         result.message = why
-        goal_handle.abort()
+        if goal_handle.is_active:
+            goal_handle.abort()
         return result
 
     def search_arguments(self, goal) -> dict:
