@@ -255,7 +255,9 @@ def _handle_entries(raw_handles, config_dir) -> list[tuple[str, tuple, Any]]:
         if isinstance(entry, Mapping):
             if "name" not in entry:
                 raise ValueError("axes.handle: a custom handle needs a name")
-            geom = handle_geometry(entry)
+            # sizes in m, inclination in degrees: the convention of config/handles.yaml
+            geom = handle_geometry(dict(entry, inclination=math.radians(
+                float(entry.get("inclination", 0.0)))))
             out.append((str(entry["name"]), tuple(geom[k] for k in
                         ("width", "height", "depth", "inclination")), dict(geom)))
             continue
@@ -449,6 +451,8 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "fingertips_in_contact": int(getattr(best, "fingertips_in_contact", 0) or 0),
         "contacts": contacts,
         "steps": int(getattr(best, "steps", 0) or 0),
+        "palm_travel": float(getattr(best, "palm_travel", math.nan)),
+        "limit_reason": str(getattr(best, "limit_reason", "") or ""),
         "evaluations": int(res.evaluations), "failed_evaluations": int(res.failed_evaluations),
         "generations": int(res.generations), "stop_reason": str(res.stop_reason),
         "cpu_time": cpu[0] if cpu[0] > 0 else process_cpu,
@@ -476,7 +480,8 @@ def schema():
              ("max_force", f64), ("objective", f64), ("palm_position_init", lst),
              ("finger_angles_target", lst), ("palm_position", lst), ("finger_angles", lst),
              ("synergy_coefficients", lst), ("fingertips_in_contact", pa.int64()),
-             ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("evaluations", pa.int64()),
+             ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("palm_travel", f64),
+             ("limit_reason", pa.string()), ("evaluations", pa.int64()),
              ("failed_evaluations", pa.int64()), ("generations", pa.int64()),
              ("stop_reason", pa.string()), ("cpu_time", f64), ("wall_time", f64),
              ("config_hash", pa.string()), ("worker", pa.string())]
