@@ -61,6 +61,11 @@ hand_grip:
       # Seconds between chunk flushes: a SIGKILL loses at most this much (issue: <= 1 s).
       flush_period: 0.5
 
+    # Grip atlas (issue 6) behind /hand_grip/lookup_max_force. "" = $HAND_GRIP_ATLAS, else
+    # data/atlas_default.parquet beside the config folder; a missing atlas only makes that
+    # service answer success=false.
+    atlas_path: ""
+
     markers:
       enabled: true
       # Contact force arrows [m per N]. Estimate: 100 N (the paper's typical F_max is 109 N)

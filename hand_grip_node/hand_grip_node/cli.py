@@ -7,6 +7,7 @@
   hand-grip report BAG          PNG: force per evaluation, best so far, the best grip
   hand-grip demo                start the node, run one goal, print and report, stop the node
   hand-grip reproduce ...       the paper's Table 2 / Figs. 3-4 (issue 4)
+  hand-grip atlas SPEC ...      the grip atlas sweep on Dask (issue 6)
 
 Defaults for the grip inputs come from ``simcore.reference_request()`` (a known-good pull-down
 grip on the default handle), so ``hand-grip evaluate`` and ``hand-grip optimise`` work bare.
@@ -342,8 +343,9 @@ def build_parser() -> argparse.ArgumentParser:
     add_demo_arguments(p)
     p.set_defaults(func=cmd_demo)
 
-    from . import reproduce
-    reproduce.add_parser(sub)
+    from . import atlas, reproduce
+    reproduce.add_parser(sub)   # issue 4
+    atlas.add_parser(sub)       # issue 6
     return parser
 
 

@@ -10,6 +10,7 @@
   could not tell the client why).
 * publishes ``/hand_grip/evaluations`` (every GripEvaluation), ``/joint_states`` and
   ``/hand_grip/markers`` (the latest grip), ``/robot_description`` (URDF, transient local).
+* serves ``/hand_grip/lookup_max_force`` from the grip atlas (issue 6, parameter atlas_path).
 * records one rosbag2/MCAP bag per goal and one per node run for service calls, in ``bag_dir``.
 
 Callbacks stay short: validation and message building live in :mod:`messages`, the search in
@@ -101,6 +102,8 @@ PARAMETERS = {
     "recording.bag_dir": ("folder for bags, relative to the working directory", None),
     "recording.flush_period": ("seconds between chunk flushes (what a SIGKILL can lose)",
                                (0.05, 1.0)),
+    "atlas_path": ("grip atlas (Parquet) for /hand_grip/lookup_max_force; '' = "
+                   "$HAND_GRIP_ATLAS or data/atlas_default.parquet (issue 6)", None),
     "markers.enabled": ("publish /hand_grip/markers", None),
     "markers.force_scale": ("contact force arrow length [m per N]", (0.0, 1.0)),
     "markers.wall_size": ("side of the drawn wall patch [m]", (0.0, 10.0)),
@@ -183,8 +186,18 @@ class HandGripNode(Node):
         self._action = ActionServer(self, FindMaxForce, ACTION, execute_callback=self.on_execute,
                                     goal_callback=self.on_goal, cancel_callback=self.on_cancel,
                                     callback_group=group)
+        self.add_atlas_lookup(group)
         self.get_logger().info(f"ready: service {SERVICE}, action {ACTION}; bags in "
                                f"{self.bag_dir()} (recording {'on' if self.p('recording.enabled') else 'off'})")
+
+    def add_atlas_lookup(self, group) -> None:
+        """/hand_grip/lookup_max_force from the grip atlas (issue 6); a missing atlas only
+        makes that service answer success=false, and a failure here never stops the node."""
+        try:
+            from .lookup_service import add_lookup_service
+            add_lookup_service(self, self.p("atlas_path") or None, callback_group=group)
+        except Exception as exc:
+            self.get_logger().warning(f"lookup_max_force not available: {exc!r}")
 
     # ------------------------------------------------------------ parameters and helpers
     def p(self, name: str):

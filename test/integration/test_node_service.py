@@ -110,3 +110,15 @@ def test_eight_concurrent_clients_all_answered(h, ros, node):
     print(f"8 concurrent calls answered in {time.monotonic() - t0:.2f} s")
     assert all(r.success for r in responses), [r.message for r in responses]
     assert len({r.evaluation.id for r in responses}) == 8
+
+
+def test_atlas_lookup_service_is_offered(h, ros, node):
+    """The node hosts issue 6's /hand_grip/lookup_max_force; without an atlas it says why."""
+    from hand_grip_msgs.srv import LookupMaxForce
+    c = ros.node("lookup_client").create_client(LookupMaxForce, "/hand_grip/lookup_max_force")
+    assert c.wait_for_service(timeout_sec=20)
+    req = LookupMaxForce.Request()
+    req.hand_orientation.w = 1.0
+    response = h.wait_for(c.call_async(req), 20)
+    assert isinstance(response.success, bool) and (response.success or response.message)
+    assert node.alive()
