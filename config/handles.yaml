@@ -1,0 +1,12 @@
+# Handle presets (cuboids on the wall, wall frame: width along x, height along y, depth along z out
+# of the wall, inclination in degrees about x through the base centre; + = sloper, - = incut).
+# Sizes are [est] typical climbing-wall holds; the paper's handle dimensions are not given.
+default: jug
+presets:
+  jug:        {width: 0.20, height: 0.03, depth: 0.03, inclination: 0}     # reference pull-down grip (edge/jug ~0.2 x 0.03 x 0.03 m)
+  edge_20:    {width: 0.20, height: 0.03, depth: 0.02, inclination: 0}     # 20 mm edge
+  crimp_15:   {width: 0.15, height: 0.02, depth: 0.015, inclination: 0}    # 15 mm crimp
+  big_jug:    {width: 0.25, height: 0.05, depth: 0.05, inclination: 0}
+  incut_20:   {width: 0.20, height: 0.03, depth: 0.03, inclination: -20}
+  sloper_20:  {width: 0.20, height: 0.04, depth: 0.04, inclination: 20}
+  pinch_block: {width: 0.06, height: 0.12, depth: 0.05, inclination: 0}

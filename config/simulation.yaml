@@ -1,0 +1,68 @@
+# Simulation, contact and controller settings for simcore (Algorithm 1).
+# Sources: [paper] Orzechowski et al. 2020 section 2; [ODE] ODE user manual defaults;
+# [est] estimate with the derivation next to it.
+
+# --- contacts and integrator
+time_step: 1.0e-3          # [paper] h = 1e-3 s
+erp: 9.74e-4               # [paper] w_ERP
+cfm: 3.19e-4               # [paper] w_CFM (m/N/s); k = erp/(h cfm) = 3.05 kN/m, d = (1-erp)/cfm = 3.13 kN s/m (Eq. 1)
+mu: 1.0                    # [paper] friction coefficient, pyramid approximation (dContactApprox1)
+max_contacts_per_pair: 3   # [est] enough for capsule-box (<= 2 per segment) and box-box faces; more costs time only
+quickstep_iterations: 8    # [est] QuickStep SOR iterations. Must stay <= 8: ODE 0.16 reorders rows randomly from
+                           # iteration 8 on with a process-global seed, which breaks bit-for-bit determinism across threads.
+stage2_exact_solver: 1     # [est] 1: stage 2 (one rigid body, ~10 contacts, ~35 rows) uses ODE's exact Dantzig LCP (dWorldStep):
+                           # QuickStep's unconverged friction rows let the fixed hand creep sideways by mm over seconds
+quickstep_sor: 1.3         # [ODE] default over-relaxation
+world_erp: 0.2             # [ODE] default joint ERP
+world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)
+gravity: 9.81              # m/s^2, applied along -y_wall when a request asks for gravity
+orientation_lock_max_torque: 1.0e4   # [est] N*m for the palm-orientation angular motor: far above any hand torque
+
+# --- palm holding force F_hand^fix: PI on palm position (+ small damping term)
+palm_kp: 2.0e4             # [est] N/m: 100 N of finger reaction moves the palm 5 mm before the integrator acts
+palm_ki: 2.0e5             # [est] N/(m s): removes the offset in ~0.1 s (ki/kp)
+palm_kd: 200.0             # [est] N s/m: damping ratio kd/(2 sqrt(kp m)) ~ 0.85 for the 0.70 kg hand; the paper's
+                           # controller is PI, the hand touches the soft contacts only after moving
+palm_max_force: 2000.0     # [est] N saturation of the holding force
+
+# --- finger joints: PID on the angle error -> velocity command of an ODE joint motor whose torque is
+# capped at the joint's max_torque x strength (implicit, stable for the 6e-6 kg m^2 distal phalanxes at h = 1 ms)
+finger_kp: 30.0            # [est] 1/s: exponential approach to the target with a 33 ms time constant when not in contact
+finger_ki: 0.0             # [est] 1/s^2: not needed, the motor removes steady error
+finger_kd: 0.0             # [est] the motor's velocity constraint already damps
+finger_saturation_error: 0.5  # [est] rad: the motor's torque cap is max_torque x strength x min(1, |error| / 0.5 rad), i.e. a
+                           # proportional torque law that saturates at the joint limit (the paper's PID "torques ... saturate");
+                           # a finger blocked 0.25 rad short of its target presses with half its limit
+finger_max_speed: 20.0     # [est] rad/s command cap (a fast human finger flexion is ~20 rad/s)
+
+# --- stage 1 settling (delta thresholds of Algorithm 1)
+delta_palm_speed: 0.02     # [est] m/s: creep on the soft contacts is ~F/(n d) ~ 3 mm/s, slip grows past this in ~10 ms
+delta_finger_speed: 0.5    # [est] rad/s: a finger pressing at its torque limit creeps into the soft contact at ~0.2 rad/s (F/(d r) with F ~ 20 N, r ~ 3 cm); free fingers reach this within 0.025 rad of target
+stage1_min_steps: 150      # [est] 0.15 s: fingers need ~0.1 s to close at their torque limit
+stage1_settle_steps: 30    # [est] the settle condition must hold 30 ms in a row
+stage1_max_steps: 3000     # [est] 3 s timeout
+
+# --- stage 2
+delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
+start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8
+release_steps: 100         # [est] holding force lowered linearly to 0 over 0.1 s
+torque_tolerance: 0.01     # [est] relative tolerance on the torque limits (1 %)
+torque_violation_steps: 3  # [est] a violation must persist 3 steps (filters one-step solver noise)
+max_palm_travel: 0.05      # [est] m from r_init: beyond it the hand has slid off
+runaway_speed: 5.0         # [est] m/s (x100 rad/s): any body faster than this = UNSTABLE
+max_force: 5000.0          # [est] N search cap
+stage2_max_steps: 200000   # [est] "too many iterations" of Algorithm 1 line 16
+# ramp ("paper-faithful"): F raised by small fixed steps while in equilibrium
+ramp_force_step: 0.02      # [est] N per level (0.02 % of a 100 N grip)
+ramp_hold_steps: 10        # [est] steps per level: 2 N/s loading, so the creep lag (rate x tau ~ 2 N) stays ~2 % of a 100 N grip
+# fast: geometric growth from the last equilibrium, then bisection on saved states
+fast_growth: 2.0           # [est] F multiplied by 2 until equilibrium is lost
+fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
+fast_probe_steps: 40       # [est] steps of the final check window of a probe (slip at 1 % overload reaches delta_palm_speed in ~15 ms)
+# quasi-static settling of a probe (fast mode, the start-force hold and hold tests): the Eq. 1 contacts are
+# over-damped with tau = d/k = h (1-erp)/erp = 1.03 s, so a load change needs seconds of creep. Each of
+# settle_jumps windows of settle_window_steps steps ends by moving the hand by v*tau (where the creep ends
+# for a fixed contact set) and zeroing its velocity; new contacts are picked up by the next window.
+settle_jumps: 3            # [est] windows per probe
+settle_window_steps: 15    # [est] steps per window (the velocity is established within ~2 steps)
+settle_max_jump: 0.005     # [est] m cap of one jump (5 mm ~ the creep of a 100 N load on 6 contacts)

@@ -1,0 +1,133 @@
+// Algorithm 1 of Orzechowski, Hämäläinen & Mikkola (2020) on ODE.
+#pragma once
+
+#include <ode/ode.h>
+
+#include <memory>
+#include <vector>
+
+#include "simcore/ode_raii.hpp"
+#include "simcore/types.hpp"
+
+namespace simcore {
+
+// Mass properties ODE computes for one body spec (mass, 3x3 inertia about the centre of mass in
+// the body frame, row-major). Used by hand_description and the Table 1 test.
+struct MassProperties {
+  double mass = 0.0;
+  std::array<double, 9> inertia{};
+};
+MassProperties mass_properties(const BodySpec& body);
+
+// Throws std::invalid_argument naming the field when the model spec is unusable.
+void validate_model(const HandModelSpec& model);
+
+// Role of a geom in collision filtering.
+struct GeomInfo {
+  enum Kind { Hand, Handle, Wall } kind = Hand;
+  int body = -1;    // model body index (hand geoms)
+  int finger = -1;  // -1 palm
+};
+
+// The multibody hand: 16 ODE bodies, hinges / one universal joint, motors and stops.
+class HandModel {
+ public:
+  HandModel(const HandModelSpec& spec, dWorldID world, dSpaceID space, const Quat& q_hand,
+            const Vec3& r_palm, double strength, std::vector<GeomInfo>& geom_infos);
+
+  int body_count() const { return static_cast<int>(bodies_.size()); }
+  dBodyID body(int i) const { return bodies_[i]; }
+  dGeomID geom(int i) const { return geoms_[i]; }
+  const HandModelSpec& spec() const { return spec_; }
+
+  double angle(int axis) const;
+  double rate(int axis) const;
+  // Velocity command (flexion positive) and the torque cap of one axis's motor.
+  void set_motor(int axis, double velocity, double fmax);
+  // World anchor and world axis (flexion positive) of one joint axis, current pose.
+  void axis_frame(int axis, Vec3& anchor, Vec3& dir) const;
+  // Bodies distal of a joint axis (the child and everything attached further out).
+  const std::vector<int>& distal(int axis) const { return distal_[axis]; }
+  // Destroy all hand joints (for the fixed grip).
+  void destroy_joints();
+
+ private:
+  struct OdeAxis {
+    dJointID joint = nullptr;
+    bool universal = false;
+    int slot = 0;       // 0: hinge / universal axis 1, 1: universal axis 2
+    double sign = 1.0;  // ODE angle = sign * flexion angle
+  };
+  HandModelSpec spec_;
+  std::vector<dBodyID> bodies_;
+  std::vector<dGeomID> geoms_;
+  std::vector<OdeAxis> axes_;
+  std::vector<std::vector<int>> distal_;
+};
+
+class GripSimulation {
+ public:
+  GripSimulation(const HandModelSpec& model, const SimSettings& sim, const EvaluationInput& in);
+  EvaluationOutput run();
+
+ private:
+  struct StepData {
+    int handle_contacts = 0;
+    std::vector<int> contact_body;     // per external contact
+    std::vector<int> contact_other;    // GeomInfo::Kind
+    std::vector<dContactGeom> contact_geom;
+  };
+  struct RigidState {
+    Vec3 pos, vel, avel;
+    Quat quat;  // ODE order w,x,y,z
+  };
+  enum class Probe { Held, Torque, Slip, NoContact, Unstable };
+
+  void build_environment();
+  void lock_orientation(dBodyID body);
+  void collide();
+  void step();
+  bool any_nonfinite_or_runaway() const;
+  void record_trajectory();
+  // stage 1
+  Status stage1(EvaluationOutput& out);
+  // fixed grip
+  void fix_grip();
+  void compute_joint_torques();
+  bool torque_violation() const;
+  RigidState save() const;
+  void restore(const RigidState& s);
+  Probe check_equilibrium(int& torque_count);
+  Probe hold(double force, int steps);
+  Probe settle(double force);
+  Status stage2(EvaluationOutput& out);
+  void capture(EvaluationOutput& out, double force);
+  static const char* probe_text(Probe p);
+
+  const SimSettings& sim_;
+  EvaluationInput in_;
+  OdeScene scene_;
+  std::vector<GeomInfo> geom_infos_;
+  std::unique_ptr<HandModel> hand_;
+  dJointID lock_ = nullptr;
+  dBodyID rigid_ = nullptr;  // the fixed-grip hand in stage 2
+  std::vector<dJointFeedback> feedback_;
+  std::vector<dJointID> contact_joints_;
+  StepData data_;
+  std::vector<double> integ_;
+  Vec3 palm_integ_{0, 0, 0};
+  Vec3 holding_{0, 0, 0};
+  Vec3 support_{0, 0, 0};
+  std::vector<double> torques_, limits_;
+  std::vector<Vec3> fixed_anchor_, fixed_axis_;
+  std::vector<double> fixed_angles_;
+  std::vector<Vec3> body_com_offset_;  // body COM offset from the rigid body COM (world frame)
+  long step_count_ = 0;
+  long stage1_steps_ = 0;
+  double step_wall_ = 0.0, collide_wall_ = 0.0;
+  std::vector<TrajectoryFrame> trajectory_;
+};
+
+EvaluationOutput evaluate(const HandModelSpec& model, const SimSettings& sim, const EvaluationInput& in);
+
+}  // namespace simcore

@@ -1,0 +1,38 @@
+"""simcore: the ODE hand-to-handle simulation (Algorithm 1 of Orzechowski et al. 2020).
+
+Public API (see simcore/README.md): load_config, config_dir, EvaluationRequest, evaluate, hold,
+hand_description, reference_request, JOINT_NAMES, BODY_NAMES, STATUS_NAMES.
+"""
+from ._api import (
+    BODY_NAMES,
+    JOINT_NAMES,
+    STATUS_NAMES,
+    Contact,
+    EvaluationRequest,
+    EvaluationResult,
+    HoldResult,
+    SimConfig,
+    config_dir,
+    evaluate,
+    hand_description,
+    hold,
+    load_config,
+    reference_request,
+)
+
+__all__ = [
+    "BODY_NAMES",
+    "JOINT_NAMES",
+    "STATUS_NAMES",
+    "Contact",
+    "EvaluationRequest",
+    "EvaluationResult",
+    "HoldResult",
+    "SimConfig",
+    "config_dir",
+    "evaluate",
+    "hand_description",
+    "hold",
+    "load_config",
+    "reference_request",
+]

@@ -1,0 +1,497 @@
+"""Python layer of simcore: configuration, validation, model layout, results."""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import yaml
+
+from . import _simcore
+
+JOINT_NAMES: Tuple[str, ...] = (
+    "index_mcp", "index_pip", "index_dip",
+    "middle_mcp", "middle_pip", "middle_dip",
+    "ring_mcp", "ring_pip", "ring_dip",
+    "little_mcp", "little_pip", "little_dip",
+    "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp", "thumb_ip",
+)
+FINGERS: Tuple[str, ...] = ("index", "middle", "ring", "little", "thumb")
+BODY_NAMES: Tuple[str, ...] = ("palm",) + tuple(f"{f}_{k}" for f in FINGERS for k in (1, 2, 3))
+STATUS_NAMES: Tuple[str, ...] = (
+    "OK", "NO_HANDLE_CONTACT", "UNSTABLE", "STAGE1_TIMEOUT", "STAGE2_TIMEOUT", "TORQUE_LIMIT",
+)
+# |q| may differ from 1 by this much and is then normalised; beyond it ValueError.
+QUATERNION_TOLERANCE = 1e-3
+_CONFIG_FILES = ("hand_model.yaml", "joints.yaml", "simulation.yaml", "handles.yaml")
+
+
+# --------------------------------------------------------------------------------------------
+# configuration
+
+def _candidate_config_dirs(explicit: Optional[Union[str, os.PathLike]]) -> List[Path]:
+    out: List[Path] = []
+    if explicit is not None:
+        return [Path(explicit)]
+    env = os.environ.get("HAND_GRIP_CONFIG_DIR")
+    if env:
+        return [Path(env)]
+    here = Path(__file__).resolve().parent
+    # editable / in-tree: <repo>/simcore/python/simcore/_api.py -> <repo>/config
+    out.append(here.parents[2] / "config")
+    try:
+        from . import _build_info  # written at build time
+
+        out.append(Path(_build_info.SOURCE_CONFIG_DIR))
+    except ImportError:
+        pass
+    out.append(here / "config")  # copy packaged at build time
+    return out
+
+
+def config_dir(config_dir: Optional[Union[str, os.PathLike]] = None) -> Path:
+    """The resolved config directory: argument, $HAND_GRIP_CONFIG_DIR, the repository's config/
+    (source tree of an editable install, or the checkout the package was built from), else the
+    copy packaged at build time."""
+    cands = _candidate_config_dirs(config_dir)
+    for c in cands:
+        if (c / "simulation.yaml").is_file() and (c / "hand_model.yaml").is_file():
+            return c.resolve()
+    raise FileNotFoundError("simcore config directory not found; tried: " + ", ".join(map(str, cands)))
+
+
+@dataclass
+class SimConfig:
+    """Everything simcore reads from config/: raw YAML plus the derived C++ structs."""
+
+    directory: Path
+    hand_model: Dict[str, Any]
+    joints: Dict[str, Any]
+    simulation: Dict[str, Any]
+    handles: Dict[str, Any]
+    strength: float
+    model: Any = field(repr=False)      # _simcore.HandModelSpec
+    settings: Any = field(repr=False)   # _simcore.SimSettings
+
+    def handle_geometry(self, name: Optional[str] = None) -> Dict[str, float]:
+        name = name or self.handles["default"]
+        presets = self.handles["presets"]
+        if name not in presets:
+            raise ValueError(f"handle: unknown preset {name!r} (known: {sorted(presets)})")
+        p = presets[name]
+        return {"width": float(p["width"]), "height": float(p["height"]), "depth": float(p["depth"]),
+                "inclination": math.radians(float(p.get("inclination", 0.0)))}
+
+
+def _read_yaml(path: Path) -> Dict[str, Any]:
+    with open(path, "r", encoding="utf-8") as fh:
+        data = yaml.safe_load(fh)
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: expected a mapping")
+    return data
+
+
+def _unit(v: Sequence[float]) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    n = np.linalg.norm(a)
+    if not n > 0:
+        raise ValueError("zero vector in hand_model layout")
+    return a / n
+
+
+def _quat_z_to(d: np.ndarray) -> Tuple[float, float, float, float]:
+    """Quaternion (x,y,z,w) rotating +z onto unit vector d."""
+    z = np.array([0.0, 0.0, 1.0])
+    c = float(np.dot(z, d))
+    if c < -1 + 1e-12:
+        return (1.0, 0.0, 0.0, 0.0)
+    axis = np.cross(z, d)
+    w = 1.0 + c
+    q = np.array([axis[0], axis[1], axis[2], w])
+    q /= np.linalg.norm(q)
+    return tuple(float(x) for x in q)
+
+
+def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
+    palm = hand["palm"]
+    lay = hand["layout"]
+    ph = hand["phalanxes"]
+    jt = joints["joints"]
+    for name in JOINT_NAMES:
+        if name not in jt:
+            raise ValueError(f"joints.yaml: missing joint {name!r}")
+    for name in jt:
+        if name not in JOINT_NAMES:
+            raise ValueError(f"joints.yaml: unknown joint {name!r}")
+    bodies = []
+    b = _simcore.BodySpec()
+    b.name, b.shape = "palm", "box"
+    b.size = [float(palm["width"]), float(palm["height"]), float(palm["depth"])]
+    b.mass = float(palm["mass"])
+    b.position, b.orientation, b.finger = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], -1
+    bodies.append(b)
+    axes = []
+
+    def axis_spec(name, parent, child, anchor, ax):
+        a = _simcore.AxisSpec()
+        a.name, a.parent, a.child = name, parent, child
+        a.anchor = [float(x) for x in anchor]
+        a.axis = [float(x) for x in ax]
+        a.lower = math.radians(float(jt[name]["lower"]))
+        a.upper = math.radians(float(jt[name]["upper"]))
+        a.max_torque = float(jt[name]["max_torque"])
+        return a
+
+    def chain(finger: int, base: np.ndarray, d: np.ndarray, joint_axes: List[Tuple[str, np.ndarray]]):
+        fname = FINGERS[finger]
+        anchor = base.copy()
+        parent = 0
+        q = _quat_z_to(d)
+        ji = 0
+        for k in (1, 2, 3):
+            p = ph[f"{fname}_{k}"]
+            h, r = float(p["h_c"]), float(p["r_c"])
+            bs = _simcore.BodySpec()
+            bs.name, bs.shape = f"{fname}_{k}", "capsule"
+            bs.radius, bs.length, bs.mass = r, h, float(p["m_c"])
+            bs.position = [float(x) for x in anchor + d * h / 2]
+            bs.orientation = list(q)
+            bs.finger, bs.fingertip = finger, k == 3
+            child = len(bodies)
+            bodies.append(bs)
+            # joints into this phalanx (the thumb's first phalanx gets two: the universal CMC)
+            n_into = 2 if (finger == 4 and k == 1) else 1
+            for _ in range(n_into):
+                jname, jax = joint_axes[ji]
+                axes.append(axis_spec(jname, parent, child, anchor, jax))
+                ji += 1
+            parent = child
+            anchor = anchor + d * h
+        return
+
+    fax = _unit(lay["finger_axis"])
+    half_h = float(palm["height"]) / 2
+    for fi, fname in enumerate(FINGERS[:4]):
+        base = np.array([float(lay["finger_base_x"][fname]), half_h, float(lay["finger_base_z"])])
+        chain(fi, base, np.array([0.0, 1.0, 0.0]),
+              [(f"{fname}_mcp", fax), (f"{fname}_pip", fax), (f"{fname}_dip", fax)])
+    d0 = _unit(lay["thumb_direction"])
+    u1 = _unit(lay["thumb_cmc_flex_axis"])
+    u2 = np.asarray(lay["thumb_cmc_abd_axis"], dtype=float)
+    u2 = _unit(u2 - np.dot(u2, u1) * u1)
+    u3 = _unit(lay["thumb_flex_axis"])
+    chain(4, np.asarray(lay["thumb_cmc_anchor"], dtype=float), d0,
+          [("thumb_cmc_flex", u1), ("thumb_cmc_abd", u2), ("thumb_mcp", u3), ("thumb_ip", u3)])
+    m = _simcore.HandModelSpec()
+    m.bodies = bodies
+    m.axes = axes
+    _simcore.validate_model(m)
+    assert tuple(a.name for a in axes) == JOINT_NAMES
+    assert tuple(b.name for b in bodies) == BODY_NAMES
+    return m
+
+
+def _build_settings(sim: Dict[str, Any]):
+    s = _simcore.SimSettings()
+    for k, v in sim.items():
+        if not hasattr(s, k):
+            raise ValueError(f"simulation.yaml: unknown setting {k!r}")
+        cur = getattr(s, k)
+        try:
+            val = int(v) if isinstance(cur, int) and not isinstance(cur, bool) else float(v)
+        except (TypeError, ValueError):
+            raise ValueError(f"simulation.{k}: not a number: {v!r}") from None
+        if not math.isfinite(val):
+            raise ValueError(f"simulation.{k}: not finite")
+        setattr(s, k, val)
+    if not s.time_step > 0:
+        raise ValueError("simulation.time_step must be > 0")
+    return s
+
+
+def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
+                overrides: Optional[Mapping[str, Any]] = None) -> SimConfig:
+    """Read config/*.yaml. `overrides` may replace simulation.yaml keys (e.g. {"time_step": 0.05})
+    and "strength"."""
+    d = globals()["config_dir"](config_dir)
+    data = {f: _read_yaml(d / f) for f in _CONFIG_FILES}
+    hand, joints, sim, handles = (data[f] for f in _CONFIG_FILES)
+    sim = dict(sim)
+    strength = float(joints.get("strength", 1.0))
+    for k, v in (overrides or {}).items():
+        if k == "strength":
+            strength = float(v)
+        else:
+            sim[k] = v
+    if not (math.isfinite(strength) and strength > 0):
+        raise ValueError("strength must be a positive finite number")
+    if "default" not in handles or handles["default"] not in handles.get("presets", {}):
+        raise ValueError("handles.yaml: 'default' must name one of 'presets'")
+    return SimConfig(directory=d, hand_model=hand, joints=joints, simulation=sim, handles=handles,
+                     strength=strength, model=_build_model(hand, joints), settings=_build_settings(sim))
+
+
+# --------------------------------------------------------------------------------------------
+# request
+
+@dataclass
+class EvaluationRequest:
+    hand_orientation: Sequence[float] = (0.0, 0.0, 0.0, 1.0)   # (x,y,z,w) palm in wall frame
+    force_direction: Sequence[float] = (0.0, 0.0, 0.0)         # wall frame; all zero -> -y_palm
+    palm_position_init: Sequence[float] = (0.0, 0.0, 0.1)      # m, wall frame
+    finger_angles_target: Sequence[float] = field(default_factory=lambda: [0.0] * 16)  # rad
+    gravity: bool = False
+    handle: Union[None, str, Mapping[str, float]] = None       # preset name or sizes; None -> default
+    strength: Optional[float] = None                           # None -> config value
+    stage2: str = "fast"                                       # "fast" | "ramp"
+    trajectory_every: int = 0
+
+
+def _vec(name: str, v: Any, n: int) -> np.ndarray:
+    try:
+        a = np.asarray(v, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name}: expected {n} numbers") from None
+    if a.size != n:
+        raise ValueError(f"{name}: expected {n} numbers, got {a.size}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name}: non-finite value")
+    return a
+
+
+def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    x, y, z, w = q
+    u = np.array([x, y, z])
+    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+
+def _to_input(req: EvaluationRequest, cfg: SimConfig, fixed_force: float = -1.0):
+    if not isinstance(req, EvaluationRequest):
+        raise ValueError("request: expected simcore.EvaluationRequest")
+    q = _vec("hand_orientation", req.hand_orientation, 4)
+    nq = float(np.linalg.norm(q))
+    if nq == 0.0:
+        raise ValueError("hand_orientation: zero quaternion")
+    if abs(nq - 1.0) > QUATERNION_TOLERANCE:
+        raise ValueError(f"hand_orientation: |q| = {nq:.6g} is not 1 (tolerance {QUATERNION_TOLERANCE})")
+    q = q / nq
+    f = _vec("force_direction", req.force_direction, 3)
+    nf = float(np.linalg.norm(f))
+    e = _rotate(q, np.array([0.0, -1.0, 0.0])) if nf == 0.0 else f / nf
+    r = _vec("palm_position_init", req.palm_position_init, 3)
+    th = _vec("finger_angles_target", req.finger_angles_target, len(JOINT_NAMES))
+    if req.handle is None or isinstance(req.handle, str):
+        hg = cfg.handle_geometry(req.handle)
+    elif isinstance(req.handle, Mapping):
+        hg = {}
+        for k in ("width", "height", "depth"):
+            if k not in req.handle:
+                raise ValueError(f"handle.{k}: missing")
+            val = float(req.handle[k])
+            if not (math.isfinite(val) and val > 0):
+                raise ValueError(f"handle.{k}: must be a positive finite number")
+            hg[k] = val
+        inc = float(req.handle.get("inclination", 0.0))
+        if not math.isfinite(inc):
+            raise ValueError("handle.inclination: non-finite")
+        hg["inclination"] = inc
+        unknown = set(req.handle) - {"width", "height", "depth", "inclination"}
+        if unknown:
+            raise ValueError(f"handle: unknown field(s) {sorted(unknown)}")
+    else:
+        raise ValueError("handle: expected a preset name, a mapping of sizes, or None")
+    strength = cfg.strength if req.strength is None else req.strength
+    try:
+        strength = float(strength)
+    except (TypeError, ValueError):
+        raise ValueError("strength: expected a number") from None
+    if not (math.isfinite(strength) and strength > 0):
+        raise ValueError("strength: must be a positive finite number")
+    if req.stage2 not in ("fast", "ramp"):
+        raise ValueError(f"stage2: expected 'fast' or 'ramp', got {req.stage2!r}")
+    try:
+        every = int(req.trajectory_every)
+    except (TypeError, ValueError):
+        raise ValueError("trajectory_every: expected an integer") from None
+    if every < 0:
+        raise ValueError("trajectory_every: must be >= 0")
+    inp = _simcore.EvaluationInput()
+    inp.hand_orientation = [float(x) for x in q]
+    inp.force_direction = [float(x) for x in e]
+    inp.palm_position_init = [float(x) for x in r]
+    inp.finger_angles_target = [float(x) for x in th]
+    inp.gravity = bool(req.gravity)
+    h = _simcore.HandleGeometry()
+    h.width, h.height, h.depth, h.inclination = hg["width"], hg["height"], hg["depth"], hg["inclination"]
+    inp.handle = h
+    inp.strength = strength
+    inp.fast = req.stage2 == "fast"
+    inp.trajectory_every = every
+    inp.fixed_force = float(fixed_force)
+    return inp
+
+
+# --------------------------------------------------------------------------------------------
+# results
+
+@dataclass
+class Contact:
+    body: str
+    fingertip: bool
+    position: np.ndarray   # wall frame
+    normal: np.ndarray     # unit, pointing into the hand (direction the hand is pushed)
+    force: np.ndarray      # on the hand, wall frame, N
+    other: str             # "handle" or "wall"
+
+
+Pose = Tuple[np.ndarray, np.ndarray]
+
+
+@dataclass
+class EvaluationResult:
+    status: int
+    status_name: str
+    status_message: str
+    max_force: float
+    palm_position: np.ndarray
+    palm_travel: float
+    finger_angles: np.ndarray
+    contacts: List[Contact]
+    fingertips_in_contact: int
+    steps_stage1: int
+    steps_stage2: int
+    steps: int
+    cpu_time: float
+    progress: float
+    body_poses: Dict[str, Pose]
+    joint_torques: np.ndarray
+    torque_limits: np.ndarray
+    trajectory: List[Tuple[float, Dict[str, Pose]]]
+    force_direction: np.ndarray     # the resolved unit e_force used
+    limit_reason: str               # why equilibrium was lost above F_max (or the failure reason)
+    step_time: float                # wall s inside dWorldQuickStep
+    collide_time: float             # wall s inside collision detection
+    ode_messages: List[str]
+
+    @property
+    def ok(self) -> bool:
+        return self.status == 0
+
+
+@dataclass
+class HoldResult:
+    held: bool
+    reason: str
+    result: EvaluationResult
+
+
+def _poses(names: Sequence[str], poses) -> Dict[str, Pose]:
+    return {n: (np.array(p.position), np.array(p.orientation)) for n, p in zip(names, poses)}
+
+
+def _to_result(o, e: np.ndarray) -> EvaluationResult:
+    contacts = [Contact(c.body, bool(c.fingertip), np.array(c.position), np.array(c.normal),
+                        np.array(c.force), c.other) for c in o.contacts]
+    return EvaluationResult(
+        status=int(o.status), status_name=o.status_name, status_message=o.status_message,
+        max_force=float(o.max_force), palm_position=np.array(o.palm_position),
+        palm_travel=float(o.palm_travel), finger_angles=np.array(o.finger_angles),
+        contacts=contacts, fingertips_in_contact=int(o.fingertips_in_contact),
+        steps_stage1=int(o.steps_stage1), steps_stage2=int(o.steps_stage2), steps=int(o.steps),
+        cpu_time=float(o.cpu_time), progress=float(o.progress),
+        body_poses=_poses(BODY_NAMES, o.body_poses), joint_torques=np.array(o.joint_torques),
+        torque_limits=np.array(o.torque_limits),
+        trajectory=[(float(f.time), _poses(BODY_NAMES, f.poses)) for f in o.trajectory],
+        force_direction=e, limit_reason=o.fail_reason, step_time=float(o.step_time),
+        collide_time=float(o.collide_time), ode_messages=list(o.ode_messages))
+
+
+def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> EvaluationResult:
+    """Run Algorithm 1 for one request. Releases the GIL while simulating."""
+    cfg = cfg or load_config()
+    inp = _to_input(req, cfg)
+    out = _simcore.evaluate(cfg.model, cfg.settings, inp)
+    return _to_result(out, np.array(inp.force_direction))
+
+
+def hold(req: EvaluationRequest, cfg: Optional[SimConfig], force: float) -> HoldResult:
+    """Stage 1, fix the grip, release the holding force, then apply the support force `force`
+    (N) directly and report whether the hand stays in equilibrium for fast_probe_steps."""
+    cfg = cfg or load_config()
+    f = float(force)
+    if not (math.isfinite(f) and f >= 0):
+        raise ValueError("force: must be a finite number >= 0")
+    inp = _to_input(req, cfg, fixed_force=f)
+    out = _simcore.evaluate(cfg.model, cfg.settings, inp)
+    res = _to_result(out, np.array(inp.force_direction))
+    return HoldResult(held=bool(out.held) and res.status == 0, reason=out.fail_reason, result=res)
+
+
+def hand_description(cfg: Optional[SimConfig] = None) -> Dict[str, List[Dict[str, Any]]]:
+    """Bodies and joints of the hand in the palm frame at zero angles (for a URDF)."""
+    cfg = cfg or load_config()
+    bodies = []
+    for b in cfg.model.bodies:
+        mass, inertia = _simcore.mass_properties(b)
+        d = {"name": b.name, "shape": b.shape, "mass": mass,
+             "inertia": np.array(inertia).reshape(3, 3),
+             "position": np.array(b.position), "orientation": np.array(b.orientation),
+             "finger": b.finger, "fingertip": b.fingertip}
+        if b.shape == "box":
+            d["size"] = np.array(b.size)
+        else:
+            d["radius"], d["length"] = b.radius, b.length
+            d["size"] = np.array([b.radius, b.length])
+        bodies.append(d)
+    names = [b.name for b in cfg.model.bodies]
+    joints = []
+    for a in cfg.model.axes:
+        joints.append({"name": a.name, "parent": names[a.parent], "child": names[a.child],
+                       "axis": np.array(a.axis), "anchor": np.array(a.anchor),
+                       "lower": a.lower, "upper": a.upper,
+                       "max_torque": a.max_torque * cfg.strength,
+                       "max_torque_unscaled": a.max_torque})
+    return {"bodies": bodies, "joints": joints, "strength": cfg.strength}
+
+
+# --------------------------------------------------------------------------------------------
+# reference grip
+
+# Reference pull-down grip on the default "jug" preset (0.20 x 0.03 x 0.03 m): palm facing the wall,
+# fingers up (palm frame x = -x_wall, y = +y_wall, z = -z_wall), the palm below the handle with its
+# palmar face in the plane of the handle's front face; the fingers hook over the top edge (PIP ~75 deg,
+# DIP ~75 deg) and the fingertips press on the top face next to the wall. Placement rule, for an
+# upright handle of height H and depth D (palm height Hp = 0.1046 m, depth Dp = 0.040 m):
+#   palm_position_init = (0,  H/2 + REF_MCP_BELOW_TOP - Hp/2,  D + Dp/2)
+REF_MCP_BELOW_TOP = -0.0385   # MCP line (palm top edge) 38.5 mm below the handle's top face
+REF_FINGER_TARGET = (0.0, 1.6, 1.4)          # MCP, PIP, DIP targets (rad), each finger
+REF_THUMB_TARGET = (0.0, -0.4, 0.0, 0.0)     # thumb abducted away from the wall, out of the way
+
+
+def reference_placement(handle: Mapping[str, float], cfg: Optional[SimConfig] = None) -> np.ndarray:
+    """palm_position_init of the reference pull-down grip for an upright handle (see README)."""
+    cfg = cfg or load_config()
+    hp = float(cfg.hand_model["palm"]["height"])
+    dp = float(cfg.hand_model["palm"]["depth"])
+    return np.array([0.0, handle["height"] / 2 + REF_MCP_BELOW_TOP - hp / 2, handle["depth"] + dp / 2])
+
+
+def reference_request(cfg: Optional[SimConfig] = None, **changes: Any) -> EvaluationRequest:
+    """A known-good pull-down grip on the default handle preset (>= 4 fingertips, OK status)."""
+    cfg = cfg or load_config()
+    handle_name = cfg.handles["default"]
+    hg = cfg.handle_geometry(handle_name)
+    # palm frame in wall frame: x_p = -x_w, y_p = +y_w, z_p = -z_w  (rotation of pi about y)
+    q = (0.0, 1.0, 0.0, 0.0)
+    target = list(REF_FINGER_TARGET) * 4 + list(REF_THUMB_TARGET)
+    req = EvaluationRequest(hand_orientation=q, force_direction=(0.0, -1.0, 0.0),
+                            palm_position_init=tuple(reference_placement(hg, cfg)),
+                            finger_angles_target=target, gravity=False, handle=handle_name)
+    for k, v in changes.items():
+        if not hasattr(req, k):
+            raise ValueError(f"reference_request: unknown field {k!r}")
+        setattr(req, k, v)
+    return req

@@ -1,0 +1,881 @@
+#include "simcore/grip_simulation.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace simcore {
+namespace {
+
+constexpr int kMaxContactsPerStep = 1024;
+
+// ROS (x,y,z,w) <-> ODE (w,x,y,z)
+void to_ode(const Quat& q, dQuaternion out) {
+  out[0] = q[3];
+  out[1] = q[0];
+  out[2] = q[1];
+  out[3] = q[2];
+}
+Quat from_ode(const dReal* q) { return {q[1], q[2], q[3], q[0]}; }
+
+Vec3 rotate(const Quat& q, const Vec3& v) {
+  dQuaternion oq;
+  to_ode(q, oq);
+  dMatrix3 R;
+  dRfromQ(R, oq);
+  dVector3 in{v[0], v[1], v[2], 0}, out;
+  dMultiply0_331(out, R, in);
+  return {out[0], out[1], out[2]};
+}
+
+Quat qmul(const Quat& a, const Quat& b) {
+  dQuaternion oa, ob, oc;
+  to_ode(a, oa);
+  to_ode(b, ob);
+  dQMultiply0(oc, oa, ob);
+  return from_ode(oc);
+}
+
+Vec3 v3(const dReal* p) { return {p[0], p[1], p[2]}; }
+Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
+bool finite3(const dReal* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+void set_mass(dMass& m, const BodySpec& b) {
+  if (b.shape == "box") {
+    dMassSetBoxTotal(&m, b.mass, b.size[0], b.size[1], b.size[2]);
+  } else {
+    dMassSetCapsuleTotal(&m, b.mass, 3, b.radius, b.length);
+  }
+}
+
+}  // namespace
+
+MassProperties mass_properties(const BodySpec& body) {
+  OdeRuntime::ensure_initialised();
+  dMass m;
+  set_mass(m, body);
+  MassProperties out;
+  out.mass = m.mass;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out.inertia[r * 3 + c] = m.I[r * 4 + c];
+  return out;
+}
+
+void validate_model(const HandModelSpec& model) {
+  if (model.bodies.empty() || model.bodies[0].shape != "box")
+    throw std::invalid_argument("hand_model.bodies: the first body must be the palm box");
+  for (const auto& b : model.bodies) {
+    if (!(b.mass > 0)) throw std::invalid_argument("hand_model." + b.name + ".mass must be > 0");
+    if (b.shape == "box") {
+      for (double s : b.size)
+        if (!(s > 0)) throw std::invalid_argument("hand_model." + b.name + ".size must be > 0");
+    } else if (b.shape == "capsule") {
+      if (!(b.radius > 0) || !(b.length > 0))
+        throw std::invalid_argument("hand_model." + b.name + ": capsule radius/length must be > 0");
+    } else {
+      throw std::invalid_argument("hand_model." + b.name + ".shape must be box or capsule");
+    }
+  }
+  const int n = static_cast<int>(model.bodies.size());
+  for (const auto& a : model.axes) {
+    if (a.parent < 0 || a.parent >= n || a.child <= 0 || a.child >= n || a.parent == a.child)
+      throw std::invalid_argument("joints." + a.name + ": bad parent/child");
+    if (!(a.lower <= 0.0 && a.upper >= 0.0))
+      throw std::invalid_argument("joints." + a.name + ": ROM must contain 0 (the straight start pose)");
+    if (!(a.max_torque > 0)) throw std::invalid_argument("joints." + a.name + ".max_torque must be > 0");
+    if (!(norm(a.axis) > 0)) throw std::invalid_argument("joints." + a.name + ".axis must be non-zero");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// HandModel
+
+HandModel::HandModel(const HandModelSpec& spec, dWorldID world, dSpaceID space, const Quat& q_hand,
+                     const Vec3& r_palm, double strength, std::vector<GeomInfo>& geom_infos)
+    : spec_(spec) {
+  for (const auto& b : spec_.bodies) {
+    dBodyID body = dBodyCreate(world);
+    dMass m;
+    set_mass(m, b);
+    dBodySetMass(body, &m);
+    Vec3 p = rotate(q_hand, b.position);
+    dBodySetPosition(body, r_palm[0] + p[0], r_palm[1] + p[1], r_palm[2] + p[2]);
+    dQuaternion oq;
+    to_ode(qmul(q_hand, b.orientation), oq);
+    dBodySetQuaternion(body, oq);
+    dGeomID g = b.shape == "box" ? dCreateBox(space, b.size[0], b.size[1], b.size[2])
+                                 : dCreateCapsule(space, b.radius, b.length);
+    dGeomSetBody(g, body);
+    GeomInfo info;
+    info.kind = GeomInfo::Hand;
+    info.body = static_cast<int>(bodies_.size());
+    info.finger = b.finger;
+    geom_infos.push_back(info);
+    dGeomSetData(g, reinterpret_cast<void*>(static_cast<intptr_t>(geom_infos.size())));
+    bodies_.push_back(body);
+    geoms_.push_back(g);
+  }
+  const int naxes = static_cast<int>(spec_.axes.size());
+  axes_.resize(naxes);
+  for (int i = 0; i < naxes; ++i) {
+    const AxisSpec& a = spec_.axes[i];
+    const bool universal = i + 1 < naxes && spec_.axes[i + 1].parent == a.parent &&
+                           spec_.axes[i + 1].child == a.child;
+    dBodyID parent = bodies_[a.parent], child = bodies_[a.child];
+    Vec3 anchor = rotate(q_hand, a.anchor);
+    for (int k = 0; k < 3; ++k) anchor[k] += r_palm[k];
+    if (universal) {
+      const AxisSpec& a2 = spec_.axes[i + 1];
+      Vec3 ax1 = rotate(q_hand, a.axis), ax2 = rotate(q_hand, a2.axis);
+      dJointID j = dJointCreateUniversal(world, nullptr);
+      dJointAttach(j, parent, child);
+      dJointSetUniversalAnchor(j, anchor[0], anchor[1], anchor[2]);
+      dJointSetUniversalAxis1(j, ax1[0], ax1[1], ax1[2]);
+      dJointSetUniversalAxis2(j, ax2[0], ax2[1], ax2[2]);
+      axes_[i] = {j, true, 0, 1.0};
+      axes_[i + 1] = {j, true, 1, 1.0};
+      // sign of ODE's angle rate for a unit flexion rate of the child about each axis
+      for (int s = 0; s < 2; ++s) {
+        const Vec3& ax = s == 0 ? ax1 : ax2;
+        dBodySetAngularVel(child, ax[0], ax[1], ax[2]);
+        double r = s == 0 ? dJointGetUniversalAngle1Rate(j) : dJointGetUniversalAngle2Rate(j);
+        axes_[i + s].sign = r >= 0 ? 1.0 : -1.0;
+      }
+      dBodySetAngularVel(child, 0, 0, 0);
+      for (int s = 0; s < 2; ++s) {
+        const AxisSpec& as = spec_.axes[i + s];
+        double sg = axes_[i + s].sign;
+        double lo = sg > 0 ? as.lower : -as.upper, hi = sg > 0 ? as.upper : -as.lower;
+        dJointSetUniversalParam(j, s == 0 ? dParamLoStop : dParamLoStop2, lo);
+        dJointSetUniversalParam(j, s == 0 ? dParamHiStop : dParamHiStop2, hi);
+        dJointSetUniversalParam(j, s == 0 ? dParamFMax : dParamFMax2, as.max_torque * strength);
+      }
+      ++i;
+    } else {
+      Vec3 ax = rotate(q_hand, a.axis);
+      dJointID j = dJointCreateHinge(world, nullptr);
+      dJointAttach(j, parent, child);
+      dJointSetHingeAnchor(j, anchor[0], anchor[1], anchor[2]);
+      dJointSetHingeAxis(j, ax[0], ax[1], ax[2]);
+      dBodySetAngularVel(child, ax[0], ax[1], ax[2]);
+      double r = dJointGetHingeAngleRate(j);
+      dBodySetAngularVel(child, 0, 0, 0);
+      double sg = r >= 0 ? 1.0 : -1.0;
+      axes_[i] = {j, false, 0, sg};
+      double lo = sg > 0 ? a.lower : -a.upper, hi = sg > 0 ? a.upper : -a.lower;
+      dJointSetHingeParam(j, dParamLoStop, lo);
+      dJointSetHingeParam(j, dParamHiStop, hi);
+      dJointSetHingeParam(j, dParamFMax, a.max_torque * strength);
+    }
+  }
+  // distal body sets
+  distal_.resize(naxes);
+  for (int i = 0; i < naxes; ++i) {
+    std::vector<int> set{spec_.axes[i].child};
+    bool grown = true;
+    while (grown) {
+      grown = false;
+      for (const auto& a : spec_.axes) {
+        bool has_parent = std::find(set.begin(), set.end(), a.parent) != set.end();
+        bool has_child = std::find(set.begin(), set.end(), a.child) != set.end();
+        if (has_parent && !has_child) {
+          set.push_back(a.child);
+          grown = true;
+        }
+      }
+    }
+    distal_[i] = set;
+  }
+}
+
+double HandModel::angle(int i) const {
+  const OdeAxis& a = axes_[i];
+  double v = a.universal ? (a.slot == 0 ? dJointGetUniversalAngle1(a.joint) : dJointGetUniversalAngle2(a.joint))
+                         : dJointGetHingeAngle(a.joint);
+  return a.sign * v;
+}
+
+double HandModel::rate(int i) const {
+  const OdeAxis& a = axes_[i];
+  double v = a.universal ? (a.slot == 0 ? dJointGetUniversalAngle1Rate(a.joint)
+                                        : dJointGetUniversalAngle2Rate(a.joint))
+                         : dJointGetHingeAngleRate(a.joint);
+  return a.sign * v;
+}
+
+void HandModel::set_motor(int i, double velocity, double fmax) {
+  const OdeAxis& a = axes_[i];
+  if (a.universal) {
+    dJointSetUniversalParam(a.joint, a.slot == 0 ? dParamVel : dParamVel2, a.sign * velocity);
+    dJointSetUniversalParam(a.joint, a.slot == 0 ? dParamFMax : dParamFMax2, fmax);
+  } else {
+    dJointSetHingeParam(a.joint, dParamVel, a.sign * velocity);
+    dJointSetHingeParam(a.joint, dParamFMax, fmax);
+  }
+}
+
+void HandModel::axis_frame(int i, Vec3& anchor, Vec3& dir) const {
+  const OdeAxis& a = axes_[i];
+  dVector3 p, d;
+  if (a.universal) {
+    dJointGetUniversalAnchor(a.joint, p);
+    if (a.slot == 0)
+      dJointGetUniversalAxis1(a.joint, d);
+    else
+      dJointGetUniversalAxis2(a.joint, d);
+  } else {
+    dJointGetHingeAnchor(a.joint, p);
+    dJointGetHingeAxis(a.joint, d);
+  }
+  anchor = v3(p);
+  // the world axis as set at build time (positive child rotation about it = flexion); the
+  // measured sign only maps ODE's angle convention, not the physical axis
+  dir = v3(d);
+}
+
+void HandModel::destroy_joints() {
+  dJointID last = nullptr;
+  for (auto& a : axes_) {
+    if (a.joint != last) dJointDestroy(a.joint);
+    last = a.joint;
+    a.joint = nullptr;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// GripSimulation
+
+GripSimulation::GripSimulation(const HandModelSpec& model, const SimSettings& sim, const EvaluationInput& in)
+    : sim_(sim), in_(in) {
+  dWorldID w = scene_.world.get();
+  dWorldSetGravity(w, 0, in.gravity ? -sim.gravity : 0.0, 0);
+  dWorldSetERP(w, sim.world_erp);
+  dWorldSetCFM(w, sim.world_cfm);
+  dWorldSetQuickStepNumIterations(w, sim.quickstep_iterations);
+  dWorldSetQuickStepW(w, sim.quickstep_sor);
+  dWorldSetAutoDisableFlag(w, 0);
+  dWorldSetContactSurfaceLayer(w, 0.0);
+  build_environment();
+  hand_ = std::make_unique<HandModel>(model, w, scene_.space.get(), in.hand_orientation,
+                                      in.palm_position_init, in.strength, geom_infos_);
+  // palm orientation lock: angular motor to the static environment, zero velocity on 3 axes
+  lock_orientation(hand_->body(0));
+  feedback_.resize(kMaxContactsPerStep);
+  contact_joints_.reserve(kMaxContactsPerStep);
+  integ_.assign(model.axes.size(), 0.0);
+  limits_.resize(model.axes.size());
+  for (size_t i = 0; i < model.axes.size(); ++i) limits_[i] = model.axes[i].max_torque * in.strength;
+  torques_.assign(model.axes.size(), 0.0);
+}
+
+// Orientation lock: an angular motor to the static environment with zero velocity on the three
+// world axes (Algorithm 1 line 1, "fix hand orientation with constraint equations").
+void GripSimulation::lock_orientation(dBodyID body) {
+  lock_ = dJointCreateAMotor(scene_.world.get(), nullptr);
+  dJointAttach(lock_, body, nullptr);
+  dJointSetAMotorMode(lock_, dAMotorUser);
+  dJointSetAMotorNumAxes(lock_, 3);
+  dJointSetAMotorAxis(lock_, 0, 0, 1, 0, 0);
+  dJointSetAMotorAxis(lock_, 1, 0, 0, 1, 0);
+  dJointSetAMotorAxis(lock_, 2, 0, 0, 0, 1);
+  for (int p : {dParamVel, dParamVel2, dParamVel3}) dJointSetAMotorParam(lock_, p, 0.0);
+  for (int p : {dParamFMax, dParamFMax2, dParamFMax3})
+    dJointSetAMotorParam(lock_, p, sim_.orientation_lock_max_torque);
+}
+
+void GripSimulation::build_environment() {
+  dSpaceID s = scene_.space.get();
+  dGeomID wall = dCreatePlane(s, 0, 0, 1, 0);
+  geom_infos_.push_back({GeomInfo::Wall, -1, -1});
+  dGeomSetData(wall, reinterpret_cast<void*>(static_cast<intptr_t>(geom_infos_.size())));
+  const HandleGeometry& h = in_.handle;
+  dGeomID box = dCreateBox(s, h.width, h.height, h.depth);
+  dMatrix3 R;
+  dRFromAxisAndAngle(R, 1, 0, 0, h.inclination);
+  // box centre at (0, 0, depth/2) in the handle frame, rotated about x through the base centre
+  dVector3 c{0, 0, h.depth / 2, 0}, cw;
+  dMultiply0_331(cw, R, c);
+  dGeomSetPosition(box, cw[0], cw[1], cw[2]);
+  dGeomSetRotation(box, R);
+  geom_infos_.push_back({GeomInfo::Handle, -1, -1});
+  dGeomSetData(box, reinterpret_cast<void*>(static_cast<intptr_t>(geom_infos_.size())));
+}
+
+void GripSimulation::collide() {
+  auto t0 = Clock::now();
+  dJointGroupEmpty(scene_.contacts.get());
+  contact_joints_.clear();
+  data_.handle_contacts = 0;
+  data_.contact_body.clear();
+  data_.contact_other.clear();
+  data_.contact_geom.clear();
+  struct Ctx {
+    GripSimulation* self;
+  } ctx{this};
+  auto cb = [](void* p, dGeomID o1, dGeomID o2) {
+    GripSimulation* self = static_cast<Ctx*>(p)->self;
+    auto idx1 = reinterpret_cast<intptr_t>(dGeomGetData(o1));
+    auto idx2 = reinterpret_cast<intptr_t>(dGeomGetData(o2));
+    if (idx1 <= 0 || idx2 <= 0) return;
+    GeomInfo g1 = self->geom_infos_[idx1 - 1], g2 = self->geom_infos_[idx2 - 1];
+    if (g1.kind != GeomInfo::Hand && g2.kind != GeomInfo::Hand) return;
+    if (g1.kind != GeomInfo::Hand) {
+      std::swap(o1, o2);
+      std::swap(g1, g2);
+    }
+    bool internal = g2.kind == GeomInfo::Hand;
+    if (internal) {
+      // finger-finger of different fingers only (never the palm, never within a finger)
+      if (g1.finger < 0 || g2.finger < 0 || g1.finger == g2.finger) return;
+      if (self->rigid_) return;  // one rigid body in stage 2
+    }
+    const int maxc = std::max(1, self->sim_.max_contacts_per_pair);
+    dContact contacts[16];
+    int n = dCollide(o1, o2, std::min(maxc, 16), &contacts[0].geom, sizeof(dContact));
+    for (int i = 0; i < n; ++i) {
+      if (static_cast<int>(self->contact_joints_.size()) >= kMaxContactsPerStep) return;
+      dContact& c = contacts[i];
+      c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+      c.surface.mu = self->sim_.mu;
+      c.surface.soft_erp = self->sim_.erp;
+      c.surface.soft_cfm = self->sim_.cfm;
+      dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
+      dJointAttach(j, dGeomGetBody(o1), internal ? dGeomGetBody(o2) : nullptr);
+      if (!internal) {
+        dJointSetFeedback(j, &self->feedback_[self->data_.contact_geom.size()]);
+        self->data_.contact_body.push_back(g1.body);
+        self->data_.contact_other.push_back(g2.kind);
+        self->data_.contact_geom.push_back(c.geom);
+        if (g2.kind == GeomInfo::Handle) ++self->data_.handle_contacts;
+      }
+      self->contact_joints_.push_back(j);
+    }
+  };
+  dSpaceCollide(scene_.space.get(), &ctx, cb);
+  collide_wall_ += seconds_since(t0);
+}
+
+void GripSimulation::step() {
+  auto t0 = Clock::now();
+  if (rigid_ && sim_.stage2_exact_solver)
+    dWorldStep(scene_.world.get(), sim_.time_step);  // exact LCP (Dantzig): one body, few rows
+  else
+    dWorldQuickStep(scene_.world.get(), sim_.time_step);
+  step_wall_ += seconds_since(t0);
+  ++step_count_;
+  if (in_.trajectory_every > 0 && step_count_ % in_.trajectory_every == 0) record_trajectory();
+}
+
+void GripSimulation::record_trajectory() {
+  TrajectoryFrame f;
+  f.time = step_count_ * sim_.time_step;
+  for (int i = 0; i < hand_->body_count(); ++i) {
+    dGeomID g = hand_->geom(i);
+    dQuaternion q;
+    dGeomGetQuaternion(g, q);
+    f.poses.push_back({v3(dGeomGetPosition(g)), from_ode(q)});
+  }
+  trajectory_.push_back(std::move(f));
+}
+
+bool GripSimulation::any_nonfinite_or_runaway() const {
+  auto bad = [&](dBodyID b) {
+    const dReal* p = dBodyGetPosition(b);
+    const dReal* v = dBodyGetLinearVel(b);
+    const dReal* w = dBodyGetAngularVel(b);
+    if (!finite3(p) || !finite3(v) || !finite3(w)) return true;
+    return norm(v3(v)) > sim_.runaway_speed || norm(v3(w)) > 100.0 * sim_.runaway_speed;
+  };
+  if (rigid_) return bad(rigid_);
+  for (int i = 0; i < hand_->body_count(); ++i)
+    if (bad(hand_->body(i))) return true;
+  return false;
+}
+
+Status GripSimulation::stage1(EvaluationOutput& out) {
+  const int n = static_cast<int>(hand_->spec().axes.size());
+  const double h = sim_.time_step;
+  dBodyID palm = hand_->body(0);
+  std::string last_diag;
+  std::vector<double> win_angles;
+  Vec3 win_palm{0, 0, 0};
+  bool ever_contact = false;
+  for (long k = 0; k < sim_.stage1_max_steps; ++k) {
+    // finger PID -> motor velocity command, torque capped at limit x strength
+    double max_rate = 0.0;
+    int max_rate_axis = 0;
+    for (int i = 0; i < n; ++i) {
+      double th = hand_->angle(i), w = hand_->rate(i);
+      if (std::fabs(w) > max_rate) {
+        max_rate = std::fabs(w);
+        max_rate_axis = i;
+      }
+      double e = in_.finger_angles_target[i] - th;
+      integ_[i] += e * h;
+      double v = sim_.finger_kp * e + sim_.finger_ki * integ_[i] - sim_.finger_kd * w;
+      v = std::max(-sim_.finger_max_speed, std::min(sim_.finger_max_speed, v));
+      // torque cap grows with the error and saturates at the joint limit (a P torque law
+      // tau = limit * |e| / e_sat, saturated), solved implicitly by the ODE motor
+      double cap = limits_[i] * std::min(1.0, std::fabs(e) / sim_.finger_saturation_error);
+      hand_->set_motor(i, v, cap);
+    }
+    // palm PI(D) holding force
+    Vec3 r = v3(dBodyGetPosition(palm)), v = v3(dBodyGetLinearVel(palm));
+    for (int a = 0; a < 3; ++a) {
+      double e = r[a] - in_.palm_position_init[a];
+      palm_integ_[a] += e * h;
+      holding_[a] = -sim_.palm_kp * e - sim_.palm_ki * palm_integ_[a] - sim_.palm_kd * v[a];
+    }
+    double hn = norm(holding_);
+    if (hn > sim_.palm_max_force) {
+      for (auto& x : holding_) x *= sim_.palm_max_force / hn;
+    }
+    dBodyAddForce(palm, holding_[0], holding_[1], holding_[2]);
+    collide();
+    step();
+    ++stage1_steps_;
+    if (any_nonfinite_or_runaway()) {
+      out.status_message = "stage 1: simulation diverged (non-finite or runaway velocity)";
+      return Status::UNSTABLE;
+    }
+    ever_contact = ever_contact || data_.handle_contacts > 0;
+    // settling is judged on the mean rates over a window of stage1_settle_steps (jitter of the light
+    // phalanxes on the soft contacts averages out; a closing finger or a sliding palm does not)
+    const int win = std::max(1, sim_.stage1_settle_steps);
+    if ((k + 1) % win == 0) {
+      std::vector<double> ang(n);
+      for (int i = 0; i < n; ++i) ang[i] = hand_->angle(i);
+      Vec3 rp = v3(dBodyGetPosition(palm));
+      if (!win_angles.empty() && k + 1 >= sim_.stage1_min_steps) {
+        double wmax = 0.0;
+        int wax = 0;
+        for (int i = 0; i < n; ++i) {
+          double w = std::fabs(ang[i] - win_angles[i]) / (win * h);
+          if (w > wmax) {
+            wmax = w;
+            wax = i;
+          }
+        }
+        double vp = norm(sub(rp, win_palm)) / (win * h);
+        last_diag = "fastest joint " + hand_->spec().axes[wax].name + " " + std::to_string(wmax) +
+                    " rad/s, palm " + std::to_string(vp) + " m/s (window means), handle contacts " +
+                    std::to_string(data_.handle_contacts);
+        if (wmax < sim_.delta_finger_speed && vp < sim_.delta_palm_speed) {
+          if (data_.handle_contacts > 0) return Status::OK;
+          out.status_message = "stage 1: the hand settled without touching the handle";
+          return Status::NO_HANDLE_CONTACT;
+        }
+      }
+      win_angles = ang;
+      win_palm = rp;
+    }
+    (void)max_rate;
+    (void)max_rate_axis;
+  }
+  if (!ever_contact) {
+    out.status_message = "stage 1: the hand never touched the handle";
+    return Status::NO_HANDLE_CONTACT;
+  }
+  out.status_message = "stage 1: fingers/palm did not settle within stage1_max_steps (" + last_diag + ")";
+  return Status::STAGE1_TIMEOUT;
+}
+
+void GripSimulation::fix_grip() {
+  const int n = static_cast<int>(hand_->spec().axes.size());
+  fixed_anchor_.resize(n);
+  fixed_axis_.resize(n);
+  fixed_angles_.resize(n);
+  for (int i = 0; i < n; ++i) {
+    hand_->axis_frame(i, fixed_anchor_[i], fixed_axis_[i]);
+    fixed_angles_[i] = hand_->angle(i);
+  }
+  // one rigid body with all geoms at their current poses (the grip is fixed from now on)
+  dMass total;
+  dMassSetZero(&total);
+  Vec3 vel{0, 0, 0};
+  for (int i = 0; i < hand_->body_count(); ++i) {
+    dBodyID b = hand_->body(i);
+    dMass m;
+    dBodyGetMass(b, &m);
+    dMassRotate(&m, dBodyGetRotation(b));
+    const dReal* p = dBodyGetPosition(b);
+    dMassTranslate(&m, p[0], p[1], p[2]);
+    dMassAdd(&total, &m);
+    const dReal* v = dBodyGetLinearVel(b);
+    for (int a = 0; a < 3; ++a) vel[a] += m.mass * v[a];
+  }
+  Vec3 com{total.c[0], total.c[1], total.c[2]};
+  for (auto& x : vel) x /= total.mass;
+  dMassTranslate(&total, -com[0], -com[1], -com[2]);
+  rigid_ = dBodyCreate(scene_.world.get());
+  dBodySetPosition(rigid_, com[0], com[1], com[2]);
+  dBodySetMass(rigid_, &total);
+  dBodySetLinearVel(rigid_, vel[0], vel[1], vel[2]);
+  for (int i = 0; i < hand_->body_count(); ++i) {
+    dGeomID g = hand_->geom(i);
+    dVector3 p;
+    dQuaternion q;
+    const dReal* gp = dGeomGetPosition(g);
+    p[0] = gp[0];
+    p[1] = gp[1];
+    p[2] = gp[2];
+    dGeomGetQuaternion(g, q);
+    dGeomSetBody(g, rigid_);
+    dGeomSetOffsetWorldPosition(g, p[0], p[1], p[2]);
+    dGeomSetOffsetWorldQuaternion(g, q);
+  }
+  hand_->destroy_joints();
+  dJointDestroy(lock_);
+  for (int i = 0; i < hand_->body_count(); ++i) dBodyDestroy(hand_->body(i));
+  lock_orientation(rigid_);
+}
+
+// Static constraint torque of each fixed joint: the torque about the joint axis that balances the
+// contact forces and the weight of the bodies distal of the joint (flexion positive).
+void GripSimulation::compute_joint_torques() {
+  const auto& spec = hand_->spec();
+  const int n = static_cast<int>(spec.axes.size());
+  const double g = in_.gravity ? -sim_.gravity : 0.0;
+  std::vector<char> in_set(spec.bodies.size());
+  for (int i = 0; i < n; ++i) {
+    std::fill(in_set.begin(), in_set.end(), 0);
+    for (int b : hand_->distal(i)) in_set[b] = 1;
+    const Vec3& a = fixed_anchor_[i];
+    const Vec3& u = fixed_axis_[i];
+    double m_ext = 0.0;
+    for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
+      if (!in_set[data_.contact_body[c]]) continue;
+      Vec3 f = v3(feedback_[c].f1);
+      m_ext += dot(cross(sub(v3(data_.contact_geom[c].pos), a), f), u);
+    }
+    if (g != 0.0) {
+      for (int b : hand_->distal(i)) {
+        Vec3 p = v3(dGeomGetPosition(hand_->geom(b)));
+        Vec3 w{0, spec.bodies[b].mass * g, 0};
+        m_ext += dot(cross(sub(p, a), w), u);
+      }
+    }
+    torques_[i] = -m_ext;
+  }
+}
+
+bool GripSimulation::torque_violation() const {
+  for (size_t i = 0; i < torques_.size(); ++i)
+    if (std::fabs(torques_[i]) > limits_[i] * (1.0 + sim_.torque_tolerance)) return true;
+  return false;
+}
+
+GripSimulation::RigidState GripSimulation::save() const {
+  RigidState s;
+  s.pos = v3(dBodyGetPosition(rigid_));
+  s.vel = v3(dBodyGetLinearVel(rigid_));
+  s.avel = v3(dBodyGetAngularVel(rigid_));
+  const dReal* q = dBodyGetQuaternion(rigid_);
+  s.quat = {q[0], q[1], q[2], q[3]};
+  return s;
+}
+
+void GripSimulation::restore(const RigidState& s) {
+  dBodySetPosition(rigid_, s.pos[0], s.pos[1], s.pos[2]);
+  dBodySetLinearVel(rigid_, s.vel[0], s.vel[1], s.vel[2]);
+  dBodySetAngularVel(rigid_, s.avel[0], s.avel[1], s.avel[2]);
+  dQuaternion q{s.quat[0], s.quat[1], s.quat[2], s.quat[3]};
+  dBodySetQuaternion(rigid_, q);
+}
+
+GripSimulation::Probe GripSimulation::check_equilibrium(int& torque_count) {
+  if (any_nonfinite_or_runaway()) return Probe::Unstable;
+  compute_joint_torques();
+  if (data_.handle_contacts == 0) return Probe::NoContact;
+  Vec3 r = v3(dBodyGetPosition(rigid_));
+  (void)r;
+  if (norm(v3(dBodyGetLinearVel(rigid_))) >= sim_.delta_palm_speed) return Probe::Slip;
+  if (torque_violation()) {
+    if (++torque_count >= sim_.torque_violation_steps) return Probe::Torque;
+  } else {
+    torque_count = 0;
+  }
+  return Probe::Held;
+}
+
+// Apply support force F (and the current holding force) for a number of steps.
+GripSimulation::Probe GripSimulation::hold(double force, int steps) {
+  int tc = 0;
+  for (int k = 0; k < steps; ++k) {
+    for (int a = 0; a < 3; ++a) support_[a] = force * in_.force_direction[a];
+    dBodyAddForce(rigid_, support_[0] + holding_[0], support_[1] + holding_[1], support_[2] + holding_[2]);
+    collide();
+    step();
+    Probe p = check_equilibrium(tc);
+    if (p != Probe::Held) return p;
+    // travel check against the palm's initial position is done on the palm geom
+    Vec3 pp = v3(dGeomGetPosition(hand_->geom(0)));
+    if (norm(sub(pp, in_.palm_position_init)) > sim_.max_palm_travel) return Probe::Slip;
+  }
+  return Probe::Held;
+}
+
+// Quasi-static probe: hold F for a few short windows; after each window move the hand by v*tau,
+// where tau = h (1 - erp) / erp = d/k is the time constant of the soft contacts (Eq. 1). For a fixed
+// contact set this is exactly where the over-damped contacts would creep to; new contacts that form
+// on the way are picked up by the next window. The final window checks equilibrium at rest.
+GripSimulation::Probe GripSimulation::settle(double force) {
+  const double tau = sim_.time_step * (1.0 - sim_.erp) / sim_.erp;
+  for (int j = 0; j < sim_.settle_jumps; ++j) {
+    Probe p = hold(force, sim_.settle_window_steps);
+    if (p != Probe::Held) return p;
+    const dReal* r = dBodyGetPosition(rigid_);
+    const dReal* v = dBodyGetLinearVel(rigid_);
+    double jump[3] = {v[0] * tau, v[1] * tau, v[2] * tau};
+    double jn = std::sqrt(jump[0] * jump[0] + jump[1] * jump[1] + jump[2] * jump[2]);
+    if (jn > sim_.settle_max_jump) {
+      for (double& x : jump) x *= sim_.settle_max_jump / jn;
+    }
+    dBodySetPosition(rigid_, r[0] + jump[0], r[1] + jump[1], r[2] + jump[2]);
+    dBodySetLinearVel(rigid_, 0, 0, 0);
+  }
+  return hold(force, sim_.fast_probe_steps);
+}
+
+const char* GripSimulation::probe_text(Probe p) {
+  switch (p) {
+    case Probe::Held: return "held";
+    case Probe::Torque: return "joint torque limit exceeded";
+    case Probe::Slip: return "palm moved (slip or travel limit)";
+    case Probe::NoContact: return "lost contact with the handle";
+    case Probe::Unstable: return "simulation diverged";
+  }
+  return "?";
+}
+
+void GripSimulation::capture(EvaluationOutput& out, double force) {
+  out.contacts.clear();
+  int tips = 0;
+  std::vector<char> tip_touch(hand_->body_count(), 0);
+  const auto& spec = hand_->spec();
+  for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
+    ContactInfo ci;
+    int b = data_.contact_body[c];
+    ci.body = spec.bodies[b].name;
+    ci.other = data_.contact_other[c] == GeomInfo::Handle ? "handle" : "wall";
+    ci.fingertip = spec.bodies[b].fingertip;
+    ci.position = v3(data_.contact_geom[c].pos);
+    ci.normal = v3(data_.contact_geom[c].normal);
+    ci.force = v3(feedback_[c].f1);
+    if (ci.fingertip && data_.contact_other[c] == GeomInfo::Handle) tip_touch[b] = 1;
+    out.contacts.push_back(std::move(ci));
+  }
+  for (char t : tip_touch) tips += t;
+  out.fingertips_in_contact = tips;
+  out.joint_torques = torques_;
+  out.max_force = force;
+  out.body_poses.clear();
+  for (int i = 0; i < hand_->body_count(); ++i) {
+    dGeomID g = hand_->geom(i);
+    dQuaternion q;
+    dGeomGetQuaternion(g, q);
+    out.body_poses.push_back({v3(dGeomGetPosition(g)), from_ode(q)});
+  }
+  out.palm_position = out.body_poses[0].position;
+  out.palm_travel = norm(sub(out.palm_position, in_.palm_position_init));
+}
+
+Status GripSimulation::stage2(EvaluationOutput& out) {
+  const Vec3 h0 = holding_;
+  long s2_start = step_count_;
+  auto fail_status = [&](Probe p, const std::string& where) {
+    out.fail_reason = probe_text(p);
+    out.status_message = where + ": " + probe_text(p);
+    switch (p) {
+      case Probe::Torque: return Status::TORQUE_LIMIT;
+      case Probe::Unstable: return Status::UNSTABLE;
+      default: return Status::NO_HANDLE_CONTACT;
+    }
+  };
+  // release the holding force gradually at the smallest support force (Algorithm 1, lines 8-11)
+  const int rs = std::max(1, sim_.release_steps);
+  for (int k = 1; k <= rs; ++k) {
+    double s = 1.0 - static_cast<double>(k) / rs;
+    if (norm(h0) * s < sim_.delta_holding_force) s = 0.0;
+    for (int a = 0; a < 3; ++a) holding_[a] = s * h0[a];
+    Probe p = hold(sim_.start_force, 1);
+    if (p != Probe::Held) {
+      out.progress = 0.5 + 0.25 * k / rs;
+      return fail_status(p, "stage 2, releasing the holding force");
+    }
+    if (s == 0.0) break;
+  }
+  holding_ = {0, 0, 0};
+  Probe p0 = settle(sim_.start_force);
+  if (p0 != Probe::Held) {
+    out.progress = 0.75;
+    return fail_status(p0, "stage 2, at the smallest support force");
+  }
+  RigidState lo_state = save();
+  double f_lo = sim_.start_force;
+
+  if (in_.fixed_force >= 0.0) {  // hold test at one force
+    Probe p = settle(in_.fixed_force);
+    out.held = p == Probe::Held;
+    out.fail_reason = probe_text(p);
+    if (p == Probe::Unstable) return fail_status(p, "hold test");
+    capture(out, out.held ? in_.fixed_force : 0.0);
+    out.progress = 1.0;
+    out.status_message = std::string("hold test: ") + probe_text(p);
+    out.steps_stage2 = step_count_ - s2_start;
+    return Status::OK;
+  }
+
+  std::string limit_reason = "none";
+  bool capped = false;
+  if (in_.fast) {
+    double f_hi = -1.0;
+    double f = f_lo * sim_.fast_growth;
+    while (f_hi < 0) {
+      if (f > sim_.max_force) {
+        capped = true;
+        break;
+      }
+      restore(lo_state);
+      Probe p = settle(f);
+      if (p == Probe::Unstable) return fail_status(p, "stage 2");
+      if (p == Probe::Held) {
+        lo_state = save();
+        f_lo = f;
+        f *= sim_.fast_growth;
+      } else {
+        f_hi = f;
+        limit_reason = probe_text(p);
+      }
+      if (step_count_ - s2_start > sim_.stage2_max_steps) {
+        out.status_message = "stage 2: too many steps";
+        return Status::STAGE2_TIMEOUT;
+      }
+    }
+    while (!capped && f_hi - f_lo > sim_.fast_rel_tolerance * f_hi) {
+      double f_mid = 0.5 * (f_lo + f_hi);
+      restore(lo_state);
+      Probe p = settle(f_mid);
+      if (p == Probe::Unstable) return fail_status(p, "stage 2");
+      if (p == Probe::Held) {
+        lo_state = save();
+        f_lo = f_mid;
+      } else {
+        f_hi = f_mid;
+        limit_reason = probe_text(p);
+      }
+      if (step_count_ - s2_start > sim_.stage2_max_steps) {
+        out.status_message = "stage 2: too many steps";
+        return Status::STAGE2_TIMEOUT;
+      }
+    }
+  } else {
+    // paper-faithful: raise F by small fixed steps while in equilibrium
+    double f = f_lo;
+    while (true) {
+      f += sim_.ramp_force_step;
+      if (f > sim_.max_force) {
+        capped = true;
+        break;
+      }
+      Probe p = hold(f, sim_.ramp_hold_steps);
+      if (p == Probe::Unstable) return fail_status(p, "stage 2");
+      if (p != Probe::Held) {
+        limit_reason = probe_text(p);
+        break;
+      }
+      lo_state = save();
+      f_lo = f;
+      if (step_count_ - s2_start > sim_.stage2_max_steps) {
+        out.status_message = "stage 2: too many steps";
+        return Status::STAGE2_TIMEOUT;
+      }
+    }
+  }
+  // re-create the contacts and torques of the last equilibrium for the result
+  restore(lo_state);
+  hold(f_lo, 1);
+  capture(out, f_lo);
+  out.fail_reason = limit_reason;
+  out.progress = 1.0;
+  out.status_message = capped ? "F_max reached the search cap max_force"
+                              : "F_max found; equilibrium lost above it: " + limit_reason;
+  out.steps_stage2 = step_count_ - s2_start;
+  return Status::OK;
+}
+
+EvaluationOutput GripSimulation::run() {
+  EvaluationOutput out;
+  const double cpu0 = thread_cpu_seconds();
+  out.torque_limits = limits_;
+  out.joint_torques.assign(limits_.size(), 0.0);
+  try {
+    Status s1 = stage1(out);
+    out.steps_stage1 = stage1_steps_;
+    out.finger_angles.resize(hand_->spec().axes.size());
+    for (size_t i = 0; i < out.finger_angles.size(); ++i) out.finger_angles[i] = hand_->angle(static_cast<int>(i));
+    out.holding_force_stage1 = holding_;
+    if (s1 != Status::OK) {
+      out.status = s1;
+      out.progress = 0.5 * std::min(1.0, static_cast<double>(stage1_steps_) / std::max(1, sim_.stage1_max_steps));
+      if (s1 == Status::STAGE1_TIMEOUT) out.progress = 0.45;
+      capture(out, 0.0);
+      out.max_force = 0.0;
+    } else {
+      fix_grip();
+      out.status = stage2(out);
+      if (out.status != Status::OK) {
+        capture(out, 0.0);
+        out.max_force = 0.0;
+      }
+    }
+  } catch (const OdeError& e) {
+    out.status = Status::UNSTABLE;
+    out.status_message = std::string("ODE error: ") + e.what();
+    out.max_force = 0.0;
+  }
+  if (!std::isfinite(out.max_force)) {
+    out.status = Status::UNSTABLE;
+    out.max_force = 0.0;
+  }
+  out.steps = step_count_;
+  out.steps_stage2 = step_count_ - stage1_steps_;
+  out.step_time = step_wall_;
+  out.collide_time = collide_wall_;
+  out.trajectory = std::move(trajectory_);
+  out.ode_messages = OdeRuntime::take_messages();
+  out.cpu_time = thread_cpu_seconds() - cpu0;
+  return out;
+}
+
+EvaluationOutput evaluate(const HandModelSpec& model, const SimSettings& sim, const EvaluationInput& in) {
+  OdeRuntime::ensure_thread();
+  validate_model(model);
+  if (in.finger_angles_target.size() != model.axes.size())
+    throw std::invalid_argument("finger_angles_target: expected " + std::to_string(model.axes.size()) + " values");
+  if (!(sim.time_step > 0)) throw std::invalid_argument("simulation.time_step must be > 0");
+  GripSimulation g(model, sim, in);
+  return g.run();
+}
+
+}  // namespace simcore
