@@ -115,18 +115,24 @@ def node(tmp_path_factory):
     assert code == 0, f"node exited with {code}:\n{proc.log()[-3000:]}"
 
 
+def _pose_from_reference(msg):
+    """Fill hand_orientation and force_direction of msg from simcore.reference_request()."""
+    import simcore
+    ref = simcore.reference_request()
+    q = msg.hand_orientation
+    q.x, q.y, q.z, q.w = (float(v) for v in ref.hand_orientation)
+    e = msg.force_direction
+    e.x, e.y, e.z = (float(v) for v in ref.force_direction)
+    return ref
+
+
 def reference_service_request():
     """EvaluateGrip request of simcore.reference_request() (a known-good pull-down grip)."""
-    import simcore
     from hand_grip_msgs.srv import EvaluateGrip
-    ref = simcore.reference_request()
     req = EvaluateGrip.Request()
-    (req.hand_orientation.x, req.hand_orientation.y, req.hand_orientation.z,
-     req.hand_orientation.w) = (float(v) for v in ref.hand_orientation)
-    req.force_direction.x, req.force_direction.y, req.force_direction.z = \
-        (float(v) for v in ref.force_direction)
-    req.palm_position_init.x, req.palm_position_init.y, req.palm_position_init.z = \
-        (float(v) for v in ref.palm_position_init)
+    ref = _pose_from_reference(req)
+    p = req.palm_position_init
+    p.x, p.y, p.z = (float(v) for v in ref.palm_position_init)
     req.finger_angles_target = [float(a) for a in ref.finger_angles_target]
     req.gravity = bool(ref.gravity)
     if isinstance(ref.handle, str) and ref.handle != "preset":
@@ -135,17 +141,10 @@ def reference_service_request():
 
 
 def reference_goal(max_evaluations: int = 0, population_size: int = 0, seed: int = 1):
-    import simcore
     from hand_grip_msgs.action import FindMaxForce
-    ref = simcore.reference_request()
-    goal = FindMaxForce.Goal()
-    (goal.hand_orientation.x, goal.hand_orientation.y, goal.hand_orientation.z,
-     goal.hand_orientation.w) = (float(v) for v in ref.hand_orientation)
-    goal.force_direction.x, goal.force_direction.y, goal.force_direction.z = \
-        (float(v) for v in ref.force_direction)
-    goal.max_evaluations = max_evaluations
-    goal.population_size = population_size
-    goal.seed = seed
+    goal = FindMaxForce.Goal(max_evaluations=max_evaluations, population_size=population_size,
+                             seed=seed)
+    _pose_from_reference(goal)
     return goal
 
 

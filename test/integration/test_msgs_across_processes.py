@@ -10,6 +10,8 @@ import textwrap
 
 import pytest
 
+from hand_grip_node.messages import to_plain
+
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_msgs.srv import EvaluateGrip
 
@@ -57,14 +59,6 @@ SERVER = BUILD + textwrap.dedent("""
 """)
 
 
-def _plain(msg):
-    if hasattr(msg, "get_fields_and_field_types"):
-        return {k: _plain(getattr(msg, k)) for k in msg.get_fields_and_field_types()}
-    if isinstance(msg, (list, tuple)) or type(msg).__name__ in ("array", "ndarray"):
-        return [_plain(v) for v in msg]
-    return msg
-
-
 def test_grip_evaluation_across_processes(h, ros):
     namespace = {}
     exec(BUILD, namespace)
@@ -84,11 +78,11 @@ def test_grip_evaluation_across_processes(h, ros):
         request.finger_angles_target = [math.pi / 8] * 16
         response = h.wait_for(client.call_async(request), 20)
         assert response.success and response.message == "ok"
-        expected_response = _plain(expected)
+        expected_response = to_plain(expected)
         expected_response["hand_orientation"] = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}
-        assert _plain(response.evaluation) == expected_response
+        assert to_plain(response.evaluation) == expected_response
         assert h.wait_until(lambda: received, 20)
-        assert _plain(received[0]) == _plain(expected)
+        assert to_plain(received[0]) == to_plain(expected)
         assert received[0].contacts[3].force.y == 23.0
     finally:
         server.terminate()

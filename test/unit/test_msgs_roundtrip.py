@@ -6,6 +6,8 @@ import inspect
 import math
 
 import pytest
+
+from hand_grip_node.messages import to_plain
 from rclpy.serialization import deserialize_message, serialize_message
 
 import hand_grip_msgs.action
@@ -79,14 +81,6 @@ def _filled(msg, depth: int = 0):
     return msg
 
 
-def _plain(msg):
-    if hasattr(msg, "get_fields_and_field_types"):
-        return {k: _plain(getattr(msg, k)) for k in msg.get_fields_and_field_types()}
-    if isinstance(msg, (list, tuple)) or type(msg).__name__ in ("array", "ndarray"):
-        return [_plain(v) for v in msg]
-    return msg
-
-
 def test_all_interfaces_found():
     names = set(TYPES)
     for expected in ("msg.GripEvaluation", "msg.Contact", "msg.HandleGeometry", "msg.SearchProgress",
@@ -102,7 +96,7 @@ def test_round_trip(name):
     msg = _filled(cls())
     data = serialize_message(msg)
     back = deserialize_message(data, cls)
-    assert _plain(back) == _plain(msg)
+    assert to_plain(back) == to_plain(msg)
     assert back == msg
 
 
