@@ -347,16 +347,23 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
 
 
 # ----------------------------------------------------------------------------- provenance
-def config_hash(config_dir=None) -> str:
+_CONFIG_HASHES: dict[str, str] = {}
+
+
+def config_hash(config_dir=None, cached: bool = False) -> str:
     """sha256 over the config files that decide a case's result (every top-level *.yaml but the
-    node parameters and atlas specs)."""
+    node parameters and atlas specs). ``cached``: once per process and folder (workers: their
+    simulator config is loaded once, too)."""
     root = resolve_config_dir(config_dir)
+    if cached and str(root) in _CONFIG_HASHES:
+        return _CONFIG_HASHES[str(root)]
     h = hashlib.sha256()
     for path in sorted(root.glob("*.yaml")):
         if path.name == "hand_grip_node.yaml" or path.name.startswith("atlas"):
             continue
         h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    return h.hexdigest()
+    _CONFIG_HASHES[str(root)] = h.hexdigest()
+    return _CONFIG_HASHES[str(root)]
 
 
 def package_versions() -> dict:
@@ -399,6 +406,12 @@ def load_simulator(name: str = "simcore"):
                                "(bash scripts/bootstrap.sh)")
         _SIMULATORS[name] = (sim, sim.load_config())
     return _SIMULATORS[name]
+
+
+def warm_up(simulator: str = "simcore") -> str:
+    """Load the simulator and its config in this process (``client.run(warm_up)`` on workers)."""
+    load_simulator(simulator)
+    return f"{platform.node()}:{os.getpid()}"
 
 
 def _vec(values, n=None) -> list:
@@ -457,7 +470,7 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "generations": int(res.generations), "stop_reason": str(res.stop_reason),
         "cpu_time": cpu[0] if cpu[0] > 0 else process_cpu,
         "wall_time": float(res.wall_time),
-        "config_hash": config_hash(config_dir),
+        "config_hash": config_hash(config_dir, cached=True),
         "worker": f"{platform.node()}:{os.getpid()}",
     })
     return row

@@ -72,7 +72,9 @@ SPEC6 = {
 
 
 def comparable(rows):
-    return [{k: v for k, v in r.items() if k not in VOLATILE} for r in rows]
+    def same(v):                                   # NaN == NaN for the comparison
+        return "nan" if isinstance(v, float) and v != v else v
+    return [{k: same(v) for k, v in r.items() if k not in VOLATILE} for r in rows]
 
 
 def test_spec_cases_and_seeds_depend_on_inputs_only():

@@ -1,0 +1,140 @@
+"""Grip atlas benchmark (issue 6): sweep throughput on 1 and 2 local Dask workers, lookup latency.
+
+Prints one JSON line per figure:
+  atlas_cases_per_minute (workers 1, 2), atlas_scaling_ratio (target >= 1.8 on 2 cores),
+  atlas_lookup_latency_p50 / _p99 (in-process GripAtlas.lookup, target p99 < 1 ms).
+
+The sweep uses the real simcore when it is built, else a CPU-bound stand-in with simcore's API
+(the line says which). Small on purpose: the machines have 2 cores shared with other work.
+    python hand_grip_node/bench/bench_atlas.py [--cases 8] [--max-evaluations 10]
+"""
+
+import argparse
+import json
+import sys
+import tempfile
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+from hand_grip_node import atlas
+from hand_grip_node.lookup import GripAtlas, default_atlas_path
+
+
+class CpuStandIn:
+    """simcore stand-in burning ~``seconds`` of CPU per evaluation (no sleeping)."""
+
+    EvaluationRequest = SimpleNamespace
+    seconds = 0.05
+
+    @staticmethod
+    def load_config():
+        return {}
+
+    def evaluate(self, request, config):
+        t0 = time.process_time()
+        x = 0.0
+        while time.process_time() - t0 < self.seconds:
+            for i in range(2000):
+                x += (i % 7) * 1e-9
+        force = 120.0 - 60.0 * float(request.force_direction[2]) + x * 0.0
+        return SimpleNamespace(status=0, status_name="OK", status_message="", max_force=force,
+                               palm_position=tuple(request.palm_position_init),
+                               finger_angles=list(request.finger_angles_target),
+                               fingertips_in_contact=5, progress=1.0, contacts=[], steps=1,
+                               cpu_time=time.process_time() - t0)
+
+
+def real_simcore() -> bool:
+    try:
+        import simcore
+    except ImportError:
+        return False
+    return hasattr(simcore, "evaluate")
+
+
+def emit(name, value, unit, **extra):
+    print(json.dumps({"bench": "atlas", "name": name, "value": round(float(value), 4),
+                      "unit": unit, **extra}), flush=True)
+
+
+def bench_sweep(cases: int, max_evaluations: int, simulator: str):
+    angles = max(1, cases // 2)
+    spec = {"name": "bench", "seed": 1,
+            "axes": {"direction": ["down", "up"],
+                     "pull_angle_deg": {"from": 0.0, "to": 60.0, "num": angles}},
+            "search": {"max_evaluations": max_evaluations, "population_size": 5}}
+    expanded = atlas.load_spec(spec)
+    rates = {}
+    for workers in (1, 2):
+        from distributed import Client
+        cluster = atlas.local_cluster(workers)
+        try:
+            with Client(cluster) as client:               # warm up: imports, config, simulator
+                client.run(atlas.warm_up, simulator)
+            with tempfile.TemporaryDirectory() as tmp:
+                report = atlas.sweep(expanded, Path(tmp) / "bench.parquet",
+                                     scheduler=cluster.scheduler_address, simulator=simulator,
+                                     progress=False)
+            if report.errors:
+                raise RuntimeError(f"bench sweep errors: {report.errors[:2]}")
+            rates[workers] = report.computed / report.wall_time * 60.0
+        finally:
+            cluster.close()
+        emit("atlas_cases_per_minute", rates[workers], "cases/min", workers=workers,
+             cases=len(expanded.cases), max_evaluations=max_evaluations,
+             simulator="simcore" if simulator == "simcore" else "cpu stand-in")
+    emit("atlas_scaling_ratio", rates[2] / rates[1], "x", workers="2 vs 1", target=1.8)
+
+
+def bench_lookup(queries: int):
+    path = default_atlas_path()
+    if path.exists():
+        grid, source = GripAtlas.load(path), str(path)
+    else:                                                  # a synthetic 2 x 5 x 3 grid atlas
+        rows = []
+        for i, (d, a, t) in enumerate((d, a, t) for d in ("down", "up")
+                                      for a in (0, 15, 30, 45, 60) for t in (-15, 0, 15)):
+            q, e = atlas.case_pose(d, a, t)
+            rows.append({"case_index": i, "handle": "jug", "direction": d, "pull_angle_deg": a,
+                         "twist_deg": t, "hand_orientation": q, "force_direction": e,
+                         "success": True, "max_force": 100.0 + a})
+        grid, source = GripAtlas(rows), "synthetic"
+    info = grid.describe()
+    lo, hi = info["ranges"]["pull_angle_deg"]
+    tlo, thi = info["ranges"]["twist_deg"]
+    rng = np.random.default_rng(0)
+    poses = [atlas.case_pose(str(rng.choice(["down", "up"])), rng.uniform(lo, hi),
+                             rng.uniform(tlo, thi)) for _ in range(queries)]
+    for q, e in poses[:200]:
+        grid.lookup(q, e)
+    times = []
+    for q, e in poses:
+        t0 = time.perf_counter()
+        grid.lookup(q, e)
+        times.append(time.perf_counter() - t0)
+    p50, p99 = np.percentile(times, [50, 99]) * 1e6
+    emit("atlas_lookup_latency_p50", p50, "us", queries=queries, atlas=source,
+         cases=info["cases"])
+    emit("atlas_lookup_latency_p99", p99, "us", queries=queries, atlas=source,
+         cases=info["cases"], target_us=1000)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--cases", type=int, default=8)
+    p.add_argument("--max-evaluations", type=int, default=10)
+    p.add_argument("--queries", type=int, default=5000)
+    p.add_argument("--stand-in", action="store_true", help="use the CPU stand-in even with simcore")
+    args = p.parse_args(argv)
+    simulator = ("simcore" if real_simcore() and not args.stand_in
+                 else f"{Path(__file__).resolve()}:CpuStandIn")
+    bench_lookup(args.queries)
+    bench_sweep(args.cases, args.max_evaluations, simulator)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
