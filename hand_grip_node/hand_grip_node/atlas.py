@@ -41,6 +41,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import importlib
+import importlib.util
 import itertools
 import json
 import math
@@ -389,8 +390,6 @@ def load_simulator(name: str = "simcore"):
     if name not in _SIMULATORS:
         module, _, attr = name.rpartition(":") if name.count(":") else (name, "", "")
         if module.endswith(".py"):
-            import importlib.util  # noqa: PLC0415
-
             mod_name = "atlas_simulator_" + hashlib.sha256(module.encode()).hexdigest()[:12]
             loader = importlib.util.spec_from_file_location(mod_name, module)
             sim = importlib.util.module_from_spec(loader)
@@ -782,4 +781,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # through the package module, so Dask pickles run_case and Case by reference, not __main__
+    from hand_grip_node.atlas import main as _main
+
+    sys.exit(_main())
