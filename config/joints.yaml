@@ -12,10 +12,14 @@
 #   [Q03]  Quaine et al. 2003: climbers' fingertip MVC 420 +- 46 N vs 342 +- 56 N (ratio 1.23).
 # PIP limits 0..100 deg: the straight start pose (0) is the lower stop.
 
-# One global factor on every max_torque (a climber profile). 1.0 = the literature values below
-# (average population, as in the paper). Calibration target (another issue): CMA-ES mean
-# F_max ~ 108.8 N over the paper's 57 inputs; a climber profile would be ~1.23 [Q03].
-strength: 1.0
+# One global factor on every max_torque (a climber profile). The literature values below are for
+# the average population in isolated-finger tasks; with them (strength 1.0) the reference jug grip
+# holds only F_max ~ 19 N, 5.7x below the paper's mean 108.8 N (Table 2), and the paper itself notes
+# its forces are too small for a climber. strength 4.0 is a PROVISIONAL calibration [est]: it brings
+# the reference grip to ~70 N; the CMA-ES calibration (mean F_max ~ 108.8 N over the paper's 57
+# inputs, another issue) sets the final number. For scale, climbers reach 1.23x the fingertip force of
+# non-climbers [Q03].
+strength: 4.0
 
 joints:
   # --- index: [PB80] MCP 1.0, PIP 0.6; DIP [est] = PIP * (PIP/MCP) = 0.36 (same distal ratio)

@@ -53,8 +53,11 @@ runaway_speed: 5.0         # [est] m/s (x100 rad/s): any body faster than this =
 max_force: 5000.0          # [est] N search cap
 stage2_max_steps: 200000   # [est] "too many iterations" of Algorithm 1 line 16
 # ramp ("paper-faithful"): F raised by small fixed steps while in equilibrium
-ramp_force_step: 0.02      # [est] N per level (0.02 % of a 100 N grip)
-ramp_hold_steps: 10        # [est] steps per level: 2 N/s loading, so the creep lag (rate x tau ~ 2 N) stays ~2 % of a 100 N grip
+ramp_force_step: 0.1       # [est] N per level (0.15 % of a 70 N grip, 1 % of a 10 N one)
+ramp_hold_steps: 10        # [est] steps of the final equilibrium check of each level
+ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below). Without it the
+                           # ramp lags the creep by rate x tau (~ 2 N at 2 N/s), which at small F_max is tens of %
+                           # and makes the result depend on the loading rate.
 # fast: geometric growth from the last equilibrium, then bisection on saved states
 fast_growth: 2.0           # [est] F multiplied by 2 until equilibrium is lost
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width

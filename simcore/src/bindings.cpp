@@ -41,7 +41,7 @@ PYBIND11_MODULE(_simcore, m) {
                                                   RW(SimSettings, torque_violation_steps)
                                                       RW(SimSettings, max_palm_travel) RW(SimSettings, runaway_speed)
                                                           RW(SimSettings, max_force) RW(SimSettings, ramp_force_step)
-                                                              RW(SimSettings, ramp_hold_steps)
+                                                              RW(SimSettings, ramp_hold_steps) RW(SimSettings, ramp_settle)
                                                                   RW(SimSettings, fast_growth)
                                                                       RW(SimSettings, fast_rel_tolerance)
                                                                           RW(SimSettings, fast_probe_steps) RW(SimSettings, settle_jumps) RW(SimSettings, settle_window_steps) RW(SimSettings, settle_max_jump)

@@ -635,18 +635,63 @@ GripSimulation::Probe GripSimulation::hold(double force, int steps) {
   return Probe::Held;
 }
 
+// The part of the hand's velocity that is creep into the soft contacts: its projection onto the span
+// of the contact normals (tangential motion is sliding, which the jump must not extrapolate).
+Vec3 GripSimulation::creep_velocity() const {
+  double M[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  for (const auto& c : data_.contact_geom)
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) M[a][b] += c.normal[a] * c.normal[b];
+  // Jacobi eigen-decomposition of the symmetric 3x3 M
+  double V[3][3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (int sweep = 0; sweep < 20; ++sweep) {
+    for (int p = 0; p < 2; ++p) {
+      for (int q = p + 1; q < 3; ++q) {
+        if (std::fabs(M[p][q]) < 1e-15) continue;
+        double theta = 0.5 * std::atan2(2 * M[p][q], M[q][q] - M[p][p]);
+        double c = std::cos(theta), sn = std::sin(theta);
+        for (int k = 0; k < 3; ++k) {  // M <- M J
+          double mkp = M[k][p], mkq = M[k][q];
+          M[k][p] = c * mkp - sn * mkq;
+          M[k][q] = sn * mkp + c * mkq;
+        }
+        for (int k = 0; k < 3; ++k) {  // M <- J^T M
+          double mpk = M[p][k], mqk = M[q][k];
+          M[p][k] = c * mpk - sn * mqk;
+          M[q][k] = sn * mpk + c * mqk;
+        }
+        for (int k = 0; k < 3; ++k) {
+          double vkp = V[k][p], vkq = V[k][q];
+          V[k][p] = c * vkp - sn * vkq;
+          V[k][q] = sn * vkp + c * vkq;
+        }
+      }
+    }
+  }
+  double lmax = std::max({M[0][0], M[1][1], M[2][2]});
+  Vec3 v = v3(dBodyGetLinearVel(rigid_)), out{0, 0, 0};
+  if (!(lmax > 0)) return out;
+  for (int e = 0; e < 3; ++e) {
+    if (M[e][e] < 1e-3 * lmax) continue;
+    Vec3 ev{V[0][e], V[1][e], V[2][e]};
+    double d = dot(v, ev);
+    for (int a = 0; a < 3; ++a) out[a] += d * ev[a];
+  }
+  return out;
+}
+
 // Quasi-static probe: hold F for a few short windows; after each window move the hand by v*tau,
 // where tau = h (1 - erp) / erp = d/k is the time constant of the soft contacts (Eq. 1). For a fixed
 // contact set this is exactly where the over-damped contacts would creep to; new contacts that form
 // on the way are picked up by the next window. The final window checks equilibrium at rest.
-GripSimulation::Probe GripSimulation::settle(double force) {
+GripSimulation::Probe GripSimulation::settle(double force, int final_steps) {
   const double tau = sim_.time_step * (1.0 - sim_.erp) / sim_.erp;
   for (int j = 0; j < sim_.settle_jumps; ++j) {
     Probe p = hold(force, sim_.settle_window_steps);
     if (p != Probe::Held) return p;
     const dReal* r = dBodyGetPosition(rigid_);
-    const dReal* v = dBodyGetLinearVel(rigid_);
-    double jump[3] = {v[0] * tau, v[1] * tau, v[2] * tau};
+    Vec3 vc = creep_velocity();
+    double jump[3] = {vc[0] * tau, vc[1] * tau, vc[2] * tau};
     double jn = std::sqrt(jump[0] * jump[0] + jump[1] * jump[1] + jump[2] * jump[2]);
     if (jn > sim_.settle_max_jump) {
       for (double& x : jump) x *= sim_.settle_max_jump / jn;
@@ -654,7 +699,7 @@ GripSimulation::Probe GripSimulation::settle(double force) {
     dBodySetPosition(rigid_, r[0] + jump[0], r[1] + jump[1], r[2] + jump[2]);
     dBodySetLinearVel(rigid_, 0, 0, 0);
   }
-  return hold(force, sim_.fast_probe_steps);
+  return hold(force, final_steps);
 }
 
 const char* GripSimulation::probe_text(Probe p) {
@@ -726,7 +771,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     if (s == 0.0) break;
   }
   holding_ = {0, 0, 0};
-  Probe p0 = settle(sim_.start_force);
+  Probe p0 = settle(sim_.start_force, sim_.fast_probe_steps);
   if (p0 != Probe::Held) {
     out.progress = 0.75;
     return fail_status(p0, "stage 2, at the smallest support force");
@@ -735,7 +780,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
   double f_lo = sim_.start_force;
 
   if (in_.fixed_force >= 0.0) {  // hold test at one force
-    Probe p = settle(in_.fixed_force);
+    Probe p = settle(in_.fixed_force, sim_.fast_probe_steps);
     out.held = p == Probe::Held;
     out.fail_reason = probe_text(p);
     if (p == Probe::Unstable) return fail_status(p, "hold test");
@@ -757,7 +802,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
         break;
       }
       restore(lo_state);
-      Probe p = settle(f);
+      Probe p = settle(f, sim_.fast_probe_steps);
       if (p == Probe::Unstable) return fail_status(p, "stage 2");
       if (p == Probe::Held) {
         lo_state = save();
@@ -775,7 +820,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     while (!capped && f_hi - f_lo > sim_.fast_rel_tolerance * f_hi) {
       double f_mid = 0.5 * (f_lo + f_hi);
       restore(lo_state);
-      Probe p = settle(f_mid);
+      Probe p = settle(f_mid, sim_.fast_probe_steps);
       if (p == Probe::Unstable) return fail_status(p, "stage 2");
       if (p == Probe::Held) {
         lo_state = save();
@@ -798,7 +843,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
         capped = true;
         break;
       }
-      Probe p = hold(f, sim_.ramp_hold_steps);
+      Probe p = sim_.ramp_settle ? settle(f, sim_.ramp_hold_steps) : hold(f, sim_.ramp_hold_steps);
       if (p == Probe::Unstable) return fail_status(p, "stage 2");
       if (p != Probe::Held) {
         limit_reason = probe_text(p);

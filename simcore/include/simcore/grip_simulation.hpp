@@ -99,7 +99,8 @@ class GripSimulation {
   void restore(const RigidState& s);
   Probe check_equilibrium(int& torque_count);
   Probe hold(double force, int steps);
-  Probe settle(double force);
+  Probe settle(double force, int final_steps);
+  Vec3 creep_velocity() const;
   Status stage2(EvaluationOutput& out);
   void capture(EvaluationOutput& out, double force);
   static const char* probe_text(Probe p);

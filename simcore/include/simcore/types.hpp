@@ -107,6 +107,7 @@ struct SimSettings {
   // ramp mode
   double ramp_force_step = 0.05;     // N per level
   int ramp_hold_steps = 10;
+  int ramp_settle = 1;  // 1: every ramp level is settled quasi-statically like a fast probe
   // fast mode
   double fast_growth = 2.0;
   double fast_rel_tolerance = 0.004;

@@ -3,6 +3,7 @@
 Public API (see simcore/README.md): load_config, config_dir, EvaluationRequest, evaluate, hold,
 hand_description, reference_request, JOINT_NAMES, BODY_NAMES, STATUS_NAMES.
 """
+from ._bench_inputs import benchmark_requests
 from ._api import (
     BODY_NAMES,
     JOINT_NAMES,
@@ -25,6 +26,7 @@ __all__ = [
     "JOINT_NAMES",
     "STATUS_NAMES",
     "Contact",
+    "benchmark_requests",
     "EvaluationRequest",
     "EvaluationResult",
     "HoldResult",
