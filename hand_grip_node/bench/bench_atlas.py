@@ -6,7 +6,7 @@ Prints one JSON line per figure:
 
 The sweep uses the real simcore when it is built, else a CPU-bound stand-in with simcore's API
 (the line says which). Small on purpose: the machines have 2 cores shared with other work.
-    python hand_grip_node/bench/bench_atlas.py [--cases 8] [--max-evaluations 10]
+    python hand_grip_node/bench/bench_atlas.py [--cases 12] [--max-evaluations 30]
 """
 
 import argparse
@@ -124,8 +124,8 @@ def bench_lookup(queries: int):
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--cases", type=int, default=8)
-    p.add_argument("--max-evaluations", type=int, default=10)
+    p.add_argument("--cases", type=int, default=12)
+    p.add_argument("--max-evaluations", type=int, default=30)
     p.add_argument("--queries", type=int, default=5000)
     p.add_argument("--stand-in", action="store_true", help="use the CPU stand-in even with simcore")
     args = p.parse_args(argv)

@@ -760,9 +760,15 @@ def run(args: argparse.Namespace) -> int:
     if not out:
         print("hand-grip atlas: give --out (the spec has no `output:`)", file=sys.stderr)
         return 2
-    report = sweep(spec, out, workers=args.workers, scheduler=args.scheduler, serial=args.serial,
-                   simulator=args.simulator, progress=not args.no_progress,
-                   max_cases=args.max_cases)
+    try:
+        report = sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
+                       serial=args.serial, simulator=args.simulator,
+                       progress=not args.no_progress, max_cases=args.max_cases)
+    except KeyboardInterrupt:
+        kept = len(list(parts_dir(Path(out)).glob("*.parquet"))) if parts_dir(Path(out)).is_dir() else 0
+        print(f"\natlas: interrupted; {kept} finished cases kept in {parts_dir(Path(out))}; "
+              "rerun the same command to compute the rest", file=sys.stderr)
+        return 130
     for note in report.notes:
         print(f"note: {note}", file=sys.stderr)
     for case_id, text in report.errors:

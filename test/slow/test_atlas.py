@@ -171,3 +171,19 @@ def test_dask_equals_serial_on_real_simcore(tmp_path):
     dask = atlas.sweep(spec, tmp_path / "d.parquet", workers=2, progress=False)
     assert not serial.errors and not dask.errors
     assert comparable(atlas.read_rows(serial.output)) == comparable(atlas.read_rows(dask.output))
+
+
+def test_random_spec_draws_cases_inside_the_ranges():
+    spec = {"seed": 4, "samples": 9,
+            "axes": {"handle": ["jug", "edge_20"], "direction": ["down", "up"],
+                     "pull_angle_deg": {"min": 5.0, "max": 50.0},
+                     "twist_deg": {"min": -10.0, "max": 10.0}}}
+    a, b = atlas.load_spec(spec), atlas.load_spec(spec)
+    assert [c.case_id for c in a.cases] == [c.case_id for c in b.cases]     # reproducible
+    assert len(a.cases) == 9
+    assert all(5.0 <= c.pull_angle_deg <= 50.0 and -10.0 <= c.twist_deg <= 10.0 for c in a.cases)
+    assert {c.handle for c in a.cases} <= {"jug", "edge_20"}
+    with pytest.raises(ValueError, match="samples"):
+        atlas.load_spec({"axes": {"pull_angle_deg": {"min": 0.0, "max": 10.0}}})
+    with pytest.raises(ValueError, match="unknown axes"):
+        atlas.load_spec({"axes": {"pull_angel_deg": [0.0]}})
