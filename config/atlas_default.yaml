@@ -36,11 +36,8 @@ axes:
   pull_palmar_deg: [0.0]
   pull_radial_deg: [0.0]
 
-# Algorithm 2 settings per case; the rest comes from config/optimiser.yaml `search:`.
-# One thread per case (the sweep runs cases in parallel instead).
-search:
-  # Estimate: 100 evaluations = 10 generations of 10, half of optimiser.yaml's default 200, to
-  # keep the 30-case default atlas to minutes on 2 cores (bench/bench_atlas.py measures the
-  # cases per minute); a larger atlas spec can raise it.
-  max_evaluations: 100
-  population_size: 10     # optimiser.yaml's value: pycma's default for n = 10 variables
+# Algorithm 2 settings per case: keys of config/optimiser.yaml's `search:` section override it;
+# none here, so every case runs the node's default search (200 evaluations, population 10, stage2
+# fast). Each case runs on one thread; the sweep runs cases in parallel instead. 30 cases x 200
+# evaluations take ~1-2 min on 2 cores (bench/bench_atlas.py measures cases per minute).
+search: {}

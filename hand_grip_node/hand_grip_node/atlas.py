@@ -384,6 +384,10 @@ def package_versions() -> dict:
 _SIMULATORS: dict[str, Any] = {}
 
 
+class SimulatorUnavailable(RuntimeError):
+    """The simulator (simcore) or its config cannot be loaded: no case can run."""
+
+
 def load_simulator(name: str = "simcore"):
     """(simulator, config) for ``module``, ``module:attribute`` or ``path/file.py:attribute``
     (an attribute that is a class is instantiated); cached per process."""
@@ -642,6 +646,12 @@ def sweep(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLike,
 
     try:
         if serial or not todo:
+            if todo:
+                try:
+                    load_simulator(simulator)
+                except Exception as exc:  # noqa: BLE001
+                    raise SimulatorUnavailable(f"cannot load simulator {simulator!r}: "
+                                               f"{type(exc).__name__}: {exc}") from exc
             for case in todo:
                 try:
                     finish(run_case(case, spec.search, simulator, config_dir))
@@ -681,8 +691,9 @@ def local_cluster(workers: int):
 
     from distributed import LocalCluster  # noqa: PLC0415
 
+    # the sweep reports failed cases itself: keep the workers' own logs to critical ones
     return LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
-                        host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+                        host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL)
 
 
 def _dask_sweep(todo, spec, simulator, workers, scheduler, finish, errors):
@@ -695,6 +706,11 @@ def _dask_sweep(todo, spec, simulator, workers, scheduler, finish, errors):
         cluster = local_cluster(workers or os.cpu_count() or 1)
         client = Client(cluster)
     try:
+        try:        # fail fast, once, when the workers cannot load the simulator or its config
+            client.run(warm_up, simulator)
+        except Exception as exc:  # noqa: BLE001
+            raise SimulatorUnavailable(f"the Dask workers cannot load simulator {simulator!r}: "
+                                       f"{type(exc).__name__}: {exc}") from exc
         futures = {}
         for i, case in enumerate(todo):
             fut = client.submit(run_case, case, spec.search, simulator, key=f"atlas-{case.case_id}",
@@ -764,6 +780,9 @@ def run(args: argparse.Namespace) -> int:
         report = sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
                        serial=args.serial, simulator=args.simulator,
                        progress=not args.no_progress, max_cases=args.max_cases)
+    except SimulatorUnavailable as exc:
+        print(f"hand-grip atlas: {exc}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         kept = len(list(parts_dir(Path(out)).glob("*.parquet"))) if parts_dir(Path(out)).is_dir() else 0
         print(f"\natlas: interrupted; {kept} finished cases kept in {parts_dir(Path(out))}; "

@@ -233,6 +233,12 @@ class GripAtlas:
             return [(int(near[np.argmin(d2[near])]), 1.0)]
         return [(int(i), float(1.0 / d2[i])) for i in near]
 
+    def config_matches(self, config_dir=None) -> bool:
+        """Whether the atlas was computed with the config files in use now (same config hash)."""
+        from .atlas import config_hash  # noqa: PLC0415
+
+        return self.metadata.get("config_hash") == config_hash(config_dir)
+
     def describe(self) -> dict[str, Any]:
         """A summary: cases, failures, groups and the range of every continuous axis."""
         ranges = {k: [float(self.origin[d]), float(self.origin[d] + self.x[:, d].max() * self.span[d])]

@@ -131,6 +131,11 @@ def add_lookup_service(node, atlas_path: str | Path | None = None, callback_grou
         info = handler.atlas.describe()
         node.get_logger().info(f"lookup_max_force: atlas {info['path']} with {info['cases']} "
                                f"cases ({info['failures']} without a grip)")
+        if not handler.atlas.config_matches():
+            node.get_logger().warning(
+                "lookup_max_force: the atlas was computed with other config files than the "
+                "ones in use now (config hash differs); regenerate it with `hand-grip atlas "
+                "config/atlas_default.yaml` for answers that match this configuration")
     service = node.create_service(LookupMaxForce, SERVICE_NAME, handler,
                                   callback_group=callback_group)
     service.lookup_handler = handler

@@ -187,3 +187,10 @@ def test_random_spec_draws_cases_inside_the_ranges():
         atlas.load_spec({"axes": {"pull_angle_deg": {"min": 0.0, "max": 10.0}}})
     with pytest.raises(ValueError, match="unknown axes"):
         atlas.load_spec({"axes": {"pull_angel_deg": [0.0]}})
+
+
+def test_unloadable_simulator_stops_the_sweep_once(tmp_path):
+    with pytest.raises(atlas.SimulatorUnavailable, match="no_such_simulator"):
+        atlas.sweep(SPEC6, tmp_path / "x.parquet", serial=True, simulator="no_such_simulator",
+                    progress=False)
+    assert not atlas.parts_dir(tmp_path / "x.parquet").exists()
