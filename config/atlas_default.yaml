@@ -17,9 +17,9 @@ axes:
   # The paper advises relying on the no-gravity model (section 4: with gravity "the results are
   # not consistent ... many of the simulations failed"), so the default atlas has none.
   gravity: [false]
-  # Joint-torque factor: 1.0 = the average-population torques of config/joints.yaml
-  # (DESIGN.md: one `strength` factor scales them for a climber profile).
-  strength: [1.0]
+  # Joint-torque factor (DESIGN.md: one `strength` factor scales the torque limits for a climber
+  # profile). `config` = the `strength:` of config/joints.yaml, i.e. what the node uses by default.
+  strength: [config]
   # Pull down and pull up: the paper's two scenarios (section 3, Table 2).
   direction: [down, up]
   # Angle of the pull out of the wall plane. The range of the Table 2 sampler

@@ -20,7 +20,8 @@ Case parametrisation (wall frame as in DESIGN.md; angles in degrees in the spec 
   thumb (-x_palm of a right hand). With side = palmar = radial = 0 the pose is exactly the
   Table 2 sampler's ``hand_pose(pull_up, pull_angle, twist)``.
 * ``handle`` (names: presets of ``config/handles.yaml``, "" = its default, or a geometry given in
-  the spec), ``gravity`` and ``strength`` (the joint-torque factor of a climber profile).
+  the spec), ``gravity`` and ``strength`` (the joint-torque factor of a climber profile;
+  ``config`` = the ``strength:`` of ``config/joints.yaml``).
 
 Results go to one Parquet file, one row per case, with provenance (config hash, package
 versions, the spec) in the file metadata. Finished cases are first written one file each into
@@ -66,7 +67,7 @@ CONTINUOUS_AXES = ("pull_angle_deg", "pull_side_deg", "twist_deg", "pull_palmar_
 #: Categorical axes (a query must match one of the atlas' values exactly).
 CATEGORICAL_AXES = ("handle", "gravity", "direction")
 AXIS_DEFAULTS = {"pull_angle_deg": 0.0, "pull_side_deg": 0.0, "twist_deg": 0.0,
-                 "pull_palmar_deg": 0.0, "pull_radial_deg": 0.0, "strength": 1.0,
+                 "pull_palmar_deg": 0.0, "pull_radial_deg": 0.0, "strength": "config",
                  "gravity": False, "direction": "down"}
 #: Span used to normalise an axis that the atlas samples at a single value (for distances only).
 #: Estimate: 90 deg is the whole range of a pull angle (along the wall .. straight out of it);
@@ -306,6 +307,8 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
 
     def make(index, handle, gravity, strength, direction, angle, side, twist, palmar, radial):
         name, geom, arg = handle
+        if strength in ("config", None):           # the `strength:` of config/joints.yaml
+            strength = float(load_yaml("joints.yaml", config_dir).get("strength", 1.0))
         if direction not in ("down", "up"):
             raise ValueError(f"axes.direction: {direction!r} is not 'down' or 'up'")
         if abs(float(angle)) > MAX_PULL_ANGLE_DEG:
@@ -427,7 +430,7 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
     from .optimiser import SearchSettings, find_max_force  # noqa: PLC0415
 
     sim, config = load_simulator(simulator)
-    settings = dict(search)
+    settings = dict(search, strength=case.strength)
     settings["placement_offset_m"] = tuple(settings["placement_offset_m"])
     settings = SearchSettings(**settings).validated()
     cpu = [0.0]

@@ -194,3 +194,22 @@ def test_unloadable_simulator_stops_the_sweep_once(tmp_path):
         atlas.sweep(SPEC6, tmp_path / "x.parquet", serial=True, simulator="no_such_simulator",
                     progress=False)
     assert not atlas.parts_dir(tmp_path / "x.parquet").exists()
+
+
+def test_strength_axis_reaches_the_search(tmp_path):
+    from hand_grip_node.synergies import load_yaml
+    spec = atlas.load_spec(dict(SPEC6, axes={"handle": ["jug"], "strength": ["config", 1.5]}))
+    assert [c.strength for c in spec.cases] == [float(load_yaml("joints.yaml")["strength"]), 1.5]
+    seen = []
+
+    class Spy(FakeSimulator):
+        def evaluate(self, request, config):
+            seen.append(request.strength)
+            return super().evaluate(request, config)
+
+    atlas._SIMULATORS["spy"] = (Spy(), {"fake": True})
+    try:
+        row = atlas.run_case(spec.cases[1], spec.search, "spy")
+    finally:
+        del atlas._SIMULATORS["spy"]
+    assert set(seen) == {1.5} and row["strength"] == 1.5
