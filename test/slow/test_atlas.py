@@ -213,3 +213,18 @@ def test_strength_axis_reaches_the_search(tmp_path):
     finally:
         del atlas._SIMULATORS["spy"]
     assert set(seen) == {1.5} and row["strength"] == 1.5
+
+
+def test_sweep_on_an_existing_scheduler(tmp_path):
+    spec = dict(SPEC6, axes=dict(SPEC6["axes"], direction=["down"], pull_angle_deg=[10.0, 20.0]))
+    cluster = atlas.local_cluster(1)
+    try:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        report = atlas.sweep(spec, tmp_path / "s.parquet", scheduler=address, simulator=FAKE,
+                             progress=False)
+    finally:
+        cluster.close()
+    assert report.computed == 2 and not report.errors
+    serial = atlas.sweep(spec, tmp_path / "t.parquet", serial=True, simulator=FAKE, progress=False)
+    assert comparable(atlas.read_rows(report.output)) == comparable(atlas.read_rows(serial.output))
