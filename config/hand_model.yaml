@@ -11,12 +11,17 @@ palm:
   width: 0.0887
   depth: 0.040
   mass: 0.3714            # [paper] 371.4 g
-  # [paper] reference inertias (used by the tests only): axes at the height (y), width (x), depth (z)
+  # [paper] inertias about axes along the height (y), width (x), depth (z); they equal the solid-box
+  # values m(a^2+b^2)/12 within 0.1 %. Used as the body's inertia.
   inertia_reference: {height_axis: 293.2e-6, width_axis: 388.4e-6, depth_axis: 582.5e-6}
 
 # [paper] Table 1: h_c = length of the cylindrical part, r_c radius, m_c mass,
-# I_h inertia about the long axis, I_r about a perpendicular axis through the centre
-# (reference values: the simulator computes inertia from the capsule geometry and m_c).
+# I_h inertia about the long axis, I_r about a perpendicular axis through the centre.
+# The bodies use m_c, I_h, I_r as given (use_table1_inertia). Note: I_h equals the solid capsule
+# value (ODE's dMassSetCapsule) within 1 %, but Table 1's I_r is ~35 % larger than a solid capsule's
+# (e.g. index_1: 20.7e-6 vs 15.1e-6); we follow Table 1. Set use_table1_inertia: false for the
+# geometric values.
+use_table1_inertia: true
 phalanxes:
   index_1:  {h_c: 0.0555, r_c: 0.012, m_c: 0.0323, I_h: 2.22e-6,  I_r: 20.70e-6}
   index_2:  {h_c: 0.0339, r_c: 0.012, m_c: 0.0226, I_h: 1.52e-6,  I_r: 7.71e-6}

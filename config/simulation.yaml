@@ -17,6 +17,8 @@ world_erp: 0.2             # [ODE] default joint ERP
 world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)
 gravity: 9.81              # m/s^2, applied along -y_wall when a request asks for gravity
 orientation_lock_max_torque: 1.0e4   # [est] N*m for the palm-orientation angular motor: far above any hand torque
+orientation_lock_rate: 50.0          # [est] 1/s: the lock commands -rate x (orientation error) as angular velocity, so the
+                                     # drift of QuickStep's unconverged rows (a few deg/s) is removed within ~20 ms
 
 # --- palm holding force F_hand^fix: PI on palm position (+ small damping term)
 palm_kp: 2.0e4             # [est] N/m: 100 N of finger reaction moves the palm 5 mm before the integrator acts

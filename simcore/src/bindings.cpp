@@ -16,7 +16,7 @@ PYBIND11_MODULE(_simcore, m) {
 
   py::class_<BodySpec>(m, "BodySpec")
       .def(py::init<>()) RW(BodySpec, name) RW(BodySpec, shape) RW(BodySpec, size) RW(BodySpec, radius)
-          RW(BodySpec, length) RW(BodySpec, mass) RW(BodySpec, position) RW(BodySpec, orientation)
+          RW(BodySpec, length) RW(BodySpec, mass) RW(BodySpec, inertia) RW(BodySpec, position) RW(BodySpec, orientation)
               RW(BodySpec, finger) RW(BodySpec, fingertip);
   py::class_<AxisSpec>(m, "AxisSpec")
       .def(py::init<>()) RW(AxisSpec, name) RW(AxisSpec, parent) RW(AxisSpec, child) RW(AxisSpec, anchor)
@@ -30,7 +30,7 @@ PYBIND11_MODULE(_simcore, m) {
       .def(py::init<>()) RW(SimSettings, time_step) RW(SimSettings, erp) RW(SimSettings, cfm) RW(SimSettings, mu)
           RW(SimSettings, max_contacts_per_pair) RW(SimSettings, quickstep_iterations) RW(SimSettings, stage2_exact_solver)
               RW(SimSettings, quickstep_sor) RW(SimSettings, world_erp) RW(SimSettings, world_cfm)
-                  RW(SimSettings, gravity) RW(SimSettings, orientation_lock_max_torque) RW(SimSettings, palm_kp)
+                  RW(SimSettings, gravity) RW(SimSettings, orientation_lock_max_torque) RW(SimSettings, orientation_lock_rate) RW(SimSettings, palm_kp)
                       RW(SimSettings, palm_ki) RW(SimSettings, palm_kd) RW(SimSettings, palm_max_force)
                           RW(SimSettings, finger_kp) RW(SimSettings, finger_ki) RW(SimSettings, finger_kd)
                               RW(SimSettings, finger_max_speed) RW(SimSettings, finger_saturation_error) RW(SimSettings, delta_palm_speed)

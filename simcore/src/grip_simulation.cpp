@@ -61,7 +61,9 @@ double seconds_since(Clock::time_point t0) {
 }
 
 void set_mass(dMass& m, const BodySpec& b) {
-  if (b.shape == "box") {
+  if (b.inertia[0] > 0 && b.inertia[1] > 0 && b.inertia[2] > 0) {
+    dMassSetParameters(&m, b.mass, 0, 0, 0, b.inertia[0], b.inertia[1], b.inertia[2], 0, 0, 0);
+  } else if (b.shape == "box") {
     dMassSetBoxTotal(&m, b.mass, b.size[0], b.size[1], b.size[2]);
   } else {
     dMassSetCapsuleTotal(&m, b.mass, 3, b.radius, b.length);
@@ -291,6 +293,9 @@ GripSimulation::GripSimulation(const HandModelSpec& model, const SimSettings& si
 // Orientation lock: an angular motor to the static environment with zero velocity on the three
 // world axes (Algorithm 1 line 1, "fix hand orientation with constraint equations").
 void GripSimulation::lock_orientation(dBodyID body) {
+  lock_body_ = body;
+  const dReal* q = dBodyGetQuaternion(body);
+  for (int i = 0; i < 4; ++i) lock_target_[i] = q[i];
   lock_ = dJointCreateAMotor(scene_.world.get(), nullptr);
   dJointAttach(lock_, body, nullptr);
   dJointSetAMotorMode(lock_, dAMotorUser);
@@ -301,6 +306,22 @@ void GripSimulation::lock_orientation(dBodyID body) {
   for (int p : {dParamVel, dParamVel2, dParamVel3}) dJointSetAMotorParam(lock_, p, 0.0);
   for (int p : {dParamFMax, dParamFMax2, dParamFMax3})
     dJointSetAMotorParam(lock_, p, sim_.orientation_lock_max_torque);
+}
+
+// The lock's velocity constraint drifts with QuickStep's finite iterations; command the angular
+// velocity that removes the orientation error at orientation_lock_rate (1/s), like a joint ERP.
+void GripSimulation::correct_orientation() {
+  const dReal* q = dBodyGetQuaternion(lock_body_);
+  dQuaternion inv{lock_target_[0], -lock_target_[1], -lock_target_[2], -lock_target_[3]}, cur, err;
+  for (int i = 0; i < 4; ++i) cur[i] = q[i];
+  dQMultiply0(err, cur, inv);  // world-frame rotation from target to current
+  if (err[0] < 0)
+    for (double& x : err) x = -x;
+  double sn = std::sqrt(err[1] * err[1] + err[2] * err[2] + err[3] * err[3]);
+  double angle = 2.0 * std::atan2(sn, err[0]);
+  double k = sn > 1e-12 ? angle / sn : 2.0;
+  const int vel[3] = {dParamVel, dParamVel2, dParamVel3};
+  for (int a = 0; a < 3; ++a) dJointSetAMotorParam(lock_, vel[a], -sim_.orientation_lock_rate * k * err[a + 1]);
 }
 
 void GripSimulation::build_environment() {
@@ -376,6 +397,7 @@ void GripSimulation::collide() {
 }
 
 void GripSimulation::step() {
+  correct_orientation();
   auto t0 = Clock::now();
   if (rigid_ && sim_.stage2_exact_solver)
     dWorldStep(scene_.world.get(), sim_.time_step);  // exact LCP (Dantzig): one body, few rows
@@ -780,7 +802,12 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
   double f_lo = sim_.start_force;
 
   if (in_.fixed_force >= 0.0) {  // hold test at one force
-    Probe p = settle(in_.fixed_force, sim_.fast_probe_steps);
+    // load quasi-statically along the fast search's path (x fast_growth per settled level), then F:
+    // a sudden jump would load only the contacts that exist before the hand sinks into the soft contacts
+    Probe p = Probe::Held;
+    for (double f = f_lo * sim_.fast_growth; f < in_.fixed_force && p == Probe::Held; f *= sim_.fast_growth)
+      p = settle(f, sim_.fast_probe_steps);
+    if (p == Probe::Held) p = settle(in_.fixed_force, sim_.fast_probe_steps);
     out.held = p == Probe::Held;
     out.fail_reason = probe_text(p);
     if (p == Probe::Unstable) return fail_status(p, "hold test");

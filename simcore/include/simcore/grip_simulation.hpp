@@ -85,6 +85,7 @@ class GripSimulation {
 
   void build_environment();
   void lock_orientation(dBodyID body);
+  void correct_orientation();
   void collide();
   void step();
   bool any_nonfinite_or_runaway() const;
@@ -111,6 +112,8 @@ class GripSimulation {
   std::vector<GeomInfo> geom_infos_;
   std::unique_ptr<HandModel> hand_;
   dJointID lock_ = nullptr;
+  dBodyID lock_body_ = nullptr;
+  double lock_target_[4] = {1, 0, 0, 0};  // ODE order w,x,y,z
   dBodyID rigid_ = nullptr;  // the fixed-grip hand in stage 2
   std::vector<dJointFeedback> feedback_;
   std::vector<dJointID> contact_joints_;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <ode/ode.h>
+#include <ode/threading_impl.h>
 
 #include <memory>
 #include <stdexcept>
@@ -20,6 +21,11 @@ struct JointGroupDeleter {
   void operator()(dxJointGroup* g) const { dJointGroupDestroy(g); }
 };
 
+struct ThreadingDeleter {
+  void operator()(dxThreadingImplementation* t) const { dThreadingFreeImplementation(t); }
+};
+
+using ThreadingPtr = std::unique_ptr<dxThreadingImplementation, ThreadingDeleter>;
 using WorldPtr = std::unique_ptr<dxWorld, WorldDeleter>;
 using SpacePtr = std::unique_ptr<dxSpace, SpaceDeleter>;
 using JointGroupPtr = std::unique_ptr<dxJointGroup, JointGroupDeleter>;
@@ -40,14 +46,33 @@ struct OdeError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Owns world, space and the per-step contact group of one evaluation.
-// Members are destroyed in reverse order: space (geoms) first, then contacts, then world.
+// Owns world, space and the per-step contact group of one evaluation, and the world's own
+// (self-threaded) stepping implementation, so that no stepper state is shared between evaluations
+// running on different threads. Members are destroyed in reverse order: space (geoms), contacts,
+// world, then the threading implementation.
 struct OdeScene {
+  ThreadingPtr threading;
   WorldPtr world;
   JointGroupPtr contacts;
   SpacePtr space;
   OdeScene()
-      : world(dWorldCreate()), contacts(dJointGroupCreate(0)), space(dSimpleSpaceCreate(nullptr)) {}
+      : threading(dThreadingAllocateSelfThreadedImplementation()),
+        world(dWorldCreate()),
+        contacts(dJointGroupCreate(0)),
+        space(dSimpleSpaceCreate(nullptr)) {
+    dWorldSetStepThreadingImplementation(world.get(), dThreadingImplementationGetFunctions(threading.get()),
+                                         threading.get());
+    dWorldSetStepIslandsProcessingMaxThreadCount(world.get(), 1);
+  }
+  ~OdeScene() {
+    space.reset();
+    contacts.reset();
+    dWorldSetStepThreadingImplementation(world.get(), nullptr, nullptr);
+    world.reset();
+    threading.reset();
+  }
+  OdeScene(const OdeScene&) = delete;
+  OdeScene& operator=(const OdeScene&) = delete;
 };
 
 }  // namespace simcore

@@ -32,6 +32,9 @@ struct BodySpec {
   double radius = 0.0;
   double length = 0.0;  // cylindrical part h_c
   double mass = 0.0;    // kg
+  // principal inertia about the centre of mass in the body frame (kg m^2); all > 0: used as given,
+  // otherwise computed by ODE from the shape and the mass
+  Vec3 inertia{0, 0, 0};
   Vec3 position{0, 0, 0};
   Quat orientation{0, 0, 0, 1};
   int finger = -1;  // -1 palm, 0 index .. 3 little, 4 thumb
@@ -78,6 +81,7 @@ struct SimSettings {
   double world_cfm = 1e-10;
   double gravity = 9.81;
   double orientation_lock_max_torque = 1e4;  // N·m, AMotor fmax
+  double orientation_lock_rate = 50.0;       // 1/s, drift correction of the lock
   // palm holding force (PI(D) on palm position)
   double palm_kp = 2e4;
   double palm_ki = 2e5;

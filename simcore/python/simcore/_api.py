@@ -131,6 +131,9 @@ def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
     b.name, b.shape = "palm", "box"
     b.size = [float(palm["width"]), float(palm["height"]), float(palm["depth"])]
     b.mass = float(palm["mass"])
+    ir = palm["inertia_reference"]
+    if palm.get("use_reference_inertia", True):
+        b.inertia = [float(ir["width_axis"]), float(ir["height_axis"]), float(ir["depth_axis"])]
     b.position, b.orientation, b.finger = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], -1
     bodies.append(b)
     axes = []
@@ -157,6 +160,8 @@ def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
             bs = _simcore.BodySpec()
             bs.name, bs.shape = f"{fname}_{k}", "capsule"
             bs.radius, bs.length, bs.mass = r, h, float(p["m_c"])
+            if use_table_inertia:
+                bs.inertia = [float(p["I_r"]), float(p["I_r"]), float(p["I_h"])]
             bs.position = [float(x) for x in anchor + d * h / 2]
             bs.orientation = list(q)
             bs.finger, bs.fingertip = finger, k == 3
@@ -172,6 +177,7 @@ def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
             anchor = anchor + d * h
         return
 
+    use_table_inertia = bool(hand.get("use_table1_inertia", True))
     fax = _unit(lay["finger_axis"])
     half_h = float(palm["height"]) / 2
     for fi, fname in enumerate(FINGERS[:4]):

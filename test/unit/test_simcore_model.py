@@ -1,0 +1,114 @@
+"""simcore model: mass properties vs the paper's Table 1, Eq. 1 contact constants, names, layout."""
+import math
+
+import numpy as np
+import pytest
+
+import simcore
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return simcore.load_config()
+
+
+def test_names_and_order(cfg):
+    assert len(simcore.JOINT_NAMES) == 16
+    assert simcore.JOINT_NAMES[0] == "index_mcp" and simcore.JOINT_NAMES[-1] == "thumb_ip"
+    assert simcore.BODY_NAMES[0] == "palm" and len(simcore.BODY_NAMES) == 16
+    desc = simcore.hand_description(cfg)
+    assert [j["name"] for j in desc["joints"]] == list(simcore.JOINT_NAMES)
+    assert [b["name"] for b in desc["bodies"]] == list(simcore.BODY_NAMES)
+    # the thumb CMC is a universal joint: two axes, same parent and child, perpendicular
+    cmc = [j for j in desc["joints"] if j["name"].startswith("thumb_cmc")]
+    assert cmc[0]["parent"] == cmc[1]["parent"] == "palm" and cmc[0]["child"] == cmc[1]["child"] == "thumb_1"
+    assert abs(np.dot(cmc[0]["axis"], cmc[1]["axis"])) < 1e-9
+
+
+def test_phalanx_mass_and_inertia_match_table1(cfg):
+    desc = simcore.hand_description(cfg)
+    table = cfg.hand_model["phalanxes"]
+    for body in desc["bodies"][1:]:
+        ref = table[body["name"]]
+        assert body["mass"] == pytest.approx(ref["m_c"], rel=0.02), body["name"]
+        inertia = body["inertia"]  # body frame, capsule axis = local z
+        assert inertia[2, 2] == pytest.approx(ref["I_h"], rel=0.02), body["name"] + " I_h"
+        assert inertia[0, 0] == pytest.approx(ref["I_r"], rel=0.02), body["name"] + " I_r"
+        assert inertia[1, 1] == pytest.approx(ref["I_r"], rel=0.02), body["name"] + " I_r"
+        # cross-check of I_h against the solid capsule formula (ODE, geometry only)
+        # Table 1 masses are density 1000 kg/m^3 capsules
+        r, h = ref["r_c"], ref["h_c"]
+        volume = math.pi * r * r * h + 4.0 / 3.0 * math.pi * r ** 3
+        assert 1000.0 * volume == pytest.approx(ref["m_c"], rel=0.02), body["name"] + " density"
+
+
+def test_table1_long_axis_inertia_is_a_solid_capsule():
+    """I_h of Table 1 is the solid-capsule value (ODE geometry), an independent check of the table."""
+    geo = simcore.load_config(overrides={})
+    geo.hand_model["use_table1_inertia"] = False
+    from simcore import _api
+
+    model = _api._build_model(geo.hand_model, geo.joints)
+    for b in model.bodies[1:]:
+        mass, inertia = simcore._simcore.mass_properties(b)
+        ref = geo.hand_model["phalanxes"][b.name]
+        assert inertia[8] == pytest.approx(ref["I_h"], rel=0.02), b.name
+
+
+def test_palm_mass_and_inertia_match_paper(cfg):
+    palm = simcore.hand_description(cfg)["bodies"][0]
+    assert palm["shape"] == "box"
+    assert palm["size"] == pytest.approx([0.0887, 0.1046, 0.040])  # width (x), height (y), depth (z)
+    assert palm["mass"] == pytest.approx(0.3714, rel=0.02)
+    ref = cfg.hand_model["palm"]["inertia_reference"]
+    assert palm["inertia"][1, 1] == pytest.approx(ref["height_axis"], rel=0.02)
+    assert palm["inertia"][0, 0] == pytest.approx(ref["width_axis"], rel=0.02)
+    assert palm["inertia"][2, 2] == pytest.approx(ref["depth_axis"], rel=0.02)
+
+
+def test_total_mass_follows_table1(cfg):
+    total = sum(b["mass"] for b in simcore.hand_description(cfg)["bodies"])
+    assert total == pytest.approx(0.700, abs=0.005)
+
+
+def test_eq1_contact_stiffness_and_damping(cfg):
+    s = cfg.simulation
+    k = s["erp"] / (s["time_step"] * s["cfm"])
+    d = (1.0 - s["erp"]) / s["cfm"]
+    assert s["time_step"] == pytest.approx(1e-3)
+    assert k == pytest.approx(3.05e3, rel=0.01)
+    assert d == pytest.approx(3.13e3, rel=0.01)
+    assert cfg.settings.erp == s["erp"] and cfg.settings.cfm == s["cfm"] and cfg.settings.mu == 1.0
+
+
+def test_joint_limits_from_config(cfg):
+    desc = simcore.hand_description(cfg)
+    jt = cfg.joints["joints"]
+    for j in desc["joints"]:
+        assert j["lower"] == pytest.approx(math.radians(jt[j["name"]]["lower"]))
+        assert j["upper"] == pytest.approx(math.radians(jt[j["name"]]["upper"]))
+        assert j["max_torque"] == pytest.approx(jt[j["name"]]["max_torque"] * cfg.strength)
+    mcp = {j["name"]: j for j in desc["joints"]}["index_mcp"]
+    assert mcp["max_torque_unscaled"] == pytest.approx(1.0)  # Purves & Berme 1980
+
+
+def test_phalanx_capsules_overlap_at_joints(cfg):
+    """Neighbouring capsules of a finger share the joint point inside both end spheres."""
+    desc = simcore.hand_description(cfg)
+    bodies = {b["name"]: b for b in desc["bodies"]}
+    for j in desc["joints"]:
+        if j["parent"] == "palm":
+            continue
+        for name in (j["parent"], j["child"]):
+            b = bodies[name]
+            dist = np.linalg.norm(b["position"] - j["anchor"])
+            assert dist == pytest.approx(b["length"] / 2, abs=1e-9)  # anchor = centre of an end sphere
+
+
+def test_config_dir_resolution(tmp_path, monkeypatch, cfg):
+    assert (simcore.config_dir() / "simulation.yaml").is_file()
+    monkeypatch.setenv("HAND_GRIP_CONFIG_DIR", str(tmp_path))
+    with pytest.raises(FileNotFoundError):
+        simcore.config_dir()
+    monkeypatch.delenv("HAND_GRIP_CONFIG_DIR")
+    assert simcore.load_config(cfg.directory).directory == cfg.directory

@@ -1,0 +1,139 @@
+"""simcore physics: Algorithm 1 on the reference pull-down grip (stage 1, F_max, equilibrium checks)."""
+import math
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+import pytest
+
+import simcore
+
+
+@pytest.fixture(scope="module")
+def cfg():
+    return simcore.load_config()
+
+
+@pytest.fixture(scope="module")
+def ref(cfg):
+    req = simcore.reference_request(cfg)
+    return req, simcore.evaluate(req, cfg)
+
+
+@pytest.fixture(scope="module")
+def ref_gravity(cfg):
+    req = simcore.reference_request(cfg, gravity=True)
+    return req, simcore.evaluate(req, cfg)
+
+
+def test_reference_grip_is_ok_with_four_fingertips(ref):
+    _, r = ref
+    assert r.status == 0 and r.status_name == "OK", r.status_message
+    assert r.fingertips_in_contact >= 4
+    tips = {c.body for c in r.contacts if c.fingertip and c.other == "handle"}
+    assert len(tips) == r.fingertips_in_contact
+    assert 20.0 < r.max_force < 250.0
+    assert r.progress == 1.0
+    assert r.steps == r.steps_stage1 + r.steps_stage2 and r.steps_stage1 > 0 and r.steps_stage2 > 0
+
+
+def test_stage1_respects_rom(ref, cfg):
+    _, r = ref
+    desc = simcore.hand_description(cfg)
+    tol = math.radians(2.0)  # soft joint stops (ODE stop ERP) may overshoot slightly
+    for j, angle in zip(desc["joints"], r.finger_angles):
+        assert j["lower"] - tol <= angle <= j["upper"] + tol, j["name"]
+    # the fingers actually closed: PIP flexed well away from the straight start pose
+    pip = [r.finger_angles[simcore.JOINT_NAMES.index(f"{f}_pip")] for f in ("index", "middle", "ring")]
+    assert min(pip) > 0.5
+
+
+def _balance_error(r, gravity_force):
+    total = sum((c.force for c in r.contacts), np.zeros(3))
+    support = r.max_force * r.force_direction
+    return np.linalg.norm(total + support + gravity_force)
+
+
+def test_contact_forces_balance_support_force(ref):
+    _, r = ref
+    assert _balance_error(r, np.zeros(3)) <= 0.05 * r.max_force
+
+
+def test_contact_forces_balance_support_force_and_gravity(ref_gravity, cfg):
+    _, r = ref_gravity
+    assert r.status == 0, r.status_message
+    mass = sum(b["mass"] for b in simcore.hand_description(cfg)["bodies"])
+    weight = np.array([0.0, -cfg.settings.gravity * mass, 0.0])
+    assert _balance_error(r, weight) <= 0.05 * (r.max_force + np.linalg.norm(weight))
+    # and without the weight it would not balance as well (the check sees gravity)
+    assert _balance_error(r, weight) < _balance_error(r, np.zeros(3))
+
+
+def test_fixed_joint_torques_within_limits(ref, cfg):
+    _, r = ref
+    tol = cfg.settings.torque_tolerance
+    ratio = np.abs(r.joint_torques) / r.torque_limits
+    assert np.all(ratio <= 1.0 + tol + 1e-9), ratio
+    # torque limited: the most loaded joint is close to its limit at F_max
+    assert ratio.max() > 0.9
+    assert "torque" in r.limit_reason
+
+
+def test_equilibrium_lost_at_1_2_fmax_and_kept_below(ref, cfg):
+    req, r = ref
+    over = simcore.hold(req, cfg, 1.2 * r.max_force)
+    assert not over.held and over.reason != "held"
+    under = simcore.hold(req, cfg, 0.9 * r.max_force)
+    assert under.held, under.reason
+
+
+def test_doubling_strength_raises_fmax(ref, cfg):
+    req, r = ref
+    strong = simcore.evaluate(simcore.reference_request(cfg, strength=2.0 * cfg.strength), cfg)
+    assert strong.status == 0, strong.status_message
+    assert 1.5 <= strong.max_force / r.max_force <= 2.2
+
+
+def test_threaded_equals_serial_bit_for_bit(cfg):
+    reqs = [req for _, req in simcore.benchmark_requests(cfg)][::2][:8]
+    assert len(reqs) == 8
+    serial = [simcore.evaluate(q, cfg) for q in reqs]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        threaded = list(pool.map(lambda q: simcore.evaluate(q, cfg), reversed(reqs)))[::-1]
+    for a, b in zip(serial, threaded):
+        assert a.status == b.status
+        assert a.max_force == b.max_force  # exact
+        assert a.steps == b.steps
+        assert np.array_equal(a.palm_position, b.palm_position)
+        assert np.array_equal(a.finger_angles, b.finger_angles)
+        assert np.array_equal(a.joint_torques, b.joint_torques)
+        assert [c.force.tolist() for c in a.contacts] == [c.force.tolist() for c in b.contacts]
+
+
+def test_result_fields(ref):
+    _, r = ref
+    assert set(r.body_poses) == set(simcore.BODY_NAMES)
+    pos, quat = r.body_poses["palm"]
+    assert np.allclose(pos, r.palm_position)
+    assert abs(np.linalg.norm(quat) - 1.0) < 1e-9
+    assert r.palm_travel == pytest.approx(np.linalg.norm(r.palm_position - np.asarray(ref[0].palm_position_init)))
+    assert r.joint_torques.shape == (16,) and r.torque_limits.shape == (16,)
+    assert r.cpu_time > 0
+    for c in r.contacts:
+        assert c.other in ("handle", "wall") and c.body in simcore.BODY_NAMES
+        assert abs(np.linalg.norm(c.normal) - 1.0) < 1e-6
+
+
+def test_trajectory_recording(cfg):
+    req = simcore.reference_request(cfg, trajectory_every=50)
+    r = simcore.evaluate(req, cfg)
+    assert len(r.trajectory) == r.steps // 50
+    t0, poses = r.trajectory[0]
+    assert t0 == pytest.approx(50 * cfg.settings.time_step)
+    assert set(poses) == set(simcore.BODY_NAMES)
+
+
+def test_palm_orientation_stays_locked(ref):
+    req, r = ref
+    q0 = np.asarray(req.hand_orientation, dtype=float)
+    q1 = r.body_poses["palm"][1]
+    assert abs(abs(np.dot(q0, q1)) - 1.0) < 1e-4
