@@ -11,9 +11,11 @@ objective:
   # intends ("large hand displacement indicates simulation problems").
   travel_scale: 1000.0      # N per m
   # w_fingertips by the number of fingertips on the handle. Paper: 1.0 for five, lower for
-  # fewer. Estimate: each missing fingertip costs ~10-20 %; four of five is still a firm climbing
-  # grip (Fig. 3 b, d), so 0.9; zero fingertips (Fig. 5a) keeps only 0.1.
-  fingertip_weight: {5: 1.0, 4: 0.9, 3: 0.7, 2: 0.5, 1: 0.3, 0: 0.1}
+  # fewer. Estimate: four of five is still a firm climbing grip (Fig. 3 b, d): 0.9; below that
+  # the weight halves per missing fingertip, so a two-fingertip grip needs ~4x the force of a
+  # five-fingertip one to win (measured: without the steep fall, CMA-ES picked 2-fingertip grips of
+  # ~330 N with unnatural postures, the "artificial solutions" the paper's weight discourages).
+  fingertip_weight: {5: 1.0, 4: 0.9, 3: 0.5, 2: 0.25, 1: 0.1, 0: 0.05}
   # Failed evaluation (status != OK), the paper's rule: a large penalty that grows with the
   # distance travelled and falls with the progress the simulation made:
   #   f_fail = penalty_base + penalty_travel_scale * |r_init - r_final| - penalty_progress * progress
@@ -34,7 +36,10 @@ search:
   # well inside the issue's 60 s bar, and leaves room for the 2 x 57 runs of `reproduce`.
   max_evaluations: 200
   seed: 1                   # default seed of one search (results depend only on the seed)
-  workers: 0                # threads evaluating a generation in parallel; 0 = os.cpu_count()
+  workers: 0                # evaluations of a generation run in parallel; 0 = os.cpu_count()
+  # threads: simcore releases the GIL (the contract); processes: spawned workers that load the
+  # config from the same directory (a fallback should threaded simulation be unsafe).
+  parallel: threads
   stage2: fast              # simcore stage-2 mode: fast (default) or ramp (paper-faithful)
   # Search space (normalised for CMA-ES): palm offset / palm_step_m and raw synergy coefficients.
   # palm_step_m: estimate, 1 cm = a finger's width, the scale at which a grip changes.
@@ -59,10 +64,11 @@ placement:
   # R(hand_orientation) @ offset_palm_frame_m. The grip point is the centre of the handle's outer
   # edge that the fingers wrap: its top edge for a pull down, its bottom edge for a pull up.
   # Offset in the palm frame (x across, y towards the fingers, z palmar normal), taken from
-  # simcore's known-good reference grip (simcore.reference_placement: finger bases 18 mm past
-  # the edge, palmar face 4 mm off the handle's outer face): y = -(0.1046/2) + 0.018,
-  # z = -(0.040/2 + 0.004). The same rule, mirrored by the orientation, serves a pull up.
-  offset_palm_frame_m: [0.0, -0.0343, -0.024]
+  # simcore's known-good reference grip (simcore.reference_placement: the MCP line, i.e. the palm's
+  # top edge, 38.5 mm below the handle's top face; the palmar face on the handle's outer face):
+  # y = -(0.1046/2 + 0.0385), z = -0.040/2. The same rule, mirrored by the orientation, serves a
+  # pull up (fingers down, wrapping the bottom edge).
+  offset_palm_frame_m: [0.0, -0.0908, -0.020]
 
 sampler:
   # Table 2 inputs: N random hand orientations, pull up or pull down, never sideways
@@ -71,8 +77,10 @@ sampler:
   seed: 2020                # the paper's year; any fixed seed
   pull_up_probability: 0.5  # estimate: paper got 25 up / 32 down of 57, i.e. ~even
   # Angle of the pull from the wall plane: 0 = along the wall, 90 = straight out of it.
-  # Estimate: 0..60 deg; beyond ~60 deg the palm would face away from the handle's edge.
-  pull_angle_deg: [0.0, 60.0]
+  # Estimate: 0..40 deg. Measured with simcore (CMA-ES, 200 evaluations, twist 0): F_max stays
+  # 105-165 N from 0 to 40 deg for both pull directions and collapses to ~2 N at 50 deg, where the
+  # fingers slip off the edge; the paper's 57 inputs had no failure, so its range ended before that.
+  pull_angle_deg: [0.0, 40.0]
   # Twist of the palm about the pull axis (which keeps the pull in the wall's vertical plane).
   # Estimate: +-15 deg, a climber's natural wrist pronation/supination on an edge.
   twist_deg: [-15.0, 15.0]

@@ -28,7 +28,7 @@ class Objective:
 
     travel_scale: float = 1000.0
     fingertip_weight: Mapping[int, float] = field(
-        default_factory=lambda: {5: 1.0, 4: 0.9, 3: 0.7, 2: 0.5, 1: 0.3, 0: 0.1})
+        default_factory=lambda: {5: 1.0, 4: 0.9, 3: 0.5, 2: 0.25, 1: 0.1, 0: 0.05})
     penalty_base: float = 10000.0
     penalty_travel_scale: float = 1000.0
     penalty_progress: float = 5000.0

@@ -35,6 +35,7 @@ class SearchSettings:
     population_size: int = 10
     seed: int = 1
     workers: int = 0                 # 0 = os.cpu_count()
+    parallel: str = "threads"        # "threads" (simcore releases the GIL) or "processes"
     stage2: str = "fast"
     sigma0: float = 0.5
     palm_step_m: float = 0.01
@@ -44,7 +45,7 @@ class SearchSettings:
     tolx: float = 1e-3
     tolstagnation_generations: int = 30
     strength: float | None = None    # None = the strength of config/joints.yaml
-    placement_offset_m: tuple[float, float, float] = (0.0, -0.0343, -0.024)
+    placement_offset_m: tuple[float, float, float] = (0.0, -0.0908, -0.020)
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "SearchSettings":
@@ -68,6 +69,8 @@ class SearchSettings:
             raise ValueError("population_size must be >= 2")
         if int(self.workers) < 0:
             raise ValueError("workers must be >= 0")
+        if self.parallel not in ("threads", "processes"):
+            raise ValueError("parallel must be 'threads' or 'processes'")
         if self.stage2 not in ("fast", "ramp"):
             raise ValueError("stage2 must be 'fast' or 'ramp'")
         for name in ("sigma0", "palm_step_m", "palm_bound_m", "coefficient_bound"):
@@ -195,6 +198,36 @@ def initial_palm_position(hand_orientation, force_direction=(0.0, 0.0, 0.0), han
 
 
 # ----------------------------------------------------------------------------- search
+_PROCESS_CONFIG = None
+
+
+def _process_init(config_dir):
+    """Worker-process initialiser: one simcore config per process."""
+    global _PROCESS_CONFIG  # noqa: PLW0603
+    import simcore  # noqa: PLC0415
+
+    _PROCESS_CONFIG = simcore.load_config(config_dir)
+
+
+def _process_evaluate(request):
+    import simcore  # noqa: PLC0415
+
+    return simcore.evaluate(request, _PROCESS_CONFIG)
+
+
+def _make_pool(settings, sim, config):
+    """The executor of one search: threads, or (real simcore only) spawned processes that load
+    the config from the same directory (``config.directory``)."""
+    workers = min(settings.worker_count, settings.population_size)
+    if settings.parallel == "processes" and workers > 1 and hasattr(config, "directory"):
+        import multiprocessing  # noqa: PLC0415
+        from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
+
+        return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                                   initializer=_process_init, initargs=(str(config.directory),)), True
+    return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grip-eval"), False
+
+
 def _load_simulator(simulator):
     if simulator is not None:
         return simulator
@@ -304,14 +337,27 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     generations = 0
     stop_reason = ""
 
+    pool, in_processes = _make_pool(settings, sim, config)
+
     def run_one(x):
         if stop():
             return None
         request = search.request_of(x)
         return request, sim.evaluate(request, config)
 
-    with ThreadPoolExecutor(max_workers=min(settings.worker_count, settings.population_size),
-                            thread_name_prefix="grip-eval") as pool:
+    def run_batch(batch):
+        if not in_processes:
+            return list(pool.map(run_one, batch))   # results assigned by index
+        outcomes, futures = [], []
+        for x in batch:
+            if stop():
+                break
+            request = search.request_of(x)
+            futures.append((request, pool.submit(_process_evaluate, request)))
+        outcomes = [(request, fut.result()) for request, fut in futures]
+        return outcomes + [None] * (len(batch) - len(outcomes))
+
+    with pool:
         while True:
             remaining = settings.max_evaluations - search.evaluations
             if remaining <= 0:
@@ -325,7 +371,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
                 break
             xs = es.ask()
             batch = xs[:remaining]
-            outcomes = list(pool.map(run_one, batch))   # results assigned by index
+            outcomes = run_batch(batch)
             values = []
             for x, outcome in zip(batch, outcomes):
                 if outcome is None:

@@ -20,9 +20,8 @@ import json
 import math
 import os
 import sys
-import threading
 import time
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -111,11 +110,25 @@ def main(argv=None) -> int:
 
 
 # ----------------------------------------------------------------------------- run
+_CONFIGS: dict = {}
+
+
+def _optimise(task) -> Outcome:
+    """One Algorithm-2 run (module level so worker processes can run it)."""
+    case, gravity, settings, handle, config_dir = task
+    import simcore  # noqa: PLC0415
+
+    if config_dir not in _CONFIGS:
+        _CONFIGS[config_dir] = simcore.load_config(config_dir)
+    result = find_max_force(case.hand_orientation, case.force_direction, gravity=gravity,
+                            handle=handle, settings=settings, config=_CONFIGS[config_dir])
+    return Outcome(case, gravity, result)
+
+
 class _Progress:
     """A tqdm bar over optimisations, with the evaluation rate in its postfix."""
 
     def __init__(self, total: int, quiet: bool):
-        self.lock = threading.Lock()
         self.evaluations = 0
         self.t0 = time.monotonic()
         self.bar = None
@@ -125,11 +138,8 @@ class _Progress:
             self.bar = tqdm(total=total, unit="opt", desc="reproduce", file=sys.stderr,
                             dynamic_ncols=True, mininterval=0.5)
 
-    def evaluation(self, *_):
-        with self.lock:
-            self.evaluations += 1
-
     def done(self, outcome: Outcome):
+        self.evaluations += outcome.result.evaluations
         if self.bar is None:
             return
         rate = self.evaluations / max(1e-9, time.monotonic() - self.t0)
@@ -162,22 +172,26 @@ def run(args: argparse.Namespace) -> int:
     jobs = [(case, g) for g in gravities for case in cases]
     n_jobs = args.jobs if args.jobs > 0 else (os.cpu_count() or 1)
     progress = _Progress(len(jobs), args.quiet)
-
-    def optimise(case: Case, gravity: bool) -> Outcome:
-        settings = replace(base, seed=seed0 + case.index)
-        result = find_max_force(case.hand_orientation, case.force_direction, gravity=gravity,
-                                handle=handle, settings=settings, config=config,
-                                on_evaluation=progress.evaluation)
-        return Outcome(case, gravity, result)
-
     t0 = time.monotonic()
     outcomes: list[Outcome] = []
-    with ThreadPoolExecutor(max_workers=n_jobs, thread_name_prefix="reproduce") as pool:
-        futures = [pool.submit(optimise, case, g) for case, g in jobs]
-        for fut in as_completed(futures):
-            outcome = fut.result()
+    tasks = [(case, g, replace(base, seed=seed0 + case.index), handle, str(config.directory))
+             for case, g in jobs]
+    if n_jobs == 1:
+        for task in tasks:
+            outcome = _optimise(task)
             outcomes.append(outcome)
             progress.done(outcome)
+    else:
+        # one process per core, each running whole optimisations single-threaded: no state is
+        # shared between simulations, and pycma's Python work runs in parallel too
+        import multiprocessing  # noqa: PLC0415
+
+        with ProcessPoolExecutor(max_workers=n_jobs, mp_context=multiprocessing.get_context("spawn")) as pool:
+            futures = [pool.submit(_optimise, task) for task in tasks]
+            for fut in as_completed(futures):
+                outcome = fut.result()
+                outcomes.append(outcome)
+                progress.done(outcome)
     progress.close()
     wall = time.monotonic() - t0
     outcomes.sort(key=lambda o: (o.gravity, o.case.index))

@@ -39,7 +39,7 @@ class SamplerSettings:
     cases: int = 57
     seed: int = 2020
     pull_up_probability: float = 0.5
-    pull_angle_deg: tuple = (0.0, 60.0)
+    pull_angle_deg: tuple = (0.0, 40.0)
     twist_deg: tuple = (-15.0, 15.0)
 
     @classmethod
