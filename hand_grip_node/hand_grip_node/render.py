@@ -90,7 +90,7 @@ def _axes_equal(ax, points):
 
 def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = None,
                 title: str | None = None, config=None, show_forces: bool = True,
-                view=(20.0, -60.0), dpi: int = 120) -> Any:
+                view=(20.0, 30.0), dpi: int = 120) -> Any:
     """Draw a grip. ``ax_or_path``: a matplotlib 3-D axes, or a PNG path to write.
 
     ``handle``: the request's handle (None/"preset"/name/dict). Returns the axes (or the path).
@@ -109,6 +109,9 @@ def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = N
         ax = fig.add_subplot(projection="3d")
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: PLC0415
 
+    # painter's order (wall, handle, hand, contacts): seen from the climber's side the hand is in
+    # front of the handle, which mplot3d's per-collection depth sort often gets wrong
+    ax.computed_zorder = False
     shapes = dict(bodies) if bodies is not None else body_shapes(config)
     poses = _poses(result_like)
     geom = handle_geometry(handle, config)
@@ -120,7 +123,7 @@ def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = N
     handle_centre = rot_h @ np.array([0.0, 0.0, 0.5 * geom["depth"]])
     faces = _box_faces(handle_centre, rot_h, (geom["width"], geom["height"], geom["depth"]))
     ax.add_collection3d(Poly3DCollection(faces, facecolor="#c8a165", edgecolor="#6b4f2a",
-                                         alpha=0.55, linewidths=0.6))
+                                         alpha=0.6, linewidths=0.6, zorder=1))
     extent += [p for f in faces for p in f]
 
     for name, (pos, rot) in poses.items():
@@ -130,31 +133,31 @@ def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = N
         if shape["shape"] == "box":
             faces = _box_faces(pos, rot, shape["size"])
             ax.add_collection3d(Poly3DCollection(faces, facecolor="#e9b99b", edgecolor="#8a5a44",
-                                                 alpha=0.8, linewidths=0.6))
+                                                 alpha=0.8, linewidths=0.6, zorder=2))
             extent += [p for f in faces for p in f]
         else:
             x, y, z = _capsule_mesh(pos, rot, shape["radius"], shape["length"])
-            ax.plot_surface(x, y, z, color="#f0c8a8", alpha=0.9, linewidth=0, shade=True)
+            ax.plot_surface(x, y, z, color="#f0c8a8", alpha=0.9, linewidth=0, shade=True, zorder=3)
             extent += list(np.stack([x.ravel(), y.ravel(), z.ravel()], axis=-1))
 
     # wall: a translucent patch in z = 0 around the hand
     pts = np.asarray(extent)
     lo, hi = pts.min(axis=0) - 0.02, pts.max(axis=0) + 0.02
     wall = [[(lo[0], lo[1], 0.0), (hi[0], lo[1], 0.0), (hi[0], hi[1], 0.0), (lo[0], hi[1], 0.0)]]
-    ax.add_collection3d(Poly3DCollection(wall, facecolor="#9aa5b1", alpha=0.25, edgecolor="none"))
+    ax.add_collection3d(Poly3DCollection(wall, facecolor="#9aa5b1", alpha=0.25, edgecolor="none", zorder=0))
 
     contacts = _get(result_like, "contacts", None) or []
     if contacts:
         cpos = np.array([np.asarray(_get(c, "position"), float) for c in contacts])
         tips = np.array([bool(_get(c, "fingertip", False)) for c in contacts])
         if np.any(~tips):
-            ax.scatter(*cpos[~tips].T, color="#1f77b4", s=14, depthshade=False, label="contact")
+            ax.scatter(*cpos[~tips].T, color="#1f77b4", s=18, depthshade=False, label="contact", zorder=4)
         if np.any(tips):
-            ax.scatter(*cpos[tips].T, color="#d62728", s=24, depthshade=False, label="fingertip contact")
+            ax.scatter(*cpos[tips].T, color="#d62728", s=30, depthshade=False, label="fingertip contact", zorder=5)
         if show_forces:
             forces = np.array([np.asarray(_get(c, "force", (0, 0, 0)), float) for c in contacts])
             scale = 0.03 / max(1e-9, float(np.max(np.linalg.norm(forces, axis=1))))
-            ax.quiver(*cpos.T, *(forces * scale).T, color="#2ca02c", linewidth=0.8)
+            ax.quiver(*cpos.T, *(forces * scale).T, color="#2ca02c", linewidth=1.0, zorder=6)
         ax.legend(loc="upper left", fontsize=7)
 
     _axes_equal(ax, np.r_[pts, [[0, 0, 0]]])
