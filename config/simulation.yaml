@@ -51,7 +51,14 @@ release_steps: 100         # [est] holding force lowered linearly to 0 over 0.1 
 torque_tolerance: 0.01     # [est] relative tolerance on the torque limits (1 %)
 torque_violation_steps: 3  # [est] a violation must persist 3 steps (filters one-step solver noise)
 max_palm_travel: 0.05      # [est] m from r_init: beyond it the hand has slid off
-runaway_speed: 5.0         # [est] m/s (x100 rad/s): any body faster than this = UNSTABLE
+max_initial_penetration: 0.01  # [est] m: a start pose deeper than this inside the handle/wall is rejected (UNSTABLE) at
+                           # step 0; the soft contacts (30 N per cm per point) would trap the light phalanxes
+max_joint_separation: 0.005    # [est] m: a joint whose anchors drift apart this far has diverged (UNSTABLE)
+runaway_speed: 50.0        # [est] m/s: any body faster than this = UNSTABLE. A fingertip may legitimately reach
+                           # ~8 m/s (three joints at the 20 rad/s cap, 0.13 m finger); a diverging run passes 50 m/s
+                           # within a few steps
+runaway_angular_speed: 5000.0  # [est] rad/s: any body spinning faster = UNSTABLE (light phalanxes jitter at a few
+                           # hundred rad/s when trapped between soft contacts, which stage 1 tolerates)
 max_force: 5000.0          # [est] N search cap
 stage2_max_steps: 200000   # [est] "too many iterations" of Algorithm 1 line 16
 # ramp ("paper-faithful"): F raised by small fixed steps while in equilibrium

@@ -255,6 +255,25 @@ void HandModel::axis_frame(int i, Vec3& anchor, Vec3& dir) const {
   dir = v3(d);
 }
 
+double HandModel::max_joint_separation() const {
+  double worst = 0.0;
+  dJointID last = nullptr;
+  for (const auto& a : axes_) {
+    if (a.joint == last) continue;
+    last = a.joint;
+    dVector3 p1, p2;
+    if (a.universal) {
+      dJointGetUniversalAnchor(a.joint, p1);
+      dJointGetUniversalAnchor2(a.joint, p2);
+    } else {
+      dJointGetHingeAnchor(a.joint, p1);
+      dJointGetHingeAnchor2(a.joint, p2);
+    }
+    worst = std::max(worst, norm(sub(v3(p1), v3(p2))));
+  }
+  return worst;
+}
+
 void HandModel::destroy_joints() {
   dJointID last = nullptr;
   for (auto& a : axes_) {
@@ -420,17 +439,26 @@ void GripSimulation::record_trajectory() {
   trajectory_.push_back(std::move(f));
 }
 
-bool GripSimulation::any_nonfinite_or_runaway() const {
-  auto bad = [&](dBodyID b) {
+bool GripSimulation::any_nonfinite_or_runaway() {
+  auto bad = [&](dBodyID b, int i) {
     const dReal* p = dBodyGetPosition(b);
     const dReal* v = dBodyGetLinearVel(b);
     const dReal* w = dBodyGetAngularVel(b);
-    if (!finite3(p) || !finite3(v) || !finite3(w)) return true;
-    return norm(v3(v)) > sim_.runaway_speed || norm(v3(w)) > 100.0 * sim_.runaway_speed;
+    const char* name = i < 0 ? "hand" : hand_->spec().bodies[i].name.c_str();
+    if (!finite3(p) || !finite3(v) || !finite3(w)) {
+      runaway_ = std::string(name) + ": non-finite state";
+      return true;
+    }
+    if (norm(v3(v)) > sim_.runaway_speed || norm(v3(w)) > sim_.runaway_angular_speed) {
+      runaway_ = std::string(name) + ": speed " + std::to_string(norm(v3(v))) + " m/s, " +
+                 std::to_string(norm(v3(w))) + " rad/s";
+      return true;
+    }
+    return false;
   };
-  if (rigid_) return bad(rigid_);
+  if (rigid_) return bad(rigid_, -1);
   for (int i = 0; i < hand_->body_count(); ++i)
-    if (bad(hand_->body(i))) return true;
+    if (bad(hand_->body(i), i)) return true;
   return false;
 }
 
@@ -474,10 +502,20 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
     }
     dBodyAddForce(palm, holding_[0], holding_[1], holding_[2]);
     collide();
+    if (k == 0) {
+      double deepest = 0.0;
+      for (const auto& c : data_.contact_geom) deepest = std::max(deepest, c.depth);
+      if (deepest > sim_.max_initial_penetration) {
+        out.status_message = "stage 1: the initial placement penetrates the handle or wall by " +
+                             std::to_string(deepest * 1000) + " mm (max_initial_penetration " +
+                             std::to_string(sim_.max_initial_penetration * 1000) + " mm)";
+        return Status::UNSTABLE;
+      }
+    }
     step();
     ++stage1_steps_;
     if (any_nonfinite_or_runaway()) {
-      out.status_message = "stage 1: simulation diverged (non-finite or runaway velocity)";
+      out.status_message = "stage 1: simulation diverged (" + runaway_ + ")";
       return Status::UNSTABLE;
     }
     ever_contact = ever_contact || data_.handle_contacts > 0;
@@ -485,6 +523,12 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
     // phalanxes on the soft contacts averages out; a closing finger or a sliding palm does not)
     const int win = std::max(1, sim_.stage1_settle_steps);
     if ((k + 1) % win == 0) {
+      double sep = hand_->max_joint_separation();
+      if (sep > sim_.max_joint_separation) {
+        out.status_message = "stage 1: simulation diverged (joints separated by " + std::to_string(sep * 1000) +
+                             " mm)";
+        return Status::UNSTABLE;
+      }
       std::vector<double> ang(n);
       for (int i = 0; i < n; ++i) ang[i] = hand_->angle(i);
       Vec3 rp = v3(dBodyGetPosition(palm));
@@ -775,7 +819,9 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     out.status_message = where + ": " + probe_text(p);
     switch (p) {
       case Probe::Torque: return Status::TORQUE_LIMIT;
-      case Probe::Unstable: return Status::UNSTABLE;
+      case Probe::Unstable:
+        out.status_message += " (" + runaway_ + ")";
+        return Status::UNSTABLE;
       default: return Status::NO_HANDLE_CONTACT;
     }
   };

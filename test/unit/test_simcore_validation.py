@@ -74,7 +74,7 @@ def test_hold_rejects_bad_force(cfg):
 
 
 @pytest.mark.parametrize("overrides", [
-    {"palm_kp": 1.0e9},                      # explicit holding force far beyond m/h^2
+    {"palm_kp": 1.0e9, "palm_max_force": 1.0e12},  # explicit holding force far beyond m/h^2
     {"time_step": 0.2, "palm_kp": 2.0e6},    # huge time step
 ])
 def test_exploding_configuration_is_unstable_not_a_crash(overrides):

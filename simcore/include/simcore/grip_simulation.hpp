@@ -48,6 +48,8 @@ class HandModel {
   void axis_frame(int axis, Vec3& anchor, Vec3& dir) const;
   // Bodies distal of a joint axis (the child and everything attached further out).
   const std::vector<int>& distal(int axis) const { return distal_[axis]; }
+  // Largest distance between a joint's anchor seen from its two bodies (constraint violation).
+  double max_joint_separation() const;
   // Destroy all hand joints (for the fixed grip).
   void destroy_joints();
 
@@ -88,7 +90,7 @@ class GripSimulation {
   void correct_orientation();
   void collide();
   void step();
-  bool any_nonfinite_or_runaway() const;
+  bool any_nonfinite_or_runaway();
   void record_trajectory();
   // stage 1
   Status stage1(EvaluationOutput& out);
@@ -130,6 +132,7 @@ class GripSimulation {
   long stage1_steps_ = 0;
   double step_wall_ = 0.0, collide_wall_ = 0.0;
   std::vector<TrajectoryFrame> trajectory_;
+  std::string runaway_;
 };
 
 EvaluationOutput evaluate(const HandModelSpec& model, const SimSettings& sim, const EvaluationInput& in);

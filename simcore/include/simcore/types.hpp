@@ -106,7 +106,10 @@ struct SimSettings {
   double torque_tolerance = 0.01;    // relative
   int torque_violation_steps = 3;
   double max_palm_travel = 0.05;     // m; beyond this the hand is considered slipped off
-  double runaway_speed = 5.0;        // m/s or rad/s: UNSTABLE
+  double max_initial_penetration = 0.01;  // m
+  double max_joint_separation = 0.005;    // m
+  double runaway_speed = 5.0;          // m/s: UNSTABLE
+  double runaway_angular_speed = 500.0; // rad/s: UNSTABLE
   double max_force = 5000.0;         // N; search cap
   // ramp mode
   double ramp_force_step = 0.05;     // N per level
