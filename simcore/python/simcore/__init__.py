@@ -18,6 +18,7 @@ from ._api import (
     hand_description,
     hold,
     load_config,
+    reference_placement,
     reference_request,
 )
 
@@ -36,5 +37,6 @@ __all__ = [
     "hand_description",
     "hold",
     "load_config",
+    "reference_placement",
     "reference_request",
 ]
