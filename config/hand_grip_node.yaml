@@ -32,6 +32,14 @@ hand_grip:
       # Estimate: one per core on the 2-core machines; a goal's workers run besides these.
       workers: 2
 
+    simulation:
+      # One simcore evaluation at a time across the node (FIFO: a service call waits at most for
+      # the evaluations queued before it, ~15-40 ms each). Measured: simcore at commit e16b18f
+      # crashes (SIGSEGV inside simcore.evaluate) when two threads evaluate at once, so the node
+      # serialises; set false once simcore evaluations may overlap, then search.workers and
+      # service.workers run in parallel.
+      serialize: true
+
     # Threads of the MultiThreadedExecutor. Estimate: 8 concurrent service clients (the
     # issue's test) + the running goal + cancel/goal/result handling + timers = 12.
     executor_threads: 12

@@ -67,7 +67,13 @@ def play(path, rate: float = 1.0, loop: bool = False, topics=None, start_delay: 
         publishers = {topic: node.create_publisher(message_class(kind), topic, qos.rclpy())
                       for topic, (kind, qos) in contents.topics.items()
                       if topics is None or topic in topics}
-        time.sleep(start_delay)  # let subscribers discover the publishers first
+        # let subscribers discover the publishers first: up to start_delay, less when every
+        # topic already has a subscriber
+        deadline = time.monotonic() + start_delay
+        while time.monotonic() < deadline and not all(
+                p.get_subscription_count() > 0 for p in publishers.values()):
+            time.sleep(0.02)
+        time.sleep(min(0.2, max(0.0, deadline - time.monotonic())))
         while True:
             if messages:
                 t0, wall0 = messages[0].log_time, time.monotonic()

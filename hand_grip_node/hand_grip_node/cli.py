@@ -323,8 +323,8 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--loop", action="store_true", help="start again at the end until Ctrl-C")
     q.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
     q.add_argument("--delay", type=float, default=1.0,
-                   help="seconds between creating the publishers and the first message, for "
-                        "discovery (default 1)")
+                   help="seconds to wait after creating the publishers for subscribers to be "
+                        "discovered; playing starts earlier once every topic has one (default 1)")
     q.set_defaults(func=cmd_bag_play)
 
     p = sub.add_parser("report", help="PNG: force per evaluation, best so far, best grip",

@@ -20,6 +20,7 @@ goal runs and up to ``service.workers`` of them simulate at the same time.
 """
 from __future__ import annotations
 
+import collections
 import math
 import os
 import threading
@@ -91,6 +92,9 @@ PARAMETERS = {
     "search.max_evaluations_cap": ("largest max_evaluations a goal may ask for", (1, _INT_MAX)),
     "search.population_size_cap": ("largest population_size a goal may ask for", (2, 10000)),
     "service.workers": ("EvaluateGrip calls simulated at the same time", (1, 64)),
+    "simulation.serialize": ("true: one simcore evaluation at a time across the whole node "
+                             "(FIFO); false: goal workers and service calls overlap (read at "
+                             "start)", None),
     "executor_threads": ("threads of the MultiThreadedExecutor (read at start)", (2, 256)),
     "limits.quaternion_norm_tolerance": ("allowed | |q| - 1 | of hand_orientation", (0.0, 0.5)),
     "limits.position_limit": ("largest |coordinate| of palm_position_init [m]", (0.0, 10.0)),
@@ -147,6 +151,52 @@ def _descriptor(description: str, limits) -> ParameterDescriptor:
     return d
 
 
+class FifoLock:
+    """A lock handed to waiters in arrival order (threading.Lock may starve a waiter)."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._waiters = collections.deque()
+        self._held = False
+
+    def __enter__(self):
+        with self._lock:
+            if not self._held:
+                self._held = True
+                return self
+            turn = threading.Event()
+            self._waiters.append(turn)
+        turn.wait()  # the releasing thread hands the lock over
+        return self
+
+    def __exit__(self, *exc):
+        with self._lock:
+            if self._waiters:
+                self._waiters.popleft().set()
+            else:
+                self._held = False
+
+
+class Simulator:
+    """simcore as the optimiser and the service use it; with ``serialize`` one evaluation runs
+    at a time (FIFO), for simcore builds whose evaluations must not overlap."""
+
+    EvaluationRequest = simcore.EvaluationRequest
+
+    def __init__(self, serialize: bool):
+        self._gate = FifoLock() if serialize else None
+
+    @staticmethod
+    def load_config(*args, **kwargs):
+        return simcore.load_config(*args, **kwargs)
+
+    def evaluate(self, request, config):
+        if self._gate is None:
+            return simcore.evaluate(request, config)
+        with self._gate:
+            return simcore.evaluate(request, config)
+
+
 def _utc_name(prefix: str, suffix: str) -> str:
     return f"{prefix}_{datetime.now(timezone.utc).strftime('%Y%m%d_%H%M%S')}_{suffix}"
 
@@ -158,6 +208,7 @@ class HandGripNode(Node):
         for name, (description, limits) in PARAMETERS.items():
             self.declare_parameter(name, defaults[name], _descriptor(description, limits))
 
+        self._sim = Simulator(self.p("simulation.serialize"))
         self._sim_config = simcore.load_config()
         self._description = simcore.hand_description(self._sim_config)
         self._urdf = generate_urdf(self._description)
@@ -290,7 +341,7 @@ class HandGripNode(Node):
             return self.refuse(response, str(exc))
         with self._service_slots:
             try:
-                result = simcore.evaluate(sim_request, self._sim_config)
+                result = self._sim.evaluate(sim_request, self._sim_config)
             except ValueError as exc:  # simcore's own input checks name the field too
                 return self.refuse(response, str(exc))
             except Exception as exc:  # never die of a request
@@ -413,7 +464,8 @@ class HandGripNode(Node):
 
         try:
             outcome = find_max_force(on_generation=on_generation, on_evaluation=on_evaluation,
-                                     should_stop=should_stop, config=self._sim_config, **arguments)
+                                     should_stop=should_stop, config=self._sim_config,
+                                     simulator=self._sim, **arguments)
             result = FindMaxForce.Result(
                 success=bool(outcome.success and not outcome.canceled), message=outcome.message,
                 max_force=float(outcome.max_force), evaluations=int(outcome.evaluations),

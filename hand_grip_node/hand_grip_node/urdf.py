@@ -76,15 +76,20 @@ def body_shape(body) -> tuple:
 def _inertia(body, shape, dims) -> tuple:
     mass = float(attr(body, "mass", default=0.0) or 0.0)
     given = attr(body, "inertia")
-    if given is not None and len(given) >= 3:
-        return mass, tuple(float(v) for v in given[:3])
+    if given is not None:
+        given = np.asarray(given, dtype=float)
+        if given.shape == (3, 3):   # full tensor about the centre of mass, body frame
+            return mass, (given[0, 0], given[1, 1], given[2, 2], given[0, 1], given[0, 2], given[1, 2])
+        if given.size >= 3:
+            return mass, tuple(given.ravel()[:3]) + (0.0, 0.0, 0.0)
     if shape == "box":
         x, y, z = dims
-        return mass, (mass * (y * y + z * z) / 12, mass * (x * x + z * z) / 12, mass * (x * x + y * y) / 12)
+        return mass, (mass * (y * y + z * z) / 12, mass * (x * x + z * z) / 12,
+                      mass * (x * x + y * y) / 12, 0.0, 0.0, 0.0)
     r, h = dims  # capsule approximated by a cylinder of length h + 2r
     length = h + 2 * r
     side = mass * (3 * r * r + length * length) / 12
-    return mass, (side, side, mass * r * r / 2)
+    return mass, (side, side, mass * r * r / 2, 0.0, 0.0, 0.0)
 
 
 def _geometry(shape, dims, offset, rot, colour: str, collision: bool) -> list:
@@ -140,12 +145,12 @@ def generate_urdf(description, name: str = "hand_grip_hand") -> str:
         body_pos, body_rot = poses[bname]
         offset = frame_rot.T @ (body_pos - frame_pos)
         rel_rot = frame_rot.T @ body_rot
-        mass, (ixx, iyy, izz) = _inertia(b, shape, dims)
+        mass, (ixx, iyy, izz, ixy, ixz, iyz) = _inertia(b, shape, dims)
         colour = "palm" if bname == body_names[0] else "skin"
         lines.append(f'<link name={quoteattr(bname)}>')
         lines.append(f'<inertial>{_origin(offset, rel_rot)}<mass value="{mass:.6g}"/>'
-                     f'<inertia ixx="{ixx:.6g}" ixy="0" ixz="0" iyy="{iyy:.6g}" iyz="0" '
-                     f'izz="{izz:.6g}"/></inertial>')
+                     f'<inertia ixx="{ixx:.6g}" ixy="{ixy:.6g}" ixz="{ixz:.6g}" iyy="{iyy:.6g}" '
+                     f'iyz="{iyz:.6g}" izz="{izz:.6g}"/></inertial>')
         lines += _geometry(shape, dims, offset, rel_rot, colour, collision=False)
         lines += _geometry(shape, dims, offset, rel_rot, colour, collision=True)
         lines.append('</link>')

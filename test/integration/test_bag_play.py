@@ -28,16 +28,21 @@ def _write_bag(path, n=10):
 def test_bag_play_republishes(h, ros, tmp_path):
     bag = _write_bag(tmp_path / "bag")
     sub = ros.node("play_listener")
-    evaluations, descriptions = [], []
-    sub.create_subscription(GripEvaluation, "/hand_grip/evaluations", evaluations.append, 100)
+    evaluations, descriptions, arrivals = [], [], []
+
+    def on_evaluation(msg):
+        evaluations.append(msg)
+        arrivals.append(time.monotonic())
+    sub.create_subscription(GripEvaluation, "/hand_grip/evaluations", on_evaluation, 100)
     sub.create_subscription(String, "/robot_description", descriptions.append, QoSProfile(
         depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE))
-    t0 = time.monotonic()
+    # --delay: wait (up to 20 s) until the subscribers above are discovered
     proc = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "bag", "play", str(bag),
-                           "--rate", "2", "--delay", "1.5"], capture_output=True, text=True, timeout=60)
+                           "--rate", "2", "--delay", "20"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert h.wait_until(lambda: len(evaluations) == 10, 10), len(evaluations)
     assert [e.id for e in evaluations] == list(range(1, 11))
     assert descriptions and descriptions[0].data == "<robot name='x'/>"
     assert "played 11 messages" in proc.stderr
-    assert time.monotonic() - t0 >= 1.5 + 0.5 / 2 - 0.05   # the recorded timing, at rate 2
+    # the recorded timing at rate 2: 9 gaps of 50 ms take 225 ms
+    assert 0.2 <= arrivals[-1] - arrivals[0] < 2.0
