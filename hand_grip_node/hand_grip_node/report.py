@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from types import SimpleNamespace
 
-from .bag import EVALUATIONS
+from .bag import EVALUATIONS, OUTCOME
 from .markers import poses_from_markers
 from .recorder import read_bag
 
@@ -36,7 +36,11 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
             markers[(stamp.sec, stamp.nanosec)] = array
 
     ok = [e for e in evaluations if e.status == 0]
-    best = max(ok, key=lambda e: e.max_force) if ok else None
+    # the search's answer (smallest Eq. 2 objective) when the bag has the goal's outcome, else
+    # the evaluation with the highest F_max (a service bag)
+    outcomes = [o for o in contents.decoded(OUTCOME) if o.best.id]
+    best = outcomes[-1].best if outcomes else (max(ok, key=lambda e: e.max_force) if ok else None)
+    chosen = "search result" if outcomes else "highest F_max"
     index = list(range(1, len(evaluations) + 1))
     forces = [e.max_force if e.status == 0 else float("nan") for e in evaluations]
     best_so_far, running = [], 0.0
@@ -51,7 +55,7 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     if failed:
         ax.plot(failed, [0.0] * len(failed), "x", color="tab:red",
                 label=f"failed ({len(failed)})")
-    ax.step(index, best_so_far, where="post", color="tab:green", lw=2, label="best so far")
+    ax.step(index, best_so_far, where="post", color="tab:green", lw=2, label="highest F_max so far")
     ax.set_xlabel("evaluation")
     ax.set_ylabel("support force F_max [N]")
     ax.grid(alpha=0.3)
@@ -70,7 +74,7 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
         handle = {"width": best.handle.width, "height": best.handle.height,
                   "depth": best.handle.depth, "inclination": best.handle.inclination}
         render_grip(ax3, grip, handle=handle, bodies=_bodies(),
-                    title=f"best grip: F_max {best.max_force:.1f} N, "
+                    title=f"{chosen}: F_max {best.max_force:.1f} N, "
                           f"{best.fingertips_in_contact} fingertips (evaluation {best.id})")
     else:
         ax3.set_title("no successful evaluation (or no markers recorded)")

@@ -137,3 +137,31 @@ def test_second_goal_is_refused_while_one_runs_and_service_answers(h, action, ro
     assert response.success, response.message
     h.wait_for(first.cancel_goal_async(), 5)
     assert h.wait_for(first.get_result_async(), 5).status == GoalStatus.STATUS_CANCELED
+
+
+def test_report_png_from_the_goal_bag(finished_goal, tmp_path):
+    from hand_grip_node.report import write_report
+    out = write_report(finished_goal[0].result.bag_path, tmp_path / "report.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
+
+
+def test_cli_optimise_and_bag_info(node):
+    import subprocess
+    import sys
+
+    import yaml
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "optimise", "--max-evaluations",
+                          "12", "--population", "6", "--timeout", "60"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    answer = yaml.safe_load(run.stdout)
+    assert answer["status"] == "succeeded" and answer["evaluations"] == 12
+    assert len(answer["grip"]["finger_angles_deg"]) == 16
+    assert "evaluations" in run.stderr   # the progress bar
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "bag", "info", answer["bag"]],
+                         capture_output=True, text=True, timeout=60)
+    info = yaml.safe_load(run.stdout)
+    assert info["finished"] and info["evaluations"] == 12
+    assert info["best_force"] >= answer["max_force_N"] - 1e-6
+    assert {t["name"] for t in info["topics"]} >= {"/hand_grip/evaluations", "/joint_states",
+                                                   "/hand_grip/markers", "/robot_description"}

@@ -122,3 +122,20 @@ def test_atlas_lookup_service_is_offered(h, ros, node):
     response = h.wait_for(c.call_async(req), 20)
     assert isinstance(response.success, bool) and (response.success or response.message)
     assert node.alive()
+
+
+def test_cli_evaluate_prints_yaml(node):
+    import subprocess
+    import sys
+
+    import yaml
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "evaluate", "--timeout", "30"],
+                         capture_output=True, text=True, timeout=90)
+    assert run.returncode == 0, run.stderr[-2000:]
+    answer = yaml.safe_load(run.stdout)
+    assert answer["success"] and answer["evaluation"]["max_force"] > 0
+    bad = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "evaluate", "--orientation",
+                          "0", "0", "0", "0", "--timeout", "30"], capture_output=True, text=True,
+                         timeout=90)
+    assert bad.returncode == 1
+    assert yaml.safe_load(bad.stdout)["message"].startswith("hand_orientation")
