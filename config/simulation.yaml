@@ -46,7 +46,7 @@ stage1_max_steps: 3000     # [est] 3 s timeout
 
 # --- stage 2
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
-start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8
+start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8 (with gravity on, plus the weight component against e_force)
 release_steps: 100         # [est] holding force lowered linearly to 0 over 0.1 s
 torque_tolerance: 0.01     # [est] relative tolerance on the torque limits (1 %)
 torque_violation_steps: 3  # [est] a violation must persist 3 steps (filters one-step solver noise)

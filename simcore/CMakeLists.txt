@@ -52,5 +52,9 @@ if(EXISTS "${SIMCORE_SOURCE_CONFIG_DIR}")
 endif()
 
 if(NOT SKBUILD)
+  # ROS 2 / colcon: package manifest and the ament index marker
   install(FILES package.xml DESTINATION share/simcore)
+  file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/ament_index_marker" "")
+  install(FILES "${CMAKE_CURRENT_BINARY_DIR}/ament_index_marker"
+          DESTINATION share/ament_index/resource_index/packages RENAME simcore)
 endif()

@@ -826,12 +826,20 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     }
   };
   // release the holding force gradually at the smallest support force (Algorithm 1, lines 8-11)
+  // the smallest support force: start_force, plus the hand's weight component against e_force
+  // when gravity is on (otherwise a pull-up hand would just drop once the holding force is gone)
+  double f_start = sim_.start_force;
+  if (in_.gravity) {
+    dMass m;
+    dBodyGetMass(rigid_, &m);
+    f_start += std::max(0.0, m.mass * sim_.gravity * in_.force_direction[1]);
+  }
   const int rs = std::max(1, sim_.release_steps);
   for (int k = 1; k <= rs; ++k) {
     double s = 1.0 - static_cast<double>(k) / rs;
     if (norm(h0) * s < sim_.delta_holding_force) s = 0.0;
     for (int a = 0; a < 3; ++a) holding_[a] = s * h0[a];
-    Probe p = hold(sim_.start_force, 1);
+    Probe p = hold(f_start, 1);
     if (p != Probe::Held) {
       out.progress = 0.5 + 0.25 * k / rs;
       return fail_status(p, "stage 2, releasing the holding force");
@@ -839,13 +847,13 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     if (s == 0.0) break;
   }
   holding_ = {0, 0, 0};
-  Probe p0 = settle(sim_.start_force, sim_.fast_probe_steps);
+  Probe p0 = settle(f_start, sim_.fast_probe_steps);
   if (p0 != Probe::Held) {
     out.progress = 0.75;
     return fail_status(p0, "stage 2, at the smallest support force");
   }
   RigidState lo_state = save();
-  double f_lo = sim_.start_force;
+  double f_lo = f_start;
 
   if (in_.fixed_force >= 0.0) {  // hold test at one force
     // load quasi-statically along the fast search's path (x fast_growth per settled level), then F:
