@@ -201,7 +201,7 @@ class BagWriter:
         self._dirty = False
         self._closed = False
         self._stop = threading.Event()
-        self._write_metadata(final=False)
+        self._write_metadata(self._info(final=False))
         self._flusher = None
         if flush_period > 0:
             self._flusher = threading.Thread(target=self._flush_loop, args=(flush_period,),
@@ -249,7 +249,7 @@ class BagWriter:
                 entry.flushed_count = entry.count
             self._flushed_span = (self._start_ns, self._end_ns)
             self._dirty = False
-            self._write_metadata(final=False)
+            self._write_metadata(self._info(final=False))
 
     def close(self) -> None:
         self._stop.set()
@@ -258,13 +258,17 @@ class BagWriter:
         with self._lock:
             if self._closed:
                 return
-            self._writer.finish()
-            self._file.close()
             for entry in self._topics.values():
                 entry.flushed_count = entry.count
             self._flushed_span = (self._start_ns, self._end_ns)
+            info = self._info(final=True)
+            # as rosbag2_storage_mcap's update_metadata(): without this record rosbag2 reads the
+            # channels' offered_qos_profiles in the pre-Jazzy (version 8) format
+            self._writer.add_metadata("rosbag2", {"serialized_metadata": _yaml(info)})
+            self._writer.finish()
+            self._file.close()
             self._closed = True
-            self._write_metadata(final=True)
+            self._write_metadata(info)
 
     @property
     def closed(self) -> bool:
@@ -287,7 +291,8 @@ class BagWriter:
             except Exception:  # a full disk must not kill the node; close() reports it
                 pass
 
-    def _write_metadata(self, final: bool) -> None:
+    def _info(self, final: bool) -> dict:
+        """rosbag2_bagfile_information of what has reached the file so far."""
         start, end = self._flushed_span
         start = start or 0
         duration = (end - start) if end is not None else 0
@@ -318,6 +323,9 @@ class BagWriter:
             # not a rosbag2 key: rosbag2 ignores unknown custom_data entries; tells readers the
             # bag was still being written when this metadata was saved
             info["custom_data"] = {"hand_grip.finished": "false"}
+        return info
+
+    def _write_metadata(self, info: dict) -> None:
         tmp = self.path / (METADATA_FILE + ".tmp")
         tmp.write_text(_yaml({"rosbag2_bagfile_information": info}))
         os.replace(tmp, self.path / METADATA_FILE)

@@ -79,6 +79,11 @@ def test_mcap_follows_the_ros2_profile(tmp_path):
             assert qos[0]["durability"] == ("transient_local" if channel.topic == "/robot_description"
                                             else "volatile")
             assert channel.metadata["topic_type_hash"] == type_hash(schema.name)
+        # the record rosbag2 writes at close: tells its reader the QoS format (version 9)
+        records = list(reader.iter_metadata())
+        assert [r.name for r in records] == ["rosbag2"]
+        serialized = yaml.safe_load(records[0].metadata["serialized_metadata"])
+        assert serialized["version"] == 9 and serialized["message_count"] == 7
         # the schema text carries every dependency: a generic ros2msg decoder can decode it
         decoded = [m for _, _, _, m in reader.iter_decoded_messages(topics=["/hand_grip/evaluations"])]
         assert [d.id for d in decoded] == [1, 2, 3, 4, 5]
