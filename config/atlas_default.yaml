@@ -22,12 +22,13 @@ axes:
   strength: [config]
   # Pull down and pull up: the paper's two scenarios (section 3, Table 2).
   direction: [down, up]
-  # Angle of the pull out of the wall plane. The range of the Table 2 sampler
-  # (config/optimiser.yaml `sampler.pull_angle_deg`: 0..60, beyond ~60 deg the palm would face
-  # away from the handle's edge). Estimate: 15 deg steps, 5 values; the paper's Fig. 4 fits
-  # the force against this angle with a straight line (force rises as the pull aligns with the
-  # wall), so linear interpolation between 15 deg neighbours follows its trend.
-  pull_angle_deg: {from: 0.0, to: 60.0, num: 5}
+  # Angle of the pull out of the wall plane (0 = along the wall). config/optimiser.yaml's sampler
+  # measured F_max ~105-165 N from 0 to 40 deg and a collapse to ~2 N at 50 deg (the fingers slip
+  # off the edge); the atlas spans 0..60 deg so a climber model sees that collapse as a (small)
+  # force instead of "outside the atlas". Estimate: 10 deg steps, 7 values; the paper's Fig. 4 fits
+  # the force against this angle with a straight line, so linear interpolation between 10 deg
+  # neighbours follows its trend.
+  pull_angle_deg: {from: 0.0, to: 60.0, num: 7}
   # Palm twist about the pull axis: the sampler's range (`sampler.twist_deg`: +-15 deg, a
   # climber's natural pronation/supination on an edge); estimate: 3 values (-15, 0, 15).
   twist_deg: [-15.0, 0.0, 15.0]
@@ -38,6 +39,6 @@ axes:
 
 # Algorithm 2 settings per case: keys of config/optimiser.yaml's `search:` section override it;
 # none here, so every case runs the node's default search (200 evaluations, population 10, stage2
-# fast). Each case runs on one thread; the sweep runs cases in parallel instead. 30 cases x 200
-# evaluations take ~1-2 min on 2 cores (bench/bench_atlas.py measures cases per minute).
+# fast). Each case runs on one thread; the sweep runs cases in parallel instead. 42 cases x 200
+# evaluations took ~7 min on 2 shared cores (bench/bench_atlas.py measures cases per minute).
 search: {}
