@@ -24,7 +24,7 @@ def add_arguments(p) -> None:
                    help="where the node writes bags (default: the params file's bag_dir, bags/)")
     p.add_argument("--domain-id", type=int, default=None,
                    help="ROS_DOMAIN_ID for the node and the client (default: a random one in "
-                        "100..199 with localhost-only discovery, so the demo never talks to "
+                        "1..101 with localhost-only discovery, so the demo never talks to "
                         "other ROS graphs; give your own id to watch it in RViz/Foxglove)")
     p.add_argument("--timeout", type=float, default=300.0,
                    help="seconds for the whole goal before giving up (default 300)")
@@ -57,7 +57,8 @@ def run_demo(args) -> int:
     t_start = time.monotonic()
     params = Path(args.params_file) if args.params_file else resolve_config_dir() / "hand_grip_node.yaml"
     if args.domain_id is None:
-        os.environ["ROS_DOMAIN_ID"] = str(random.randint(100, 199))
+        # 1..101: domains whose DDS ports stay below the Linux ephemeral port range
+        os.environ["ROS_DOMAIN_ID"] = str(random.randint(1, 101))
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     else:
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)

@@ -14,7 +14,8 @@ from pathlib import Path
 import pytest
 
 # Isolation must be in place before rclpy.init() in this process and in every child process.
-os.environ["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 200))
+# 1..101: the domains whose DDS ports stay below the Linux ephemeral range (ROS 2 docs)
+os.environ["ROS_DOMAIN_ID"] = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 101))
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.pop("ROS_LOCALHOST_ONLY", None)
 
