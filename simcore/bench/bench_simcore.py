@@ -57,14 +57,15 @@ def main(argv=None) -> int:
     for mode in ("fast", "ramp"):
         cpu = [row[mode].cpu_time * 1e3 for row in rows]
         steps = [row[mode].steps for row in rows]
-        share = sum(row[mode].step_time for row in rows) / max(1e-12, sum(row[mode].cpu_time for row in rows))
-        coll = sum(row[mode].collide_time for row in rows) / max(1e-12, sum(row[mode].cpu_time for row in rows))
+        wall = max(1e-12, sum(row[mode].wall_time for row in rows))
+        share = sum(row[mode].step_time for row in rows) / wall
+        coll = sum(row[mode].collide_time for row in rows) / wall
         emit(f"cpu_ms_median_{mode}", round(statistics.median(cpu), 3), "ms", inputs=n)
         emit(f"cpu_ms_p90_{mode}", round(_percentile(cpu, 0.9), 3), "ms", inputs=n)
         emit(f"steps_median_{mode}", statistics.median(steps), "steps", inputs=n,
              stage1_median=statistics.median(row[mode].steps_stage1 for row in rows),
              stage2_median=statistics.median(row[mode].steps_stage2 for row in rows))
-        emit(f"ode_step_share_{mode}", round(share, 3), "fraction of CPU time in dWorldStep/QuickStep",
+        emit(f"ode_step_share_{mode}", round(share, 3), "fraction of evaluation wall time in dWorldStep/QuickStep",
              collision_share=round(coll, 3))
     ratios = [row["ramp"].cpu_time / row["fast"].cpu_time for row in rows]
     med_fast = statistics.median(row["fast"].cpu_time for row in rows)

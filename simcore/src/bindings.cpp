@@ -62,7 +62,7 @@ PYBIND11_MODULE(_simcore, m) {
           RO(EvaluationOutput, status_message) RO(EvaluationOutput, max_force) RO(EvaluationOutput, palm_position)
               RO(EvaluationOutput, palm_travel) RO(EvaluationOutput, finger_angles) RO(EvaluationOutput, contacts)
                   RO(EvaluationOutput, fingertips_in_contact) RO(EvaluationOutput, steps_stage1)
-                      RO(EvaluationOutput, steps_stage2) RO(EvaluationOutput, steps) RO(EvaluationOutput, cpu_time)
+                      RO(EvaluationOutput, steps_stage2) RO(EvaluationOutput, steps) RO(EvaluationOutput, cpu_time) RO(EvaluationOutput, wall_time)
                           RO(EvaluationOutput, step_time) RO(EvaluationOutput, collide_time)
                               RO(EvaluationOutput, progress) RO(EvaluationOutput, body_poses)
                                   RO(EvaluationOutput, joint_torques) RO(EvaluationOutput, torque_limits)

@@ -610,6 +610,14 @@ void GripSimulation::fix_grip() {
     dGeomSetOffsetWorldPosition(g, p[0], p[1], p[2]);
     dGeomSetOffsetWorldQuaternion(g, q);
   }
+  // joint anchors and axes move with the rigid hand from now on: keep them in its body frame
+  for (int i = 0; i < n; ++i) {
+    dVector3 la, lu;
+    dBodyGetPosRelPoint(rigid_, fixed_anchor_[i][0], fixed_anchor_[i][1], fixed_anchor_[i][2], la);
+    dBodyVectorFromWorld(rigid_, fixed_axis_[i][0], fixed_axis_[i][1], fixed_axis_[i][2], lu);
+    fixed_anchor_[i] = v3(la);
+    fixed_axis_[i] = v3(lu);
+  }
   hand_->destroy_joints();
   dJointDestroy(lock_);
   for (int i = 0; i < hand_->body_count(); ++i) dBodyDestroy(hand_->body(i));
@@ -626,8 +634,10 @@ void GripSimulation::compute_joint_torques() {
   for (int i = 0; i < n; ++i) {
     std::fill(in_set.begin(), in_set.end(), 0);
     for (int b : hand_->distal(i)) in_set[b] = 1;
-    const Vec3& a = fixed_anchor_[i];
-    const Vec3& u = fixed_axis_[i];
+    dVector3 aw, uw;
+    dBodyGetRelPointPos(rigid_, fixed_anchor_[i][0], fixed_anchor_[i][1], fixed_anchor_[i][2], aw);
+    dBodyVectorToWorld(rigid_, fixed_axis_[i][0], fixed_axis_[i][1], fixed_axis_[i][2], uw);
+    const Vec3 a = v3(aw), u = v3(uw);
     double m_ext = 0.0;
     for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
       if (!in_set[data_.contact_body[c]]) continue;
@@ -953,6 +963,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
 EvaluationOutput GripSimulation::run() {
   EvaluationOutput out;
   const double cpu0 = thread_cpu_seconds();
+  const auto wall0 = Clock::now();
   out.torque_limits = limits_;
   out.joint_torques.assign(limits_.size(), 0.0);
   try {
@@ -991,6 +1002,7 @@ EvaluationOutput GripSimulation::run() {
   out.trajectory = std::move(trajectory_);
   out.ode_messages = OdeRuntime::take_messages();
   out.cpu_time = thread_cpu_seconds() - cpu0;
+  out.wall_time = seconds_since(wall0);
   return out;
 }
 

@@ -137,3 +137,47 @@ def test_palm_orientation_stays_locked(ref):
     q0 = np.asarray(req.hand_orientation, dtype=float)
     q1 = r.body_poses["palm"][1]
     assert abs(abs(np.dot(q0, q1)) - 1.0) < 1e-4
+
+
+def _rot(q, v):
+    x, y, z, w = q
+    u = np.array([x, y, z])
+    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
+
+
+def test_joint_torques_are_the_static_moments_of_the_contacts(ref, cfg):
+    """Recompute every fixed-joint torque from the reported contacts and body poses (no gravity):
+    tau = -sum over contacts on bodies distal of the joint of ((p - anchor) x f) . axis."""
+    _, r = ref
+    desc = simcore.hand_description(cfg)
+    bodies = {b["name"]: b for b in desc["bodies"]}
+    children = {}
+    for j in desc["joints"]:
+        children.setdefault(j["parent"], set()).add(j["child"])
+
+    def distal(name):
+        out = {name}
+        for c in children.get(name, ()):
+            out |= distal(c)
+        return out
+
+    for k, j in enumerate(desc["joints"]):
+        parent = bodies[j["parent"]]
+        p_w, q_w = r.body_poses[j["parent"]]
+        q0 = parent["orientation"]
+        q0_inv = np.array([-q0[0], -q0[1], -q0[2], q0[3]])
+        a_local = _rot(q0_inv, j["anchor"] - parent["position"])
+        u_local = _rot(q0_inv, j["axis"])
+        a = p_w + _rot(q_w, a_local)
+        u = _rot(q_w, u_local)
+        if j["name"] == "thumb_cmc_abd":  # second universal axis rides on the child
+            child = bodies[j["child"]]
+            c_w, cq_w = r.body_poses[j["child"]]
+            cq0 = child["orientation"]
+            u = _rot(cq_w, _rot(np.array([-cq0[0], -cq0[1], -cq0[2], cq0[3]]), j["axis"]))
+        d = distal(j["child"])
+        tau = -sum(np.dot(np.cross(c.position - a, c.force), u) for c in r.contacts if c.body in d)
+        assert r.joint_torques[k] == pytest.approx(tau, abs=1e-6 + 1e-3 * abs(tau)), j["name"]
+    # pulling down on fingertips resting on the top face extends the fingers: flexors resist (> 0)
+    for f in ("index", "middle", "ring", "little"):
+        assert r.joint_torques[simcore.JOINT_NAMES.index(f"{f}_pip")] > 0

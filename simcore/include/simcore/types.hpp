@@ -170,6 +170,7 @@ struct EvaluationOutput {
   long steps_stage2 = 0;
   long steps = 0;
   double cpu_time = 0.0;
+  double wall_time = 0.0;     // wall seconds of the whole evaluation
   double step_time = 0.0;     // wall time inside dWorldQuickStep
   double collide_time = 0.0;  // wall time inside collision detection
   double progress = 0.0;

@@ -380,6 +380,7 @@ class EvaluationResult:
     limit_reason: str               # why equilibrium was lost above F_max (or the failure reason)
     step_time: float                # wall s inside dWorldQuickStep
     collide_time: float             # wall s inside collision detection
+    wall_time: float                # wall s of the whole evaluation
     ode_messages: List[str]
 
     @property
@@ -412,7 +413,7 @@ def _to_result(o, e: np.ndarray) -> EvaluationResult:
         torque_limits=np.array(o.torque_limits),
         trajectory=[(float(f.time), _poses(BODY_NAMES, f.poses)) for f in o.trajectory],
         force_direction=e, limit_reason=o.fail_reason, step_time=float(o.step_time),
-        collide_time=float(o.collide_time), ode_messages=list(o.ode_messages))
+        collide_time=float(o.collide_time), wall_time=float(o.wall_time), ode_messages=list(o.ode_messages))
 
 
 def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> EvaluationResult:
