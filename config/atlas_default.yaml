@@ -37,6 +37,11 @@ axes:
   pull_palmar_deg: [0.0]
   pull_radial_deg: [0.0]
 
+# Independent CMA-ES searches per case (seeds derived from the case's), the best kept. Estimate:
+# 1, the node's own single search, so a lookup answers what FindMaxForce would; 2-3 reduce
+# single-run outliers at 2-3x the cost (for larger atlases on a cluster).
+restarts: 1
+
 # Algorithm 2 settings per case: keys of config/optimiser.yaml's `search:` section override it;
 # none here, so every case runs the node's default search (200 evaluations, population 10, stage2
 # fast). Each case runs on one thread; the sweep runs cases in parallel instead. 42 cases x 200

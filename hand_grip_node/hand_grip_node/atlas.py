@@ -300,6 +300,10 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     search_dict = {f.name: getattr(search, f.name) for f in fields(search)}
     search_dict["workers"] = 1                 # one thread per case: Dask runs cases in parallel
     search_dict["placement_offset_m"] = list(search_dict["placement_offset_m"])
+    # independent CMA-ES runs per case (seeds derived from the case's), the best one kept
+    search_dict["restarts"] = int(raw.get("restarts", 1))
+    if search_dict["restarts"] < 1:
+        raise ValueError("atlas spec: restarts must be >= 1")
     base_seed = int(raw.get("seed", 1))
     handles = _handle_entries(axes.get("handle", ""), config_dir)
     samples = int(raw.get("samples", 0) or 0)
@@ -431,17 +435,27 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
 
     sim, config = load_simulator(simulator)
     settings = dict(search, strength=case.strength)
+    restarts = int(settings.pop("restarts", 1))
     settings["placement_offset_m"] = tuple(settings["placement_offset_m"])
-    settings = SearchSettings(**settings).validated()
     cpu = [0.0]
 
     def on_evaluation(request, result, value):
         cpu[0] += float(getattr(result, "cpu_time", 0.0) or 0.0)
 
     t0 = time.process_time()
-    res = find_max_force(case.hand_orientation, case.force_direction, gravity=case.gravity,
-                         handle=case.handle_arg, settings=settings, on_evaluation=on_evaluation,
-                         config=config, simulator=sim)
+    res, restart, evaluations, failed, generations, wall = None, 0, 0, 0, 0, 0.0
+    for r in range(restarts):          # independent searches; the smallest objective wins
+        seed = case.seed if r == 0 else case_seed(case.seed, {"restart": r})
+        one = find_max_force(case.hand_orientation, case.force_direction, gravity=case.gravity,
+                             handle=case.handle_arg,
+                             settings=SearchSettings(**dict(settings, seed=seed)).validated(),
+                             on_evaluation=on_evaluation, config=config, simulator=sim)
+        evaluations += one.evaluations
+        failed += one.failed_evaluations
+        generations += one.generations
+        wall += one.wall_time
+        if res is None or (one.success, -one.best_objective) > (res.success, -res.best_objective):
+            res, restart = one, r
     process_cpu = time.process_time() - t0
     best, req = res.best_result, res.best_request
     row = {k: getattr(case, k) for k in ("index", "case_id", "seed", "handle", "gravity",
@@ -472,10 +486,11 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "steps": int(getattr(best, "steps", 0) or 0),
         "palm_travel": float(getattr(best, "palm_travel", math.nan)),
         "limit_reason": str(getattr(best, "limit_reason", "") or ""),
-        "evaluations": int(res.evaluations), "failed_evaluations": int(res.failed_evaluations),
-        "generations": int(res.generations), "stop_reason": str(res.stop_reason),
+        "evaluations": int(evaluations), "failed_evaluations": int(failed),
+        "generations": int(generations), "stop_reason": str(res.stop_reason),
+        "restart": int(restart),
         "cpu_time": cpu[0] if cpu[0] > 0 else process_cpu,
-        "wall_time": float(res.wall_time),
+        "wall_time": float(wall),
         "config_hash": config_hash(config_dir, cached=True),
         "worker": f"{platform.node()}:{os.getpid()}",
     })
@@ -502,7 +517,7 @@ def schema():
              ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("palm_travel", f64),
              ("limit_reason", pa.string()), ("evaluations", pa.int64()),
              ("failed_evaluations", pa.int64()), ("generations", pa.int64()),
-             ("stop_reason", pa.string()), ("cpu_time", f64), ("wall_time", f64),
+             ("stop_reason", pa.string()), ("restart", pa.int64()), ("cpu_time", f64), ("wall_time", f64),
              ("config_hash", pa.string()), ("worker", pa.string())]
     return pa.schema(cols)
 

@@ -228,3 +228,14 @@ def test_sweep_on_an_existing_scheduler(tmp_path):
     assert report.computed == 2 and not report.errors
     serial = atlas.sweep(spec, tmp_path / "t.parquet", serial=True, simulator=FAKE, progress=False)
     assert comparable(atlas.read_rows(report.output)) == comparable(atlas.read_rows(serial.output))
+
+
+def test_restarts_keep_the_best_search(tmp_path):
+    one = dict(SPEC6, axes={"handle": ["jug"], "pull_angle_deg": [20.0]})
+    single = atlas.read_rows(atlas.sweep(one, tmp_path / "1.parquet", serial=True, simulator=FAKE,
+                                         progress=False).output)[0]
+    triple = atlas.read_rows(atlas.sweep(dict(one, restarts=3), tmp_path / "3.parquet",
+                                         serial=True, simulator=FAKE, progress=False).output)[0]
+    assert triple["evaluations"] == 3 * single["evaluations"]
+    assert triple["objective"] <= single["objective"] and 0 <= triple["restart"] < 3
+    assert triple["case_id"] != single["case_id"]            # another search, another case id
