@@ -683,7 +683,10 @@ def sweep(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLike,
         notes.append(f"cases were computed with {len(hashes)} different configs: {sorted(hashes)}")
     complete = all(c.case_id in done for c in spec.cases)
     output = None
-    if complete:
+    if complete and not computed and not parts_dir(out).is_dir() and out.exists() and \
+            [r["case_id"] for r in read_rows(out)] == [c.case_id for c in spec.cases]:
+        output = out                           # already complete: leave the file as it is
+    elif complete:
         rows = [done[c.case_id] for c in spec.cases]
         for c, r in zip(spec.cases, rows):
             r["case_index"] = c.index          # a reused row takes this spec's numbering

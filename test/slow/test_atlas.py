@@ -103,9 +103,11 @@ def test_dask_sweep_equals_serial_sweep(tmp_path):
     assert meta["spec"] == SPEC6 and meta["cases"] == 6
     assert meta["package_versions"]["dask"] not in ("", "not installed")
     assert not atlas.parts_dir(dask.output).exists()
+    before = os.stat(dask.output).st_mtime_ns
     again = atlas.sweep(SPEC6, tmp_path / "dask.parquet", workers=2, simulator=FAKE,
                         progress=False)
     assert again.computed == 0 and again.skipped == 6              # complete: nothing to do
+    assert os.stat(dask.output).st_mtime_ns == before              # and the file is untouched
 
 
 def test_killed_sweep_resumes_with_only_the_missing_cases(tmp_path):
