@@ -81,4 +81,5 @@ PYBIND11_MODULE(_simcore, m) {
       },
       py::arg("body"));
   m.def("validate_model", &validate_model, py::arg("model"));
+  m.def("ode_error_selftest", &ode_error_selftest);
 }

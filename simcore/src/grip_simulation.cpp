@@ -88,6 +88,9 @@ void validate_model(const HandModelSpec& model) {
     throw std::invalid_argument("hand_model.bodies: the first body must be the palm box");
   for (const auto& b : model.bodies) {
     if (!(b.mass > 0)) throw std::invalid_argument("hand_model." + b.name + ".mass must be > 0");
+    bool any_inertia = b.inertia[0] != 0 || b.inertia[1] != 0 || b.inertia[2] != 0;
+    if (any_inertia && !(b.inertia[0] > 0 && b.inertia[1] > 0 && b.inertia[2] > 0))
+      throw std::invalid_argument("hand_model." + b.name + ".inertia must be > 0");
     if (b.shape == "box") {
       for (double s : b.size)
         if (!(s > 0)) throw std::invalid_argument("hand_model." + b.name + ".size must be > 0");
@@ -1012,8 +1015,31 @@ EvaluationOutput evaluate(const HandModelSpec& model, const SimSettings& sim, co
   if (in.finger_angles_target.size() != model.axes.size())
     throw std::invalid_argument("finger_angles_target: expected " + std::to_string(model.axes.size()) + " values");
   if (!(sim.time_step > 0)) throw std::invalid_argument("simulation.time_step must be > 0");
-  GripSimulation g(model, sim, in);
-  return g.run();
+  try {
+    GripSimulation g(model, sim, in);
+    return g.run();
+  } catch (const OdeError& e) {  // raised while building the scene
+    EvaluationOutput out;
+    out.status = Status::UNSTABLE;
+    out.status_message = std::string("ODE error while building the scene: ") + e.what();
+    out.ode_messages = OdeRuntime::take_messages();
+    return out;
+  }
+}
+
+std::string ode_error_selftest() {
+  OdeRuntime::ensure_thread();
+  OdeScene scene;
+  dBodyID b = dBodyCreate(scene.world.get());
+  dMass m;
+  dMassSetZero(&m);
+  m.mass = -1.0;  // invalid: ODE's dMassCheck reports it through the debug handler
+  try {
+    dBodySetMass(b, &m);
+  } catch (const OdeError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace simcore

@@ -93,3 +93,16 @@ def test_missing_handle_gives_no_contact(cfg):
     r = simcore.evaluate(req, cfg)
     assert r.status == 1 and r.status_name == "NO_HANDLE_CONTACT"
     assert r.max_force == 0.0 and 0.0 <= r.progress < 0.5 + 1e-9
+
+
+def test_ode_errors_are_exceptions_not_aborts():
+    msg = simcore._simcore.ode_error_selftest()
+    assert "dMassCheck" in msg  # ODE's assertion reached our handler; the process is still alive
+
+
+def test_negative_inertia_in_config_raises(cfg):
+    hand = dict(cfg.hand_model)
+    hand["phalanxes"] = {k: dict(v) for k, v in cfg.hand_model["phalanxes"].items()}
+    hand["phalanxes"]["index_2"]["I_r"] = -1e-6
+    with pytest.raises(ValueError, match="index_2"):
+        simcore._api._build_model(hand, cfg.joints)

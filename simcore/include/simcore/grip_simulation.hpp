@@ -137,4 +137,8 @@ class GripSimulation {
 
 EvaluationOutput evaluate(const HandModelSpec& model, const SimSettings& sim, const EvaluationInput& in);
 
+// Provokes an ODE user-assertion (invalid mass) and returns the message the installed handler
+// turned into an exception ("" if ODE did not complain). Proves ODE errors do not abort.
+std::string ode_error_selftest();
+
 }  // namespace simcore
