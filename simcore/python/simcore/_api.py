@@ -204,7 +204,9 @@ def _build_settings(sim: Dict[str, Any]):
     s = _simcore.SimSettings()
     for k, v in sim.items():
         if not hasattr(s, k):
-            raise ValueError(f"simulation.yaml: unknown setting {k!r}")
+            raise ValueError(f"simulation.yaml: unknown setting {k!r} (a typo, or the installed simcore module is "
+                             "older than config/: reinstall with `make setup` or "
+                             "`pip install --no-build-isolation ./simcore`)")
         cur = getattr(s, k)
         try:
             val = int(v) if isinstance(cur, int) and not isinstance(cur, bool) else float(v)
