@@ -305,6 +305,7 @@ GripSimulation::GripSimulation(const HandModelSpec& model, const SimSettings& si
   // palm orientation lock: angular motor to the static environment, zero velocity on 3 axes
   lock_orientation(hand_->body(0));
   feedback_.resize(kMaxContactsPerStep);
+  internal_feedback_.resize(kMaxContactsPerStep);
   contact_joints_.reserve(kMaxContactsPerStep);
   integ_.assign(model.axes.size(), 0.0);
   limits_.resize(model.axes.size());
@@ -372,6 +373,9 @@ void GripSimulation::collide() {
   data_.contact_body.clear();
   data_.contact_other.clear();
   data_.contact_geom.clear();
+  data_.internal_body1.clear();
+  data_.internal_body2.clear();
+  data_.internal_geom.clear();
   struct Ctx {
     GripSimulation* self;
   } ctx{this};
@@ -404,7 +408,15 @@ void GripSimulation::collide() {
       c.surface.soft_cfm = self->sim_.cfm;
       dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
       dJointAttach(j, dGeomGetBody(o1), internal ? dGeomGetBody(o2) : nullptr);
-      if (!internal) {
+      if (internal) {
+        const size_t k = self->data_.internal_geom.size();
+        if (k < self->internal_feedback_.size()) {
+          dJointSetFeedback(j, &self->internal_feedback_[k]);
+          self->data_.internal_body1.push_back(g1.body);
+          self->data_.internal_body2.push_back(g2.body);
+          self->data_.internal_geom.push_back(c.geom);
+        }
+      } else {
         dJointSetFeedback(j, &self->feedback_[self->data_.contact_geom.size()]);
         self->data_.contact_body.push_back(g1.body);
         self->data_.contact_other.push_back(g2.kind);
@@ -613,6 +625,20 @@ void GripSimulation::fix_grip() {
     dGeomSetOffsetWorldPosition(g, p[0], p[1], p[2]);
     dGeomSetOffsetWorldQuaternion(g, q);
   }
+  // finger-finger contact forces of the last stage-1 step become constant internal loads of the
+  // rigid hand (they press one finger on another, e.g. a thumb lock); positions in its body frame
+  internal_loads_.clear();
+  for (size_t c = 0; c < data_.internal_geom.size(); ++c) {
+    InternalLoad l;
+    l.body1 = data_.internal_body1[c];
+    l.body2 = data_.internal_body2[c];
+    dVector3 lp;
+    const dReal* p = data_.internal_geom[c].pos;
+    dBodyGetPosRelPoint(rigid_, p[0], p[1], p[2], lp);
+    l.local_pos = v3(lp);
+    l.force = v3(internal_feedback_[c].f1);
+    internal_loads_.push_back(l);
+  }
   // joint anchors and axes move with the rigid hand from now on: keep them in its body frame
   for (int i = 0; i < n; ++i) {
     dVector3 la, lu;
@@ -646,6 +672,14 @@ void GripSimulation::compute_joint_torques() {
       if (!in_set[data_.contact_body[c]]) continue;
       Vec3 f = v3(feedback_[c].f1);
       m_ext += dot(cross(sub(v3(data_.contact_geom[c].pos), a), f), u);
+    }
+    for (const auto& l : internal_loads_) {
+      const bool in1 = in_set[l.body1] != 0, in2 = in_set[l.body2] != 0;
+      if (in1 == in2) continue;  // both or neither distal: no moment across this joint
+      dVector3 pw;
+      dBodyGetRelPointPos(rigid_, l.local_pos[0], l.local_pos[1], l.local_pos[2], pw);
+      Vec3 f = in1 ? l.force : Vec3{-l.force[0], -l.force[1], -l.force[2]};
+      m_ext += dot(cross(sub(v3(pw), a), f), u);
     }
     if (g != 0.0) {
       for (int b : hand_->distal(i)) {

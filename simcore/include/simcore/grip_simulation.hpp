@@ -78,6 +78,13 @@ class GripSimulation {
     std::vector<int> contact_body;     // per external contact
     std::vector<int> contact_other;    // GeomInfo::Kind
     std::vector<dContactGeom> contact_geom;
+    std::vector<int> internal_body1, internal_body2;  // finger-finger contacts (stage 1)
+    std::vector<dContactGeom> internal_geom;
+  };
+  struct InternalLoad {
+    int body1 = 0, body2 = 0;
+    Vec3 local_pos{0, 0, 0};  // rigid-body frame
+    Vec3 force{0, 0, 0};      // on body1, world frame (orientation is locked)
   };
   struct RigidState {
     Vec3 pos, vel, avel;
@@ -118,6 +125,8 @@ class GripSimulation {
   double lock_target_[4] = {1, 0, 0, 0};  // ODE order w,x,y,z
   dBodyID rigid_ = nullptr;  // the fixed-grip hand in stage 2
   std::vector<dJointFeedback> feedback_;
+  std::vector<dJointFeedback> internal_feedback_;
+  std::vector<InternalLoad> internal_loads_;
   std::vector<dJointID> contact_joints_;
   StepData data_;
   std::vector<double> integ_;
