@@ -67,7 +67,7 @@ PYBIND11_MODULE(_simcore, m) {
                               RO(EvaluationOutput, progress) RO(EvaluationOutput, body_poses)
                                   RO(EvaluationOutput, joint_torques) RO(EvaluationOutput, torque_limits)
                                       RO(EvaluationOutput, trajectory) RO(EvaluationOutput, holding_force_stage1)
-                                          RO(EvaluationOutput, held) RO(EvaluationOutput, fail_reason)
+                                          RO(EvaluationOutput, held) RO(EvaluationOutput, internal_contacts) RO(EvaluationOutput, fail_reason)
                                               RO(EvaluationOutput, ode_messages);
 
   m.def("evaluate", &simcore::evaluate, py::arg("model"), py::arg("sim"), py::arg("input"),

@@ -1017,6 +1017,7 @@ EvaluationOutput GripSimulation::run() {
       out.max_force = 0.0;
     } else {
       fix_grip();
+      out.internal_contacts = static_cast<int>(internal_loads_.size());
       out.status = stage2(out);
       if (out.status != Status::OK) {
         capture(out, 0.0);

@@ -181,3 +181,16 @@ def test_joint_torques_are_the_static_moments_of_the_contacts(ref, cfg):
     # pulling down on fingertips resting on the top face extends the fingers: flexors resist (> 0)
     for f in ("index", "middle", "ring", "little"):
         assert r.joint_torques[simcore.JOINT_NAMES.index(f"{f}_pip")] > 0
+
+
+def test_thumb_lock_variant_keeps_internal_loads_balanced(cfg):
+    """Thumb flexed onto the fingers: finger-finger contacts are frozen into the fixed grip as
+    internal loads; they cancel in the force balance and the torques stay within their limits."""
+    req = simcore.reference_request(cfg)
+    req.finger_angles_target = list(req.finger_angles_target[:12]) + [0.0, 1.0, 0.5, 1.0]
+    r = simcore.evaluate(req, cfg)
+    assert r.status == 0, r.status_message
+    assert r.internal_contacts >= 1
+    assert r.fingertips_in_contact == 5
+    assert _balance_error(r, np.zeros(3)) <= 0.05 * r.max_force
+    assert np.all(np.abs(r.joint_torques) <= r.torque_limits * (1 + cfg.settings.torque_tolerance) + 1e-9)

@@ -179,6 +179,7 @@ struct EvaluationOutput {
   std::vector<double> torque_limits;
   std::vector<TrajectoryFrame> trajectory;
   Vec3 holding_force_stage1{0, 0, 0};
+  int internal_contacts = 0;  // finger-finger contacts frozen into the fixed grip
   bool held = false;  // hold-test result (fixed_force >= 0)
   std::string fail_reason;  // hold-test / search: why equilibrium was lost
   std::vector<std::string> ode_messages;

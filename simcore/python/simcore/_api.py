@@ -383,6 +383,7 @@ class EvaluationResult:
     step_time: float                # wall s inside dWorldQuickStep
     collide_time: float             # wall s inside collision detection
     wall_time: float                # wall s of the whole evaluation
+    internal_contacts: int          # finger-finger contacts frozen into the fixed grip
     ode_messages: List[str]
 
     @property
@@ -415,7 +416,7 @@ def _to_result(o, e: np.ndarray) -> EvaluationResult:
         torque_limits=np.array(o.torque_limits),
         trajectory=[(float(f.time), _poses(BODY_NAMES, f.poses)) for f in o.trajectory],
         force_direction=e, limit_reason=o.fail_reason, step_time=float(o.step_time),
-        collide_time=float(o.collide_time), wall_time=float(o.wall_time), ode_messages=list(o.ode_messages))
+        collide_time=float(o.collide_time), wall_time=float(o.wall_time), internal_contacts=int(o.internal_contacts), ode_messages=list(o.ode_messages))
 
 
 def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> EvaluationResult:
