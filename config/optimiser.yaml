@@ -41,6 +41,11 @@ search:
   # config from the same directory (a fallback should threaded simulation be unsafe).
   parallel: threads
   stage2: fast              # simcore stage-2 mode: fast (default) or ramp (paper-faithful)
+  # CMA-ES start posture (the mean's 7 coefficients), a posture of postures.yaml or null for the
+  # database mean. Measured: at the placement rule, full_crimp is the database posture that holds
+  # (130-160 N, 4-5 fingertips) for both pull directions, while the mean posture fails there;
+  # starting from the mean left 3 of 57 pull-up searches failing in every evaluation.
+  initial_posture: full_crimp
   # Search space (normalised for CMA-ES): palm offset / palm_step_m and raw synergy coefficients.
   # palm_step_m: estimate, 1 cm = a finger's width, the scale at which a grip changes.
   palm_step_m: 0.01

@@ -45,6 +45,7 @@ class SearchSettings:
     tolx: float = 1e-3
     tolstagnation_generations: int = 30
     strength: float | None = None    # None = the strength of config/joints.yaml
+    initial_posture: str | None = "full_crimp"   # CMA-ES start posture (None: the database mean)
     placement_offset_m: tuple[float, float, float] = (0.0, -0.0908, -0.020)
 
     @classmethod
@@ -318,6 +319,12 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
                      Objective.from_config(), base_request, palm0)
 
     n_dim = N_PALM + search.synergies.n_components
+    x0 = np.zeros(n_dim)
+    if settings.initial_posture:
+        if settings.initial_posture not in search.synergies.posture_names:
+            raise ValueError(f"initial_posture: unknown posture {settings.initial_posture!r}")
+        start = search.synergies.coefficients_of(search.synergies.posture(settings.initial_posture))
+        x0[N_PALM:] = np.clip(start, 0.9 * search.lower[N_PALM:], 0.9 * search.upper[N_PALM:])
     rng = np.random.default_rng(settings.seed)
     options = {
         "popsize": settings.population_size,
@@ -330,7 +337,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
         "randn": lambda *shape: rng.standard_normal(shape),
         "verbose": -9, "verb_log": 0, "verb_disp": 0,
     }
-    es = cma.CMAEvolutionStrategy(np.zeros(n_dim), settings.sigma0, options)
+    es = cma.CMAEvolutionStrategy(x0, settings.sigma0, options)
 
     stop = should_stop or (lambda: False)
     canceled = False
