@@ -33,12 +33,13 @@ hand_grip:
       workers: 2
 
     simulation:
-      # One simcore evaluation at a time across the node (FIFO: a service call waits at most for
-      # the evaluations queued before it, ~15-40 ms each). Measured: simcore at commit e16b18f
-      # crashes (SIGSEGV inside simcore.evaluate) when two threads evaluate at once, so the node
-      # serialises; set false once simcore evaluations may overlap, then search.workers and
-      # service.workers run in parallel.
-      serialize: true
+      # true: one simcore evaluation at a time across the node (FIFO: a service call waits at
+      # most for the evaluations queued before it, ~15-40 ms each). Measured: simcore e16b18f
+      # crashed (SIGSEGV in simcore.evaluate) when two threads evaluated at once; since 57fac08
+      # (per-world threading) 4 threads x 300 evaluations ran clean three times, so the default
+      # lets goal workers and service calls overlap. Keep the switch for a simcore build that
+      # must not overlap.
+      serialize: false
 
     # Threads of the MultiThreadedExecutor. Estimate: 8 concurrent service clients (the
     # issue's test) + the running goal + cancel/goal/result handling + timers = 12.

@@ -68,11 +68,16 @@ class NodeProcess:
 
 @pytest.fixture(scope="session")
 def ros():
-    """rclpy initialised once per session; an executor spinning in a background thread."""
+    """rclpy initialised once per session; an executor spinning in a background thread.
+
+    rclpy's ActionClient (Jazzy) registers a request's future only after sending it, without a
+    lock, so a reply taken by the spinning thread in between is dropped ("Ignoring unexpected
+    goal response") and the future never completes. Action calls therefore go through
+    ``ros.run``, which runs them inside the (single-threaded) executor."""
     import rclpy
-    from rclpy.executors import MultiThreadedExecutor
+    from rclpy.executors import SingleThreadedExecutor
     rclpy.init()
-    executor = MultiThreadedExecutor(num_threads=4)
+    executor = SingleThreadedExecutor()
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
 
@@ -81,6 +86,10 @@ def ros():
             node = rclpy.create_node(f"{name}_{os.getpid()}_{random.randint(0, 1 << 30)}")
             executor.add_node(node)
             return node
+
+        def run(self, fn, *args, **kwargs):
+            """fn(*args, **kwargs) in the executor's thread; returns what it returns."""
+            return wait_for(executor.create_task(lambda: fn(*args, **kwargs)), 20)
 
     yield Ros()
     executor.shutdown(timeout_sec=2)
@@ -95,6 +104,23 @@ def wait_for(future, timeout: float = 30.0):
             raise TimeoutError(f"no answer within {timeout} s")
         time.sleep(0.005)
     return future.result()
+
+
+def call(client, request, timeout: float = 60.0, resend_after: float = 10.0):
+    """client.call_async(request), sent again when no answer came within ``resend_after``.
+
+    A server's reply to a client whose reply reader it has not matched yet is dropped by DDS
+    (wait_for_service only sees the request side), so a fresh client's first call can go
+    unanswered; evaluations are idempotent, so resending is safe."""
+    deadline = time.monotonic() + timeout
+    while True:
+        future = client.call_async(request)
+        try:
+            return wait_for(future, min(resend_after, max(0.1, deadline - time.monotonic())))
+        except TimeoutError:
+            client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise
 
 
 def wait_until(predicate, timeout: float = 20.0, period: float = 0.02) -> bool:
@@ -153,6 +179,6 @@ def reference_goal(max_evaluations: int = 0, population_size: int = 0, seed: int
 def h():
     """The helpers above, for test modules (pytest's importlib mode cannot import conftest)."""
     from types import SimpleNamespace
-    return SimpleNamespace(NodeProcess=NodeProcess, wait_for=wait_for, wait_until=wait_until,
+    return SimpleNamespace(NodeProcess=NodeProcess, wait_for=wait_for, wait_until=wait_until, call=call,
                            reference_service_request=reference_service_request,
                            reference_goal=reference_goal)

@@ -76,7 +76,7 @@ def test_grip_evaluation_across_processes(h, ros):
         request = EvaluateGrip.Request()
         request.hand_orientation.w = 1.0
         request.finger_angles_target = [math.pi / 8] * 16
-        response = h.wait_for(client.call_async(request), 20)
+        response = h.call(client, request, 20)
         assert response.success and response.message == "ok"
         expected_response = to_plain(expected)
         expected_response["hand_orientation"] = {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}

@@ -23,19 +23,28 @@ def action(ros, node):
     return client
 
 
-def send(h, action, goal, feedback=None):
-    handle = h.wait_for(action.send_goal_async(
-        goal, feedback_callback=(lambda m: feedback.append((time.monotonic(), m.feedback)))
-        if feedback is not None else None), 20)
+def send(ros, h, action, goal, feedback=None):
+    """Send a goal (inside the executor: see the ros fixture) and return its accepted handle."""
+    on_feedback = ((lambda m: feedback.append((time.monotonic(), m.feedback)))
+                   if feedback is not None else None)
+    handle = h.wait_for(ros.run(action.send_goal_async, goal, feedback_callback=on_feedback), 20)
     assert handle.accepted
     return handle
 
 
+def result_of(ros, h, handle, timeout):
+    return h.wait_for(ros.run(handle.get_result_async), timeout)
+
+
+def cancel(ros, h, handle):
+    return h.wait_for(ros.run(handle.cancel_goal_async), 5)
+
+
 @pytest.fixture(scope="module")
-def finished_goal(h, action):
+def finished_goal(ros, h, action):
     feedback = []
-    handle = send(h, action, h.reference_goal(max_evaluations=18, population_size=6), feedback)
-    answer = h.wait_for(handle.get_result_async(), 120)
+    handle = send(ros, h, action, h.reference_goal(max_evaluations=18, population_size=6), feedback)
+    answer = result_of(ros, h, handle, 120)
     return answer, feedback
 
 
@@ -82,13 +91,13 @@ def test_goal_bag_has_every_evaluation_in_order(finished_goal):
     assert outcome[0].best.id == answer.result.best.id
 
 
-def test_cancel_mid_goal_within_one_second(h, action):
+def test_cancel_mid_goal_within_one_second(ros, h, action):
     feedback = []
-    handle = send(h, action, h.reference_goal(max_evaluations=2000, population_size=6), feedback)
+    handle = send(ros, h, action, h.reference_goal(max_evaluations=2000, population_size=6), feedback)
     assert h.wait_until(lambda: len(feedback) >= 1, 60)
     t_cancel = time.monotonic()
-    h.wait_for(handle.cancel_goal_async(), 5)
-    answer = h.wait_for(handle.get_result_async(), 5)
+    cancel(ros, h, handle)
+    answer = result_of(ros, h, handle, 5)
     latency = time.monotonic() - t_cancel
     print(f"cancel latency {latency * 1000:.0f} ms")
     assert answer.status == GoalStatus.STATUS_CANCELED
@@ -111,10 +120,10 @@ BAD_GOALS = {
 
 
 @pytest.mark.parametrize("field", sorted(BAD_GOALS))
-def test_bad_goal_aborted_with_the_field(h, action, node, field):
+def test_bad_goal_aborted_with_the_field(ros, h, action, node, field):
     goal = h.reference_goal(max_evaluations=6, population_size=6)
     BAD_GOALS[field](goal)
-    answer = h.wait_for(send(h, action, goal).get_result_async(), 20)
+    answer = result_of(ros, h, send(ros, h, action, goal), 20)
     assert answer.status == GoalStatus.STATUS_ABORTED
     assert not answer.result.success
     assert answer.result.message.startswith(field), answer.result.message
@@ -124,19 +133,19 @@ def test_bad_goal_aborted_with_the_field(h, action, node, field):
 def test_second_goal_is_refused_while_one_runs_and_service_answers(h, action, ros):
     from hand_grip_msgs.srv import EvaluateGrip
     feedback = []
-    first = send(h, action, h.reference_goal(max_evaluations=2000, population_size=6), feedback)
+    first = send(ros, h, action, h.reference_goal(max_evaluations=2000, population_size=6), feedback)
     assert h.wait_until(lambda: len(feedback) >= 1, 60)
-    second = h.wait_for(send(h, action, h.reference_goal(max_evaluations=6)).get_result_async(), 10)
+    second = result_of(ros, h, send(ros, h, action, h.reference_goal(max_evaluations=6)), 10)
     assert second.status == GoalStatus.STATUS_ABORTED
     assert second.result.message.startswith("busy"), second.result.message
     client = ros.node("svc_during_goal").create_client(EvaluateGrip, "/hand_grip/evaluate_grip")
     assert client.wait_for_service(timeout_sec=10)
     t0 = time.monotonic()
-    response = h.wait_for(client.call_async(h.reference_service_request()), 30)
+    response = h.call(client, h.reference_service_request(), 30)
     print(f"service latency while a goal runs {1000 * (time.monotonic() - t0):.0f} ms")
     assert response.success, response.message
-    h.wait_for(first.cancel_goal_async(), 5)
-    assert h.wait_for(first.get_result_async(), 5).status == GoalStatus.STATUS_CANCELED
+    cancel(ros, h, first)
+    assert result_of(ros, h, first, 5).status == GoalStatus.STATUS_CANCELED
 
 
 def test_report_png_from_the_goal_bag(finished_goal, tmp_path):

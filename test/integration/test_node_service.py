@@ -1,6 +1,7 @@
 """EvaluateGrip over real Fast DDS against the node in a separate process (issue 5)."""
 import math
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 
@@ -19,7 +20,7 @@ def client(ros, node):
 
 
 def call(h, client, request, timeout=60.0):
-    return h.wait_for(client.call_async(request), timeout)
+    return h.call(client, request, timeout)
 
 
 def test_round_trip_is_physically_sane(h, client, node):
@@ -105,8 +106,8 @@ def test_eight_concurrent_clients_all_answered(h, ros, node):
     for c in clients:
         assert c.wait_for_service(timeout_sec=20)
     t0 = time.monotonic()
-    futures = [c.call_async(h.reference_service_request()) for c in clients]
-    responses = [h.wait_for(f, 120) for f in futures]
+    with ThreadPoolExecutor(8) as pool:   # eight calls in flight at once
+        responses = list(pool.map(lambda c: h.call(c, h.reference_service_request(), 120), clients))
     print(f"8 concurrent calls answered in {time.monotonic() - t0:.2f} s")
     assert all(r.success for r in responses), [r.message for r in responses]
     assert len({r.evaluation.id for r in responses}) == 8
@@ -119,7 +120,7 @@ def test_atlas_lookup_service_is_offered(h, ros, node):
     assert c.wait_for_service(timeout_sec=20)
     req = LookupMaxForce.Request()
     req.hand_orientation.w = 1.0
-    response = h.wait_for(c.call_async(req), 20)
+    response = h.call(c, req, 20)
     assert isinstance(response.success, bool) and (response.success or response.message)
     assert node.alive()
 

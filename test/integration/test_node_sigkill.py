@@ -23,8 +23,8 @@ def test_sigkill_mid_goal_then_read_back(h, ros, tmp_path):
         action = ActionClient(client_node, FindMaxForce, "/hand_grip/find_max_force")
         assert action.wait_for_server(timeout_sec=20)
         assert h.wait_until(lambda: client_node.count_publishers("/hand_grip/evaluations") >= 1, 20)
-        handle = h.wait_for(action.send_goal_async(h.reference_goal(max_evaluations=2000,
-                                                                    population_size=6)), 20)
+        handle = h.wait_for(ros.run(action.send_goal_async,
+                                    h.reference_goal(max_evaluations=2000, population_size=6)), 20)
         assert handle.accepted
         assert h.wait_until(lambda: len(seen) >= 12, 60)
         time.sleep(1.5)

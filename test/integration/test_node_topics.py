@@ -27,7 +27,7 @@ def test_published_grip_topics(h, ros, node):
     # wait until the node's publishers have matched our subscriptions
     assert h.wait_until(lambda: all(sub.count_publishers(t) >= 1 for t in (
         "/hand_grip/markers", "/joint_states", "/hand_grip/evaluations")), 20)
-    response = h.wait_for(client.call_async(h.reference_service_request()), 60)
+    response = h.call(client, h.reference_service_request(), 60)
     assert response.success, response.message
     assert h.wait_until(lambda: all(got.values()), 20), {k: len(v) for k, v in got.items()}
 
