@@ -24,6 +24,11 @@ import yaml
 
 SERVICE = "/hand_grip/evaluate_grip"
 ACTION = "/hand_grip/find_max_force"
+# wait_for_service/-server see only the request side; a reply sent before the server has
+# matched this client's reply reader is dropped. Measured in this repo's tests: ~1 in 100
+# fresh clients. Estimate: 0.3 s covers the endpoint matching that follows discovery.
+DISCOVERY_SETTLE = 0.3
+RESEND_AFTER = 10.0   # s; an evaluation takes 15-40 ms (simcore), so 10 s means a lost reply
 
 
 # ---------------------------------------------------------------- argument helpers
@@ -124,12 +129,24 @@ def cmd_evaluate(args) -> int:
             print(f"error: service {SERVICE} not available (is hand-grip-node running on this "
                   "ROS_DOMAIN_ID?)", file=sys.stderr)
             return 2
+        time.sleep(DISCOVERY_SETTLE)
         t0 = time.monotonic()
-        response = ros.wait(client.call_async(req), args.timeout)
+        response = None
+        while response is None:  # resend: DDS drops a reply to a not-yet-matched client
+            future = client.call_async(req)
+            try:
+                response = ros.wait(future, min(RESEND_AFTER, args.timeout))
+            except TimeoutError:
+                client.remove_pending_request(future)
+                if time.monotonic() - t0 >= args.timeout:
+                    raise
         data = to_plain(response)
         data["latency_s"] = round(time.monotonic() - t0, 4)
         _print_yaml(data)
         return 0 if response.success else 1
+    except TimeoutError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     finally:
         ros.close()
 
@@ -168,6 +185,7 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
     if not client.wait_for_server(timeout_sec=timeout):
         raise TimeoutError(f"action {ACTION} not available (is hand-grip-node running on this "
                            "ROS_DOMAIN_ID?)")
+    time.sleep(DISCOVERY_SETTLE)
     bar = ProgressBar(goal.max_evaluations or 1)
     feedback = []
 
