@@ -91,7 +91,7 @@ PARAMETERS = {
     "search.workers": ("threads evaluating a generation; 0 = config/optimiser.yaml", (0, 64)),
     "search.max_evaluations_cap": ("largest max_evaluations a goal may ask for", (1, _INT_MAX)),
     "search.population_size_cap": ("largest population_size a goal may ask for", (2, 10000)),
-    "service.workers": ("EvaluateGrip calls simulated at the same time", (1, 64)),
+    "service.workers": ("EvaluateGrip calls simulated at the same time (read at start)", (1, 64)),
     "simulation.serialize": ("true: one simcore evaluation at a time across the whole node "
                              "(FIFO); false: goal workers and service calls overlap (read at "
                              "start)", None),
