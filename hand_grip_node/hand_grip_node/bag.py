@@ -59,8 +59,9 @@ def play(path, rate: float = 1.0, loop: bool = False, topics=None, start_delay: 
     messages = [m for m in contents.messages if topics is None or m.topic in topics]
     messages.sort(key=lambda m: m.log_time)
     own_context = not rclpy.ok()
-    if own_context:
-        rclpy.init()
+    if own_context:  # Ctrl-C stays a KeyboardInterrupt (ends --loop) instead of a shutdown
+        from rclpy.signals import SignalHandlerOptions
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = Node(node_name)
     published = 0
     try:

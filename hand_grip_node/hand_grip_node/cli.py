@@ -275,6 +275,8 @@ def cmd_bag_info(args) -> int:
 
 def cmd_bag_play(args) -> int:
     from .bag import play
+    signal.signal(signal.SIGINT, signal.default_int_handler)   # Ctrl-C ends --loop
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
         play(args.bag, rate=args.rate, loop=args.loop, topics=args.topics,
              start_delay=args.delay, log=lambda text: print(text, file=sys.stderr))
