@@ -63,6 +63,19 @@ search:
   tolfun: 0.1
   tolx: 0.001
   tolstagnation_generations: 30   # estimate: stop after 30 generations without improvement
+  # pycma stops after `tolflatfitness` generations whose fitness values are all equal, which
+  # happens when a whole generation fails alike; 10 lets the search walk out of such a region.
+  tolflatfitness: 10
+
+placement_probe:
+  # If the start (placement rule + initial posture) fails before its first simulation step
+  # (simcore: "the initial placement penetrates the handle or wall", e.g. straight fingers of a
+  # tilted, twisted hand reaching into the wall), the start moves 5 mm out of the wall, at most
+  # 8 times (4 cm). Measured: 2 of 57 sampled starts (pull angle ~38-40 deg, twist -6..-14 deg)
+  # penetrated and left CMA-ES a flat, all-failing first generation; from 5-25 mm out they simulate.
+  # The probe evaluations count as evaluations of the search.
+  step_m: 0.005
+  max_steps: 8
 
 placement:
   # Initial palm position r_init (CMA-ES mean): palm centre = grip point on the handle +

@@ -46,6 +46,9 @@ class SearchSettings:
     tolstagnation_generations: int = 30
     strength: float | None = None    # None = the strength of config/joints.yaml
     initial_posture: str | None = "full_crimp"   # CMA-ES start posture (None: the database mean)
+    placement_probe_step_m: float = 0.005    # start penetrating? step the palm out of the wall ...
+    placement_probe_steps: int = 8           # ... at most this many times
+    tolflatfitness: int = 10                 # generations of flat fitness (all failures) tolerated
     placement_offset_m: tuple[float, float, float] = (0.0, -0.0908, -0.020)
 
     @classmethod
@@ -56,6 +59,11 @@ class SearchSettings:
         offset = data.get("placement", {}).get("offset_palm_frame_m")
         if offset is not None:
             values["placement_offset_m"] = tuple(float(v) for v in offset)
+        probe = data.get("placement_probe", {})
+        if "step_m" in probe:
+            values["placement_probe_step_m"] = float(probe["step_m"])
+        if "max_steps" in probe:
+            values["placement_probe_steps"] = int(probe["max_steps"])
         values.update({k: v for k, v in overrides.items() if v is not None})
         names = {f.name for f in fields(cls)}
         unknown = set(values) - names
@@ -325,6 +333,19 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             raise ValueError(f"initial_posture: unknown posture {settings.initial_posture!r}")
         start = search.synergies.coefficients_of(search.synergies.posture(settings.initial_posture))
         x0[N_PALM:] = np.clip(start, 0.9 * search.lower[N_PALM:], 0.9 * search.upper[N_PALM:])
+    # placement probe: a start whose straight fingers or palm penetrate the handle or wall fails
+    # before its first step (steps == 0) and gives CMA-ES a flat, all-failing first generation;
+    # move the start out of the wall (+z) until the start itself simulates.
+    if palm_position_start is None:
+        for _ in range(settings.placement_probe_steps):
+            request = search.request_of(x0)
+            result = sim.evaluate(request, config)
+            search.record(x0, request, result, search.objective.value(request.palm_position_init, result),
+                          on_evaluation)
+            if int(result.status) == STATUS_OK or int(getattr(result, "steps", 1)) > 0:
+                break
+            search.palm0 = search.palm0 + np.array([0.0, 0.0, settings.placement_probe_step_m])
+        palm0 = search.palm0
     rng = np.random.default_rng(settings.seed)
     options = {
         "popsize": settings.population_size,
@@ -333,6 +354,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
         "tolfun": settings.tolfun,
         "tolx": settings.tolx,
         "tolstagnation": settings.tolstagnation_generations,
+        "tolflatfitness": settings.tolflatfitness,
         # our own generator instead of numpy's global one: reproducible and thread-safe
         "randn": lambda *shape: rng.standard_normal(shape),
         "verbose": -9, "verb_log": 0, "verb_disp": 0,
@@ -376,6 +398,10 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             if stop():
                 canceled = True
                 break
+            if generations == 0:
+                # the start (placement rule + initial posture) joins the first generation, so
+                # CMA-ES ranks the known-good region even if the random samples around it fail
+                es.inject([x0], force=True)
             xs = es.ask()
             batch = xs[:remaining]
             outcomes = run_batch(batch)

@@ -149,7 +149,8 @@ def test_cancellation_between_evaluations(fake):
         return len(calls) > 3          # stop inside the first generation
 
     result = run(fake, 1, should_stop=should_stop)
-    assert result.canceled and result.generations == 1 and result.evaluations == 2
+    # the placement probe (one evaluation: the start simulates) plus two of the first generation
+    assert result.canceled and result.generations == 1 and result.evaluations == 3
 
 
 def test_budget_is_respected_with_partial_last_generation(fake):
