@@ -110,8 +110,6 @@ def _print_yaml(data) -> None:
 
 def cmd_evaluate(args) -> int:
     from hand_grip_msgs.srv import EvaluateGrip
-
-    from .messages import to_plain
     req = EvaluateGrip.Request()
     _fill_common(req, args)
     ref = _reference()
@@ -122,28 +120,39 @@ def cmd_evaluate(args) -> int:
     else:
         angles = args.angles or ref.finger_angles_target
         req.finger_angles_target = [math.radians(a) if args.degrees else float(a) for a in angles]
-    ros = _Ros("hand_grip_cli_evaluate")
+    return _with_ros("hand_grip_cli_evaluate", lambda ros: _call_service(ros, req, args.timeout))
+
+
+def _call_service(ros, req, timeout: float) -> int:
+    from hand_grip_msgs.srv import EvaluateGrip
+
+    from .messages import to_plain
+    client = ros.node.create_client(EvaluateGrip, SERVICE)
+    if not client.wait_for_service(timeout_sec=timeout):
+        raise TimeoutError(f"service {SERVICE} not available (is hand-grip-node running on this "
+                           "ROS_DOMAIN_ID?)")
+    time.sleep(DISCOVERY_SETTLE)
+    t0 = time.monotonic()
+    response = None
+    while response is None:  # resend: DDS drops a reply to a not-yet-matched client
+        future = client.call_async(req)
+        try:
+            response = ros.wait(future, min(RESEND_AFTER, timeout))
+        except TimeoutError:
+            client.remove_pending_request(future)
+            if time.monotonic() - t0 >= timeout:
+                raise
+    data = to_plain(response)
+    data["latency_s"] = round(time.monotonic() - t0, 4)
+    _print_yaml(data)
+    return 0 if response.success else 1
+
+
+def _with_ros(name: str, body) -> int:
+    """body(ros) with an rclpy session; a timeout becomes exit code 2 with the reason."""
+    ros = _Ros(name)
     try:
-        client = ros.node.create_client(EvaluateGrip, SERVICE)
-        if not client.wait_for_service(timeout_sec=args.timeout):
-            print(f"error: service {SERVICE} not available (is hand-grip-node running on this "
-                  "ROS_DOMAIN_ID?)", file=sys.stderr)
-            return 2
-        time.sleep(DISCOVERY_SETTLE)
-        t0 = time.monotonic()
-        response = None
-        while response is None:  # resend: DDS drops a reply to a not-yet-matched client
-            future = client.call_async(req)
-            try:
-                response = ros.wait(future, min(RESEND_AFTER, args.timeout))
-            except TimeoutError:
-                client.remove_pending_request(future)
-                if time.monotonic() - t0 >= args.timeout:
-                    raise
-        data = to_plain(response)
-        data["latency_s"] = round(time.monotonic() - t0, 4)
-        _print_yaml(data)
-        return 0 if response.success else 1
+        return body(ros)
     except TimeoutError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -248,21 +257,17 @@ def _goal_from_args(args):
 
 
 def cmd_optimise(args) -> int:
+    return _with_ros("hand_grip_cli_optimise", lambda ros: _optimise(ros, args))
+
+
+def _optimise(ros, args) -> int:
     from action_msgs.msg import GoalStatus
-    ros = _Ros("hand_grip_cli_optimise")
-    try:
-        status, result, _ = run_goal(ros, _goal_from_args(args), args.timeout,
-                                     progress=not args.quiet)
-        data = grip_summary(result)
-        data["status"] = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_CANCELED:
-                          "canceled", GoalStatus.STATUS_ABORTED: "aborted"}.get(status, str(status))
-        _print_yaml(data)
-        return 0 if result.success else 1
-    except TimeoutError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        ros.close()
+    status, result, _ = run_goal(ros, _goal_from_args(args), args.timeout, progress=not args.quiet)
+    data = grip_summary(result)
+    data["status"] = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_CANCELED:
+                      "canceled", GoalStatus.STATUS_ABORTED: "aborted"}.get(status, str(status))
+    _print_yaml(data)
+    return 0 if result.success else 1
 
 
 # ---------------------------------------------------------------- bag, report, demo
