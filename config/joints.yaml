@@ -15,11 +15,12 @@
 # One global factor on every max_torque (a climber profile). The literature values below are for
 # the average population in isolated-finger tasks; with them (strength 1.0) the reference jug grip
 # holds only F_max ~ 19 N, 5.7x below the paper's mean 108.8 N (Table 2), and the paper itself notes
-# its forces are too small for a climber. strength 4.0 is a PROVISIONAL calibration [est]: it brings
-# the reference grip to ~70 N; the CMA-ES calibration (mean F_max ~ 108.8 N over the paper's 57
-# inputs, another issue) sets the final number. For scale, climbers reach 1.23x the fingertip force of
-# non-climbers [Q03].
-strength: 4.0
+# its forces are too small for a climber. strength 3.12 is the CMA-ES calibration of issue 4, the
+# one global factor the issue allows: `hand-grip reproduce` (57 seeded inputs, gravity off, default
+# search settings) gave mean F_max 139.6 N at strength 4.0 (F_max is torque-limited, so it scales
+# with strength); 4.0 x 108.8 / 139.6 = 3.12 gave mean 109.9 N (paper 108.8 N), 0 failures.
+# For scale, climbers reach 1.23x the fingertip force of non-climbers [Q03].
+strength: 3.12
 
 joints:
   # --- index: [PB80] MCP 1.0, PIP 0.6; DIP [est] = PIP * (PIP/MCP) = 0.36 (same distal ratio)
