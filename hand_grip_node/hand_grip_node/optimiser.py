@@ -301,7 +301,11 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore module
     (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is its
     configuration (None: ``simulator.load_config()``). ``palm_position_start`` overrides the
-    placement rule.
+    placement rule (and skips the placement probe).
+
+    The start x0 = (placement rule, ``initial_posture``) is evaluated first (the placement probe:
+    moved out of the wall while it fails before its first step), then joins the first generation.
+    Every evaluation, probes included, counts against ``max_evaluations``.
     """
     import cma  # noqa: PLC0415
 
@@ -337,7 +341,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     # before its first step (steps == 0) and gives CMA-ES a flat, all-failing first generation;
     # move the start out of the wall (+z) until the start itself simulates.
     if palm_position_start is None:
-        for _ in range(settings.placement_probe_steps):
+        for _ in range(min(settings.placement_probe_steps, settings.max_evaluations)):
             request = search.request_of(x0)
             result = sim.evaluate(request, config)
             search.record(x0, request, result, search.objective.value(request.palm_position_init, result),

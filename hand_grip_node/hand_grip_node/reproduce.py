@@ -86,6 +86,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
     parser.add_argument("--max-evaluations", type=int, default=None,
                         help="CMA-ES evaluation budget per optimisation (default: optimiser.yaml)")
     parser.add_argument("--population", type=int, default=None, help="CMA-ES population size")
+    parser.add_argument("--initial-posture", default=None, metavar="NAME",
+                        help="CMA-ES start posture of config/postures.yaml (default: optimiser.yaml)")
     parser.add_argument("--gravity", choices=("off", "on", "both"), default="both",
                         help="which Table 2 half to compute (default both)")
     parser.add_argument("--handle", default="preset",
@@ -165,7 +167,8 @@ def run(args: argparse.Namespace) -> int:
     cases = sample_cases(args.cases, SamplerSettings.from_config(seed=args.seed))
     base = SearchSettings.from_config(max_evaluations=args.max_evaluations,
                                       population_size=args.population, stage2=args.stage2,
-                                      strength=args.strength, workers=1)
+                                      strength=args.strength, initial_posture=args.initial_posture,
+                                      workers=1)
     seed0 = base.seed if args.search_seed is None else args.search_seed
     gravities = {"off": (False,), "on": (True,), "both": (False, True)}[args.gravity]
     handle = None if args.handle in ("preset", "") else args.handle
