@@ -9,6 +9,7 @@ import sys
 import textwrap
 
 import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile
 
 from hand_grip_node.messages import to_plain
 
@@ -44,7 +45,10 @@ SERVER = BUILD + textwrap.dedent("""
     from hand_grip_msgs.srv import EvaluateGrip
     rclpy.init()
     node = Node("msgs_server")
-    pub = node.create_publisher(GripEvaluation, "/msgs_test/evaluation", 10)
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+    # transient local: a subscriber whose reader is matched a moment late still gets it
+    pub = node.create_publisher(GripEvaluation, "/msgs_test/evaluation",
+                                QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     def serve(request, response):
         response.success, response.message, response.evaluation = True, "ok", build()
         response.evaluation.hand_orientation = request.hand_orientation  # echo an input back
@@ -69,7 +73,8 @@ def test_grip_evaluation_across_processes(h, ros):
         assert server.stdout.readline().strip() == "serving"
         node = ros.node("msgs_client")
         received = []
-        node.create_subscription(GripEvaluation, "/msgs_test/evaluation", received.append, 10)
+        node.create_subscription(GripEvaluation, "/msgs_test/evaluation", received.append,
+                                 QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         client = node.create_client(EvaluateGrip, "/msgs_test/evaluate_grip")
         assert client.wait_for_service(timeout_sec=20)
         assert h.wait_until(lambda: node.count_publishers("/msgs_test/evaluation") == 1, 20)
@@ -86,4 +91,8 @@ def test_grip_evaluation_across_processes(h, ros):
         assert received[0].contacts[3].force.y == 23.0
     finally:
         server.terminate()
-        server.wait(10)
+        try:
+            server.wait(5)
+        except subprocess.TimeoutExpired:  # rclpy's SIGTERM handler did not end spin(): kill
+            server.kill()
+            server.wait(5)

@@ -27,9 +27,17 @@ def test_published_grip_topics(h, ros, node):
     # wait until the node's publishers have matched our subscriptions
     assert h.wait_until(lambda: all(sub.count_publishers(t) >= 1 for t in (
         "/hand_grip/markers", "/joint_states", "/hand_grip/evaluations")), 20)
-    response = h.call(client, h.reference_service_request(), 60)
-    assert response.success, response.message
-    assert h.wait_until(lambda: all(got.values()), 20), {k: len(v) for k, v in got.items()}
+    # count_publishers sees discovery, not that the node's writers matched our readers yet: a
+    # first grip may be published before they did, so evaluate again until all three arrived
+    for _ in range(5):
+        response = h.call(client, h.reference_service_request(), 60)
+        assert response.success, response.message
+        if h.wait_until(lambda: all(got.values()), 4):
+            break
+    assert all(got.values()), {k: len(v) for k, v in got.items()}
+    assert h.wait_until(lambda: got["evaluations"][-1].id == response.evaluation.id, 5)
+    assert h.wait_until(lambda: got["joints"][-1].header.stamp == response.evaluation.stamp
+                        and got["markers"][-1].markers[0].header.stamp == response.evaluation.stamp, 5)
 
     markers = got["markers"][-1].markers
     assert markers[0].action == Marker.DELETEALL
