@@ -6,11 +6,12 @@ Prints one JSON line per figure:
 
 The sweep uses the real simcore when it is built, else a CPU-bound stand-in with simcore's API
 (the line says which). Small on purpose: the machines have 2 cores shared with other work.
-    python hand_grip_node/bench/bench_atlas.py [--cases 12] [--max-evaluations 30]
+    python hand_grip_node/bench/bench_atlas.py [--cases 12] [--max-evaluations 100]
 """
 
 import argparse
 import json
+import os
 import sys
 import tempfile
 import time
@@ -56,8 +57,10 @@ def real_simcore() -> bool:
 
 
 def emit(name, value, unit, **extra):
+    # the 1-minute load average says how much of the 2 cores other work was using meanwhile
     print(json.dumps({"bench": "atlas", "name": name, "value": round(float(value), 4),
-                      "unit": unit, **extra}), flush=True)
+                      "unit": unit, **extra, "load_avg_1min": round(os.getloadavg()[0], 2)}),
+          flush=True)
 
 
 def bench_sweep(cases: int, max_evaluations: int, simulator: str):
@@ -125,7 +128,7 @@ def bench_lookup(queries: int):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--cases", type=int, default=12)
-    p.add_argument("--max-evaluations", type=int, default=30)
+    p.add_argument("--max-evaluations", type=int, default=100)
     p.add_argument("--queries", type=int, default=5000)
     p.add_argument("--stand-in", action="store_true", help="use the CPU stand-in even with simcore")
     args = p.parse_args(argv)
