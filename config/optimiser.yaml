@@ -31,9 +31,11 @@ search:
   # Population: pycma's default 4 + floor(3 ln n) = 10 for the n = 10 variables of Algorithm 2
   # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
   population_size: 10
-  # Evaluation budget. Estimate: 200 evaluations = 20 generations of 10; at the simcore
-  # benchmark's <= 60 ms per evaluation this is ~6 s of CPU, a few seconds of wall on 2 cores,
-  # well inside the issue's 60 s bar, and leaves room for the 2 x 57 runs of `reproduce`.
+  # Evaluation budget. Measured on this 2-core machine: one search of 200 evaluations takes
+  # 1.5-1.9 s wall with 2 threads (100-140 evaluations/s), far inside the issue's 60 s bar, and
+  # `hand-grip reproduce` (2 x 57 searches) ~4-10 min. 400 evaluations raised the no-gravity mean
+  # by 12 % and cut the gravity failures from 7 to 4, but left the gravity mean 13 % below the
+  # no-gravity one (the issue asks for 10 %), so the calibration (joints.yaml strength) uses 200.
   max_evaluations: 200
   seed: 1                   # default seed of one search (results depend only on the seed)
   workers: 0                # evaluations of a generation run in parallel; 0 = os.cpu_count()
@@ -53,7 +55,7 @@ search:
   # the handle or inside the wall; stage 1's PI holding force keeps it near r_init).
   palm_bound_m: 0.03
   # Synergy coefficient bounds: +-2.5 standard deviations (estimate: covers every database
-  # posture, whose coefficients lie within +-2.5 for 8 samples, while the ROM clip guards the rest).
+  # posture, whose coefficients lie within +-1.85 (measured), while the ROM clip guards the rest).
   coefficient_bound: 2.5
   # sigma0 in normalised units: 0.5 = 5 mm of palm and half a standard deviation of posture
   # (estimate: a fifth of the bound, pycma's advice of ~1/4-1/5 of the search range).
