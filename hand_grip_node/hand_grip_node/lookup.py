@@ -36,7 +36,7 @@ import numpy as np
 
 from .atlas import (CONTINUOUS_AXES, NOMINAL_SPAN, NOMINAL_SPAN_DEG, pose_coordinates,
                     read_metadata, read_rows)
-from .synergies import resolve_config_dir
+from .synergies import load_yaml, resolve_config_dir
 
 #: Default tolerance of the inside test, in normalised units (1e-4 of 90 deg = 0.009 deg): far
 #: above float32 round-off of a quaternion (~1e-5 deg), far below any atlas spacing.
@@ -55,6 +55,14 @@ def default_atlas_path() -> Path:
     if env:
         return Path(env)
     return resolve_config_dir().parent / "data" / "atlas_default.parquet"
+
+
+def _config_strength() -> float:
+    """The ``strength:`` of config/joints.yaml (the node's default), 1.0 without one."""
+    try:
+        return float(load_yaml("joints.yaml").get("strength", 1.0))
+    except (OSError, ValueError, TypeError):
+        return 1.0
 
 
 @dataclass
@@ -121,7 +129,7 @@ class GripAtlas:
         self.handles = sorted({r["handle"] for r in self.rows})
         self.default_handle = str(self.metadata.get("default_handle") or self.rows[0]["handle"])
         strengths = {float(r.get("strength", 1.0)) for r in self.rows}
-        self.default_strength = strengths.pop() if len(strengths) == 1 else 1.0
+        self.default_strength = strengths.pop() if len(strengths) == 1 else _config_strength()
 
     @staticmethod
     def _key(handle, gravity, direction):
@@ -142,7 +150,11 @@ class GripAtlas:
     # ------------------------------------------------------------------ queries
     def lookup(self, hand_orientation: Sequence[float], force_direction=(0.0, 0.0, 0.0),
                handle: str = "", gravity: bool = False, strength: float | None = None) -> LookupResult:
-        """F_max of a hand pose (quaternion x, y, z, w) and pull (all zero = -y_palm)."""
+        """F_max of a hand pose (quaternion x, y, z, w) and pull (all zero = -y_palm).
+
+        ``handle`` "" = the atlas' default handle; ``strength`` None = the atlas' strength when
+        it has one, else that of config/joints.yaml.
+        """
         coords = pose_coordinates(hand_orientation, force_direction)
         coords["strength"] = self.default_strength if strength is None else float(strength)
         return self.lookup_coordinates(coords, handle, gravity)
