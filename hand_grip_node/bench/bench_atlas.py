@@ -2,7 +2,8 @@
 
 Prints one JSON line per figure:
   atlas_cases_per_minute (workers 1, 2), atlas_scaling_ratio (target >= 1.8 on 2 cores),
-  atlas_lookup_latency_p50 / _p99 (in-process GripAtlas.lookup, target p99 < 1 ms).
+  atlas_lookup_latency_p50 / _p99 (in-process GripAtlas.lookup, target p99 < 1 ms),
+  machine_scaling_ratio (plain CPU-bound processes, 2 vs 1: what the shared cores allow now).
 
 The sweep uses the real simcore when it is built, else a CPU-bound stand-in with simcore's API
 (the line says which). Small on purpose: the machines have 2 cores shared with other work.
@@ -92,6 +93,30 @@ def bench_sweep(cases: int, max_evaluations: int, simulator: str):
     emit("atlas_scaling_ratio", rates[2] / rates[1], "x", workers="2 vs 1", target=1.8)
 
 
+def _burn(seconds: float) -> float:
+    t0 = time.process_time()
+    x = 0
+    while time.process_time() - t0 < seconds:
+        for i in range(10000):
+            x += i % 7
+    return x
+
+
+def bench_machine(seconds: float = 1.0):
+    """What 2 processes gain over 1 on this machine right now (other work shares the cores):
+    the same CPU-bound tasks with 1 and 2 processes, the reference for atlas_scaling_ratio."""
+    from concurrent.futures import ProcessPoolExecutor
+    rates = {}
+    for workers in (1, 2):
+        with ProcessPoolExecutor(workers) as pool:
+            list(pool.map(_burn, [0.05] * workers))           # start the processes
+            t0 = time.perf_counter()
+            list(pool.map(_burn, [seconds / 2] * 4))
+            rates[workers] = 4 / (time.perf_counter() - t0)
+    emit("machine_scaling_ratio", rates[2] / rates[1], "x", workers="2 vs 1",
+         note="plain CPU-bound processes, measured just before the sweeps")
+
+
 def bench_lookup(queries: int):
     path = default_atlas_path()
     if path.exists():
@@ -135,6 +160,7 @@ def main(argv=None) -> int:
     simulator = ("simcore" if real_simcore() and not args.stand_in
                  else f"{Path(__file__).resolve()}:CpuStandIn")
     bench_lookup(args.queries)
+    bench_machine()
     bench_sweep(args.cases, args.max_evaluations, simulator)
     return 0
 
