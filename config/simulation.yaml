@@ -12,6 +12,11 @@ quickstep_iterations: 8    # [est] QuickStep SOR iterations. Must stay <= 8: ODE
                            # iteration 8 on with a process-global seed, which breaks bit-for-bit determinism across threads.
 stage2_exact_solver: 1     # [est] 1: stage 2 (one rigid body, ~10 contacts, ~35 rows) uses ODE's exact Dantzig LCP (dWorldStep):
                            # QuickStep's unconverged friction rows let the fixed hand creep sideways by mm over seconds
+stage2_coulomb_friction: 0 # [est] 0 (default, the calibrated model): ODE's Approx1 friction pyramid. With the Dantzig
+                           # solver its friction is not limited to mu x the contact's final normal force (measured: a
+                           # fingertip on the wall with 0.3-0.8 N normal force carrying 10-16 N of friction, sloper_20
+                           # pull-up). 1 (opt-in, experimental): each stage-2 contact's friction bound is mu x its normal
+                           # force of the previous step (1 ms lag). See simcore/README.md "Known limitations".
 quickstep_sor: 1.3         # [ODE] default over-relaxation
 world_erp: 0.2             # [ODE] default joint ERP
 world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)

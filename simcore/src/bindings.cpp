@@ -28,7 +28,7 @@ PYBIND11_MODULE(_simcore, m) {
           RW(HandleGeometry, inclination);
   py::class_<SimSettings>(m, "SimSettings")
       .def(py::init<>()) RW(SimSettings, time_step) RW(SimSettings, erp) RW(SimSettings, cfm) RW(SimSettings, mu)
-          RW(SimSettings, max_contacts_per_pair) RW(SimSettings, quickstep_iterations) RW(SimSettings, stage2_exact_solver)
+          RW(SimSettings, max_contacts_per_pair) RW(SimSettings, quickstep_iterations) RW(SimSettings, stage2_exact_solver) RW(SimSettings, stage2_coulomb_friction)
               RW(SimSettings, quickstep_sor) RW(SimSettings, world_erp) RW(SimSettings, world_cfm)
                   RW(SimSettings, gravity) RW(SimSettings, orientation_lock_max_torque) RW(SimSettings, orientation_lock_rate) RW(SimSettings, palm_kp)
                       RW(SimSettings, palm_ki) RW(SimSettings, palm_kd) RW(SimSettings, palm_max_force)

@@ -373,6 +373,7 @@ void GripSimulation::collide() {
   data_.contact_body.clear();
   data_.contact_other.clear();
   data_.contact_geom.clear();
+  data_.contact_key.clear();
   data_.internal_body1.clear();
   data_.internal_body2.clear();
   data_.internal_geom.clear();
@@ -404,6 +405,19 @@ void GripSimulation::collide() {
       dContact& c = contacts[i];
       c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
       c.surface.mu = self->sim_.mu;
+      // contact identity across steps: (hand geom, other geom, index within the pair)
+      const uint64_t key = (static_cast<uint64_t>(idx1) << 32) ^ (static_cast<uint64_t>(idx2) << 8) ^
+                           static_cast<uint64_t>(i);
+      if (!internal && self->rigid_ && self->sim_.stage2_coulomb_friction) {
+        // opt-in: friction bound = mu x this contact's normal force of the previous step (a constant
+        // force limit) instead of ODE's Approx1 pyramid, whose Dantzig solution can give a lightly
+        // pressed contact many times mu x its normal force (README, known limitations)
+        auto it = self->prev_normal_.find(key);
+        if (it != self->prev_normal_.end()) {
+          c.surface.mode = dContactSoftERP | dContactSoftCFM;
+          c.surface.mu = self->sim_.mu * std::max(0.0, it->second);
+        }
+      }
       c.surface.soft_erp = self->sim_.erp;
       c.surface.soft_cfm = self->sim_.cfm;
       dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
@@ -421,6 +435,7 @@ void GripSimulation::collide() {
         self->data_.contact_body.push_back(g1.body);
         self->data_.contact_other.push_back(g2.kind);
         self->data_.contact_geom.push_back(c.geom);
+        self->data_.contact_key.push_back(key);
         if (g2.kind == GeomInfo::Handle) ++self->data_.handle_contacts;
       }
       self->contact_joints_.push_back(j);
@@ -439,6 +454,11 @@ void GripSimulation::step() {
     dWorldQuickStep(scene_.world.get(), sim_.time_step);
   step_wall_ += seconds_since(t0);
   ++step_count_;
+  if (rigid_ && sim_.stage2_coulomb_friction) {
+    prev_normal_.clear();
+    for (size_t c = 0; c < data_.contact_geom.size(); ++c)
+      prev_normal_[data_.contact_key[c]] = dot(v3(feedback_[c].f1), v3(data_.contact_geom[c].normal));
+  }
   if (in_.trajectory_every > 0 && step_count_ % in_.trajectory_every == 0) record_trajectory();
 }
 
@@ -705,6 +725,7 @@ GripSimulation::RigidState GripSimulation::save() const {
   s.avel = v3(dBodyGetAngularVel(rigid_));
   const dReal* q = dBodyGetQuaternion(rigid_);
   s.quat = {q[0], q[1], q[2], q[3]};
+  s.prev_normal = prev_normal_;
   return s;
 }
 
@@ -714,6 +735,7 @@ void GripSimulation::restore(const RigidState& s) {
   dBodySetAngularVel(rigid_, s.avel[0], s.avel[1], s.avel[2]);
   dQuaternion q{s.quat[0], s.quat[1], s.quat[2], s.quat[3]};
   dBodySetQuaternion(rigid_, q);
+  prev_normal_ = s.prev_normal;
 }
 
 GripSimulation::Probe GripSimulation::check_equilibrium(int& torque_count) {

@@ -3,6 +3,7 @@
 
 #include <ode/ode.h>
 
+#include <map>
 #include <memory>
 #include <vector>
 
@@ -78,6 +79,7 @@ class GripSimulation {
     std::vector<int> contact_body;     // per external contact
     std::vector<int> contact_other;    // GeomInfo::Kind
     std::vector<dContactGeom> contact_geom;
+    std::vector<uint64_t> contact_key;  // identity of the contact across steps
     std::vector<int> internal_body1, internal_body2;  // finger-finger contacts (stage 1)
     std::vector<dContactGeom> internal_geom;
   };
@@ -89,6 +91,7 @@ class GripSimulation {
   struct RigidState {
     Vec3 pos, vel, avel;
     Quat quat;  // ODE order w,x,y,z
+    std::map<uint64_t, double> prev_normal;  // stage2_coulomb_friction: last normal forces
   };
   enum class Probe { Held, Torque, Slip, NoContact, Unstable };
 
@@ -129,6 +132,7 @@ class GripSimulation {
   std::vector<InternalLoad> internal_loads_;
   std::vector<dJointID> contact_joints_;
   StepData data_;
+  std::map<uint64_t, double> prev_normal_;  // contact key -> normal force of the last step (N)
   std::vector<double> integ_;
   Vec3 palm_integ_{0, 0, 0};
   Vec3 holding_{0, 0, 0};

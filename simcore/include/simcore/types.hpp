@@ -76,6 +76,7 @@ struct SimSettings {
   int max_contacts_per_pair = 3;
   int quickstep_iterations = 8;
   int stage2_exact_solver = 1;  // 1: dWorldStep for the rigid fixed-grip hand, 0: QuickStep
+  int stage2_coulomb_friction = 0;  // 1: stage-2 friction bound = mu x the previous step's normal force
   double quickstep_sor = 1.3;
   double world_erp = 0.2;
   double world_cfm = 1e-10;
