@@ -64,33 +64,42 @@ def emit(name, value, unit, **extra):
           flush=True)
 
 
-def bench_sweep(cases: int, max_evaluations: int, simulator: str):
+def bench_sweep(cases: int, max_evaluations: int, simulator: str, rounds: int = 2):
+    """Cases per minute on LocalClusters of 1 and 2 workers, alternating ``rounds`` times; the
+    best round of each counts (the other engineers' jobs share the 2 cores)."""
+    from distributed import Client
+
     angles = max(1, cases // 2)
     spec = {"name": "bench", "seed": 1,
             "axes": {"direction": ["down", "up"],
                      "pull_angle_deg": {"from": 0.0, "to": 60.0, "num": angles}},
             "search": {"max_evaluations": max_evaluations, "population_size": 5}}
     expanded = atlas.load_spec(spec)
-    rates = {}
-    for workers in (1, 2):
-        from distributed import Client
-        cluster = atlas.local_cluster(workers)
-        try:
+    clusters = {w: atlas.local_cluster(w) for w in (1, 2)}
+    rates = {1: [], 2: []}
+    try:
+        for cluster in clusters.values():
             with Client(cluster) as client:               # warm up: imports, config, simulator
                 client.run(atlas.warm_up, simulator)
-            with tempfile.TemporaryDirectory() as tmp:
-                report = atlas.sweep(expanded, Path(tmp) / "bench.parquet",
-                                     scheduler=cluster.scheduler_address, simulator=simulator,
-                                     progress=False)
-            if report.errors:
-                raise RuntimeError(f"bench sweep errors: {report.errors[:2]}")
-            rates[workers] = report.computed / report.wall_time * 60.0
-        finally:
+        for _ in range(rounds):
+            for workers, cluster in clusters.items():
+                with tempfile.TemporaryDirectory() as tmp:
+                    report = atlas.sweep(expanded, Path(tmp) / "bench.parquet",
+                                         scheduler=cluster.scheduler_address,
+                                         simulator=simulator, progress=False)
+                if report.errors:
+                    raise RuntimeError(f"bench sweep errors: {report.errors[:2]}")
+                rates[workers].append(report.computed / report.wall_time * 60.0)
+    finally:
+        for cluster in clusters.values():
             cluster.close()
-        emit("atlas_cases_per_minute", rates[workers], "cases/min", workers=workers,
+    for workers in (1, 2):
+        emit("atlas_cases_per_minute", max(rates[workers]), "cases/min", workers=workers,
              cases=len(expanded.cases), max_evaluations=max_evaluations,
+             rounds=[round(r, 1) for r in rates[workers]],
              simulator="simcore" if simulator == "simcore" else "cpu stand-in")
-    emit("atlas_scaling_ratio", rates[2] / rates[1], "x", workers="2 vs 1", target=1.8)
+    emit("atlas_scaling_ratio", max(rates[2]) / max(rates[1]), "x", workers="2 vs 1",
+         target=1.8)
 
 
 def _burn(seconds: float) -> float:
@@ -110,9 +119,12 @@ def bench_machine(seconds: float = 1.0):
     for workers in (1, 2):
         with ProcessPoolExecutor(workers) as pool:
             list(pool.map(_burn, [0.05] * workers))           # start the processes
-            t0 = time.perf_counter()
-            list(pool.map(_burn, [seconds / 2] * 4))
-            rates[workers] = 4 / (time.perf_counter() - t0)
+            best = 0.0
+            for _ in range(2):                                 # best of 2, as for the sweeps
+                t0 = time.perf_counter()
+                list(pool.map(_burn, [seconds / 2] * 4))
+                best = max(best, 4 / (time.perf_counter() - t0))
+            rates[workers] = best
     emit("machine_scaling_ratio", rates[2] / rates[1], "x", workers="2 vs 1",
          note="plain CPU-bound processes, measured just before the sweeps")
 
@@ -155,13 +167,14 @@ def main(argv=None) -> int:
     p.add_argument("--cases", type=int, default=12)
     p.add_argument("--max-evaluations", type=int, default=100)
     p.add_argument("--queries", type=int, default=5000)
+    p.add_argument("--rounds", type=int, default=2, help="alternating 1/2-worker rounds (best counts)")
     p.add_argument("--stand-in", action="store_true", help="use the CPU stand-in even with simcore")
     args = p.parse_args(argv)
     simulator = ("simcore" if real_simcore() and not args.stand_in
                  else f"{Path(__file__).resolve()}:CpuStandIn")
     bench_lookup(args.queries)
     bench_machine()
-    bench_sweep(args.cases, args.max_evaluations, simulator)
+    bench_sweep(args.cases, args.max_evaluations, simulator, args.rounds)
     return 0
 
 

@@ -712,9 +712,12 @@ def local_cluster(workers: int):
 
     from distributed import LocalCluster  # noqa: PLC0415
 
-    # the sweep reports failed cases itself: keep the workers' own logs to critical ones
+    # No dashboard; the scheduler's own small HTTP server (health/metrics routes, always on)
+    # goes to a free port on 127.0.0.1 instead of 8787, so several clusters never collide.
+    # The sweep reports failed cases itself: the workers' own logs are kept to critical ones.
     return LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
-                        host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL)
+                        host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL,
+                        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
 
 
 def _dask_sweep(todo, spec, simulator, workers, scheduler, finish, errors):
