@@ -53,6 +53,12 @@ stage1_max_steps: 3000     # [est] 3 s timeout
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
 start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8 (with gravity on, plus the weight component against e_force)
 release_steps: 100         # [est] holding force lowered linearly to 0 over 0.1 s
+release_alternations: 4    # [est] Algorithm 1 lines 9-16 ("too many iterations -> FAILED"): when releasing the holding
+                           # force (or the settled check right after it) slips, the last held level is restored, F is
+                           # raised by one fast_growth level with that part of the holding force still on, and the
+                           # release continues; at most 4 times (F up to 2^4 = 16 x the smallest F, ~140 N for a
+                           # pull-up with gravity, beyond the ~110 N mean F_max), else FAILED. Measured (hand-grip
+                           # reproduce, 57 cases, gravity on): 7 failures with 0 (the previous behaviour), 0 with 4
 torque_tolerance: 0.01     # [est] relative tolerance on the torque limits (1 %)
 torque_violation_steps: 3  # [est] a violation must persist 3 steps (filters one-step solver noise)
 max_palm_travel: 0.05      # [est] m from r_init: beyond it the hand has slid off

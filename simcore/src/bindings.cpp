@@ -37,7 +37,7 @@ PYBIND11_MODULE(_simcore, m) {
                                   RW(SimSettings, delta_finger_speed) RW(SimSettings, stage1_min_steps)
                                       RW(SimSettings, stage1_settle_steps) RW(SimSettings, stage1_max_steps)
                                           RW(SimSettings, delta_holding_force) RW(SimSettings, start_force)
-                                              RW(SimSettings, release_steps) RW(SimSettings, torque_tolerance)
+                                              RW(SimSettings, release_steps) RW(SimSettings, release_alternations) RW(SimSettings, torque_tolerance)
                                                   RW(SimSettings, torque_violation_steps)
                                                       RW(SimSettings, max_palm_travel) RW(SimSettings, runaway_speed) RW(SimSettings, max_initial_penetration) RW(SimSettings, max_joint_separation) RW(SimSettings, runaway_angular_speed)
                                                           RW(SimSettings, max_force) RW(SimSettings, ramp_force_step)

@@ -903,26 +903,74 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     dBodyGetMass(rigid_, &m);
     f_start += std::max(0.0, m.mass * sim_.gravity * in_.force_direction[1]);
   }
+  // Algorithm 1, lines 9-16: alternate "decrease |F_fix| while in equilibrium" and "increase F while
+  // in equilibrium". When releasing the holding force breaks equilibrium, the state of the last held
+  // level is restored (the hand keeps that part of the holding force), F is raised by one fast_growth
+  // level there (a larger pull presses a pull-up grip into the handle) and the release continues;
+  // at most release_alternations times, else the failure is returned. A release that holds at the
+  // smallest F right away runs exactly the plain release below (no alternation).
   const int rs = std::max(1, sim_.release_steps);
-  for (int k = 1; k <= rs; ++k) {
-    double s = 1.0 - static_cast<double>(k) / rs;
-    if (norm(h0) * s < sim_.delta_holding_force) s = 0.0;
-    for (int a = 0; a < 3; ++a) holding_[a] = s * h0[a];
-    Probe p = hold(f_start, 1);
-    if (p != Probe::Held) {
-      out.progress = 0.5 + 0.25 * k / rs;
-      return fail_status(p, "stage 2, releasing the holding force");
+  double f = f_start;
+  int k = 1;             // next release step
+  double s_held = 1.0;   // holding fraction of the last held level
+  RigidState held = save();
+  double s_round = 1.0;  // holding fraction and state where the current release round started
+  int k_round = 1;
+  RigidState round_state = held;
+  int alternations = 0;
+  while (true) {
+    Probe p = Probe::Held;
+    for (; k <= rs; ++k) {
+      double s = 1.0 - static_cast<double>(k) / rs;
+      if (norm(h0) * s < sim_.delta_holding_force) s = 0.0;
+      for (int a = 0; a < 3; ++a) holding_[a] = s * h0[a];
+      p = hold(f, 1);
+      if (p != Probe::Held) break;
+      held = save();
+      s_held = s;
+      if (s == 0.0) break;
     }
-    if (s == 0.0) break;
-  }
-  holding_ = {0, 0, 0};
-  Probe p0 = settle(f_start, sim_.fast_probe_steps);
-  if (p0 != Probe::Held) {
-    out.progress = 0.75;
-    return fail_status(p0, "stage 2, at the smallest support force");
+    std::string where;
+    if (p == Probe::Held) {
+      holding_ = {0, 0, 0};
+      p = settle(f, sim_.fast_probe_steps);
+      if (p == Probe::Held) break;
+      out.progress = 0.75;
+      where = "stage 2, at the smallest support force";
+      // fully released but not settled: go back to where this release round started
+      held = round_state;
+      s_held = s_round;
+      k = k_round;
+    } else {
+      out.progress = 0.5 + 0.25 * k / rs;
+      where = "stage 2, releasing the holding force";
+    }
+    // only a slip is answered by raising F (a larger pull presses the grip into the handle); a torque
+    // limit, a lost contact or a divergence fails as before
+    if (p != Probe::Slip || alternations >= sim_.release_alternations) {
+      Status st = fail_status(p, where);
+      if (alternations > 0)
+        out.status_message += " (after " + std::to_string(alternations) + " alternations, F = " +
+                              std::to_string(f) + " N)";
+      return st;
+    }
+    // restore the last held level (that part of the holding force stays on), raise F by one level and
+    // continue the release there: each release step at the new F checks equilibrium again
+    ++alternations;
+    restore(held);
+    for (int a = 0; a < 3; ++a) holding_[a] = s_held * h0[a];
+    f *= sim_.fast_growth;
+    held = save();
+    round_state = held;
+    s_round = s_held;
+    k_round = k;
+    if (step_count_ - s2_start > sim_.stage2_max_steps) {
+      out.status_message = "stage 2: too many steps";
+      return Status::STAGE2_TIMEOUT;
+    }
   }
   RigidState lo_state = save();
-  double f_lo = f_start;
+  double f_lo = f;
 
   if (in_.fixed_force >= 0.0) {  // hold test at one force
     // load quasi-statically along the fast search's path (x fast_growth per settled level), then F:

@@ -104,6 +104,7 @@ struct SimSettings {
   double delta_holding_force = 0.1;  // N
   double start_force = 2.0;          // N
   int release_steps = 100;
+  int release_alternations = 4;  // Algorithm 1 lines 9-16: release / raise-F rounds after a failed release
   double torque_tolerance = 0.01;    // relative
   int torque_violation_steps = 3;
   double max_palm_travel = 0.05;     // m; beyond this the hand is considered slipped off
