@@ -130,33 +130,25 @@ else
 fi
 
 # ---- 5. simcore and hand_grip_node into the venv ------------------------------------------------
-if [ -f simcore/pyproject.toml ]; then
-  h="$(hash_of simcore config)"
-  if up_to_date simcore "$h"; then
-    say "simcore up to date"
+# pip_step STEP HASH WHAT HINT PIP-ARGS...: one pip install, skipped while its inputs are unchanged
+pip_step() {
+  local step="$1" h="$2" what="$3" hint="$4"; shift 4
+  if up_to_date "$step" "$h"; then
+    say "$step up to date"
   else
-    say "building simcore (C++17 + ODE + pybind11)"
-    CMAKE_BUILD_PARALLEL_LEVEL="${CMAKE_BUILD_PARALLEL_LEVEL:-2}" "${PIP[@]}" install -q --no-build-isolation --no-deps \
-        --config-settings=build-dir="$ROOT/build/simcore" ./simcore \
-      || fail "simcore" "build failed (see above): check 'pkg-config --cflags --libs ode' and the compiler"
-    stamp simcore "$h"
+    say "$what"
+    "${PIP[@]}" install -q --no-build-isolation --no-deps "$@" || fail "$step" "$hint"
+    stamp "$step" "$h"
   fi
-else
-  say "simcore not in this checkout yet: skipped"
-fi
-
-if [ -f hand_grip_node/setup.py ]; then
-  h="$(hash_of hand_grip_node/setup.py hand_grip_node/package.xml)"
-  if up_to_date hand_grip_node "$h"; then
-    say "hand_grip_node up to date"
-  else
-    say "installing hand_grip_node (editable)"
-    "${PIP[@]}" install -q --no-build-isolation --no-deps -e hand_grip_node \
-      || fail "hand_grip_node" "pip install -e hand_grip_node failed (see above)"
-    stamp hand_grip_node "$h"
-  fi
-else
-  say "hand_grip_node not in this checkout yet: skipped"
-fi
+}
+# simcore packages a copy of config/ at build time, so config changes reinstall it (incrementally)
+CMAKE_BUILD_PARALLEL_LEVEL="${CMAKE_BUILD_PARALLEL_LEVEL:-2}" pip_step simcore "$(hash_of simcore config)" \
+  "building simcore (C++17 + ODE + pybind11)" \
+  "build failed (see above): check 'pkg-config --cflags --libs ode' and the compiler" \
+  --config-settings=build-dir="$ROOT/build/simcore" ./simcore
+# editable: only the packaging files matter
+pip_step hand_grip_node "$(hash_of hand_grip_node/setup.py hand_grip_node/setup.cfg hand_grip_node/package.xml)" \
+  "installing hand_grip_node (editable)" "pip install -e hand_grip_node failed (see above)" \
+  -e hand_grip_node
 
 say "ready: source scripts/env.sh to use it"

@@ -7,7 +7,7 @@ motion (``config/joints.yaml``). ``sigma_i`` is the standard deviation of the da
 synergy ``v_i``, so the coefficients ``c_i`` are normalised: ``c = 0`` is the mean posture and
 ``|c_i| = 1`` is one standard deviation along a synergy.
 
-Pure numpy + PyYAML; no ROS, no simcore needed (simcore is used only to find the config folder).
+Pure numpy + PyYAML; no ROS. simcore supplies the joint names and the config folder.
 """
 
 from __future__ import annotations
@@ -20,14 +20,9 @@ from typing import Mapping, Sequence
 import numpy as np
 import yaml
 
-#: The 16 joints in DESIGN.md order (the same as ``simcore.JOINT_NAMES``).
-JOINT_NAMES: tuple[str, ...] = (
-    "index_mcp", "index_pip", "index_dip",
-    "middle_mcp", "middle_pip", "middle_dip",
-    "ring_mcp", "ring_pip", "ring_dip",
-    "little_mcp", "little_pip", "little_dip",
-    "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp", "thumb_ip",
-)
+# The 16 joints in DESIGN.md order: one list for the simulator and everything built on it.
+from simcore import JOINT_NAMES
+
 _FINGER_GROUPS = (("index", 3), ("middle", 3), ("ring", 3), ("little", 3), ("thumb", 4))
 
 
