@@ -993,40 +993,37 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
   bool capped = false;
   if (in_.fast) {
     double f_hi = -1.0;
+    // one probe at f from the last held state: a hold raises f_lo (and saves the state), a loss of
+    // equilibrium lowers f_hi; growth and bisection differ only in the forces they probe
+    auto probe_at = [&](double f) {
+      restore(lo_state);
+      Probe p = settle(f, sim_.fast_probe_steps);
+      if (p == Probe::Held) {
+        lo_state = save();
+        f_lo = f;
+      } else if (p != Probe::Unstable) {
+        f_hi = f;
+        limit_reason = probe_text(p);
+      }
+      return p;
+    };
     double f = f_lo * sim_.fast_growth;
     while (f_hi < 0) {
       if (f > sim_.max_force) {
         capped = true;
         break;
       }
-      restore(lo_state);
-      Probe p = settle(f, sim_.fast_probe_steps);
+      Probe p = probe_at(f);
       if (p == Probe::Unstable) return fail_status(p, "stage 2");
-      if (p == Probe::Held) {
-        lo_state = save();
-        f_lo = f;
-        f *= sim_.fast_growth;
-      } else {
-        f_hi = f;
-        limit_reason = probe_text(p);
-      }
+      if (p == Probe::Held) f *= sim_.fast_growth;
       if (step_count_ - s2_start > sim_.stage2_max_steps) {
         out.status_message = "stage 2: too many steps";
         return Status::STAGE2_TIMEOUT;
       }
     }
     while (!capped && f_hi - f_lo > sim_.fast_rel_tolerance * f_hi) {
-      double f_mid = 0.5 * (f_lo + f_hi);
-      restore(lo_state);
-      Probe p = settle(f_mid, sim_.fast_probe_steps);
+      Probe p = probe_at(0.5 * (f_lo + f_hi));
       if (p == Probe::Unstable) return fail_status(p, "stage 2");
-      if (p == Probe::Held) {
-        lo_state = save();
-        f_lo = f_mid;
-      } else {
-        f_hi = f_mid;
-        limit_reason = probe_text(p);
-      }
       if (step_count_ - s2_start > sim_.stage2_max_steps) {
         out.status_message = "stage 2: too many steps";
         return Status::STAGE2_TIMEOUT;
