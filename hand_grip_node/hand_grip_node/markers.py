@@ -18,7 +18,8 @@ from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .messages import attr, body_poses, stamp_msg
-from .urdf import body_shape, quat_matrix
+from .optimiser import quaternion_matrix
+from .urdf import body_shape
 
 FRAME = "wall"
 WALL = ColorRGBA(r=0.55, g=0.55, b=0.58, a=1.0)
@@ -97,7 +98,7 @@ def grip_markers(result, description, handle: dict, stamp_ns: int,
         r, h = dims
         out.add("phalanxes", Marker.CYLINDER, _pose(position, quaternion), (2 * r, 2 * r, h),
                 SKIN).text = name
-        axis = quat_matrix(quaternion)[:, 2]
+        axis = quaternion_matrix(quaternion)[:, 2]
         for sign in (-1.0, 1.0):
             end = np.asarray(position) + sign * 0.5 * h * axis
             out.add("phalanx_ends", Marker.SPHERE, _pose(end), (2 * r, 2 * r, 2 * r), SKIN)

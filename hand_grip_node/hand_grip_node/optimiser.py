@@ -327,8 +327,10 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     base_request = dict(hand_orientation=hand_orientation, force_direction=force_direction,
                         gravity=bool(gravity), handle=handle, strength=settings.strength,
                         stage2=settings.stage2, trajectory_every=0)
-    search = _Search(sim, config, settings, PostureSynergies.from_config(),
-                     Objective.from_config(), base_request, palm0)
+    # postures and objective from the same folder as the simulator's config (stand-ins have none)
+    config_dir = getattr(config, "directory", None)
+    search = _Search(sim, config, settings, PostureSynergies.from_config(config_dir),
+                     Objective.from_config(config_dir), base_request, palm0)
 
     n_dim = N_PALM + search.synergies.n_components
     x0 = np.zeros(n_dim)

@@ -383,12 +383,6 @@ def find_mcap(path) -> Path:
     return files[0]
 
 
-def iter_bag(path) -> Iterator[RecordedMessage]:
-    """Messages in file order, reading linearly; stops quietly at a truncated tail."""
-    contents = BagContents(find_mcap(path))
-    yield from _scan(contents)
-
-
 def read_bag(path) -> BagContents:
     """Read a whole bag (finished or not) into memory."""
     contents = BagContents(find_mcap(path))

@@ -21,29 +21,18 @@ import numpy as np
 import yaml
 
 # The 16 joints in DESIGN.md order: one list for the simulator and everything built on it.
+import simcore
 from simcore import JOINT_NAMES
 
 _FINGER_GROUPS = (("index", 3), ("middle", 3), ("ring", 3), ("little", 3), ("thumb", 4))
 
 
 def resolve_config_dir(config_dir: str | os.PathLike | None = None) -> Path:
-    """The project's ``config/`` folder.
-
-    Order: the argument; ``simcore.config_dir()`` when simcore is importable; the
-    ``HAND_GRIP_CONFIG_DIR`` environment variable; ``config/`` of the source checkout.
-    """
+    """The project's ``config/`` folder: the argument, else simcore's (``$HAND_GRIP_CONFIG_DIR``,
+    the checkout, the copy packaged with simcore)."""
     if config_dir is not None:
         return Path(config_dir)
-    try:
-        import simcore  # noqa: PLC0415 - optional at import time
-
-        return Path(simcore.config_dir())
-    except Exception:  # simcore not built yet, or without config_dir()
-        pass
-    env = os.environ.get("HAND_GRIP_CONFIG_DIR")
-    if env:
-        return Path(env)
-    return Path(__file__).resolve().parents[2] / "config"
+    return Path(simcore.config_dir())
 
 
 def load_yaml(name: str, config_dir: str | os.PathLike | None = None) -> dict:

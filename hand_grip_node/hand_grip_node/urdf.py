@@ -11,40 +11,12 @@ so robot_state_publisher can pose the model from ``/joint_states``.
 from __future__ import annotations
 
 import math
-from typing import Sequence
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from .messages import attr, pose_of
-
-
-def quat_matrix(q: Sequence[float]) -> np.ndarray:
-    x, y, z, w = (float(v) for v in q)
-    n = math.sqrt(x * x + y * y + z * z + w * w) or 1.0
-    x, y, z, w = x / n, y / n, z / n, w / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def matrix_quat(m: np.ndarray) -> tuple:
-    """(x, y, z, w) of a rotation matrix."""
-    t = np.trace(m)
-    if t > 0:
-        s = 2.0 * math.sqrt(t + 1.0)
-        return ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s)
-    i = int(np.argmax(np.diag(m)))
-    j, k = (i + 1) % 3, (i + 2) % 3
-    s = 2.0 * math.sqrt(max(1.0 + m[i, i] - m[j, j] - m[k, k], 1e-300))
-    q = [0.0, 0.0, 0.0, 0.0]
-    q[i] = 0.25 * s
-    q[j] = (m[j, i] + m[i, j]) / s
-    q[k] = (m[k, i] + m[i, k]) / s
-    q[3] = (m[k, j] - m[j, k]) / s
-    return tuple(q)
+from .optimiser import quaternion_matrix
 
 
 def rpy(m: np.ndarray) -> tuple:
@@ -124,7 +96,7 @@ def generate_urdf(description, name: str = "hand_grip_hand") -> str:
         pos, quat = pose_of(attr(b, "pose", default=None) or
                             (attr(b, "position", default=(0, 0, 0)),
                              attr(b, "orientation", default=(0, 0, 0, 1))))
-        poses[str(attr(b, "name"))] = (np.asarray(pos), quat_matrix(quat))
+        poses[str(attr(b, "name"))] = (np.asarray(pos), quaternion_matrix(quat))
 
     # link frames: palm at its body pose; other bodies at their (first) joint anchor
     link_frame = {body_names[0]: poses[body_names[0]]}
