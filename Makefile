@@ -18,9 +18,7 @@ setup:
 	@bash scripts/bootstrap.sh
 
 demo: setup
-	@$(IN_ENV) if command -v hand-grip >/dev/null && hand-grip demo --help >/dev/null 2>&1; then \
-	  hand-grip demo; \
-	else echo "make demo: the hand_grip_node demo is not built yet (issue 5); setup finished"; fi
+	@$(IN_ENV) hand-grip demo
 
 test: setup
 	@$(IN_ENV) python -m pytest test $(PYTEST_ARGS)
@@ -31,7 +29,7 @@ test-fast: setup
 
 bench: setup
 	@$(IN_ENV) for b in simcore/bench/bench_simcore.py hand_grip_node/bench/*.py; do \
-	  [ -f "$$b" ] && python "$$b"; done; true
+	  python "$$b" || exit 1; done
 
 reproduce: setup
 	@$(IN_ENV) hand-grip reproduce $(ARGS)
