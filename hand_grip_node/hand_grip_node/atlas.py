@@ -17,8 +17,8 @@ Case parametrisation (wall frame as in DESIGN.md; angles in degrees in the spec 
   and ``pull_radial_deg`` about z_palm. With the last two at 0 the pull acts "along the palm,
   pulling" (the paper's convention); otherwise e_force in the palm frame is
   (-cos p sin r, -cos p cos r, sin p): tilted towards the palmar side (+z_palm) and towards the
-  thumb (-x_palm of a right hand). With side = palmar = radial = 0 the pose is exactly the
-  Table 2 sampler's ``hand_pose(pull_up, pull_angle, twist)``.
+  thumb (-x_palm of a right hand). With side = palmar = radial = 0 this is the pose of the
+  Table 2 sampler's cases (:mod:`hand_grip_node.sampling` calls :func:`case_pose`).
 * ``handle`` (names: presets of ``config/handles.yaml``, "" = its default, or a geometry given in
   the spec), ``gravity`` and ``strength`` (the joint-torque factor of a climber profile;
   ``config`` = the ``strength:`` of ``config/joints.yaml``).
@@ -57,6 +57,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import yaml
 
+from .optimiser import matrix_quaternion
 from .synergies import JOINT_NAMES, load_yaml, resolve_config_dir
 
 FORMAT = "hand_grip_atlas/1"
@@ -119,33 +120,7 @@ def case_pose(direction, pull_angle_deg, twist_deg=0.0, pull_side_deg=0.0, pull_
     e = pull_direction(direction, pull_angle_deg, pull_side_deg)
     rot = (pull_frame(e) @ _rot_y(math.radians(twist_deg)) @ _rot_x(math.radians(pull_palmar_deg))
            @ _rot_z(math.radians(pull_radial_deg)))
-    return rotation_quaternion(rot), tuple(float(v) for v in e)
-
-
-def rotation_quaternion(m: np.ndarray) -> tuple:
-    """Quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd: the largest of 4 terms)."""
-    m = np.asarray(m, dtype=float)
-    terms = [1.0 + m[0, 0] - m[1, 1] - m[2, 2], 1.0 - m[0, 0] + m[1, 1] - m[2, 2],
-             1.0 - m[0, 0] - m[1, 1] + m[2, 2], 1.0 + m[0, 0] + m[1, 1] + m[2, 2]]
-    k = int(np.argmax(terms))
-    half = 0.5 * math.sqrt(terms[k])
-    skew = (m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])    # 4 w (x, y, z)
-    sym = {(0, 1): m[0, 1] + m[1, 0], (0, 2): m[0, 2] + m[2, 0], (1, 2): m[1, 2] + m[2, 1]}
-    q = [0.0, 0.0, 0.0, 0.0]
-    q[k] = half
-    for j in range(4):
-        if j == k:
-            continue
-        if k == 3:
-            q[j] = skew[j] / (4.0 * half)
-        elif j == 3:
-            q[j] = skew[k] / (4.0 * half)
-        else:
-            q[j] = sym[(min(j, k), max(j, k))] / (4.0 * half)
-    q = np.asarray(q) / np.linalg.norm(q)
-    if q[3] < 0:
-        q = -q
-    return tuple(float(v) for v in q)
+    return matrix_quaternion(rot), tuple(float(v) for v in e)
 
 
 def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequence[float]) -> dict:

@@ -146,6 +146,32 @@ def quaternion_matrix(q: Sequence[float]) -> np.ndarray:
     ])
 
 
+def matrix_quaternion(m: np.ndarray) -> tuple:
+    """Quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd: the largest of 4 terms)."""
+    m = np.asarray(m, dtype=float)
+    terms = [1.0 + m[0, 0] - m[1, 1] - m[2, 2], 1.0 - m[0, 0] + m[1, 1] - m[2, 2],
+             1.0 - m[0, 0] - m[1, 1] + m[2, 2], 1.0 + m[0, 0] + m[1, 1] + m[2, 2]]
+    k = int(np.argmax(terms))
+    half = 0.5 * math.sqrt(terms[k])
+    skew = (m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])    # 4 w (x, y, z)
+    sym = {(0, 1): m[0, 1] + m[1, 0], (0, 2): m[0, 2] + m[2, 0], (1, 2): m[1, 2] + m[2, 1]}
+    q = [0.0, 0.0, 0.0, 0.0]
+    q[k] = half
+    for j in range(4):
+        if j == k:
+            continue
+        if k == 3:
+            q[j] = skew[j] / (4.0 * half)
+        elif j == 3:
+            q[j] = skew[k] / (4.0 * half)
+        else:
+            q[j] = sym[(min(j, k), max(j, k))] / (4.0 * half)
+    q = np.asarray(q) / np.linalg.norm(q)
+    if q[3] < 0:
+        q = -q
+    return tuple(float(v) for v in q)
+
+
 def effective_force_direction(hand_orientation, force_direction) -> np.ndarray:
     """e_force as a unit vector; all-zero means -y_palm ("along the palm, pulling")."""
     e = np.asarray(force_direction, dtype=float)

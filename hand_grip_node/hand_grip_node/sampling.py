@@ -6,7 +6,8 @@ not allowed." and "Force is presumed to act along the palm in a pulling directio
 
 A case is a hand orientation whose pull (e_force = -y_palm) lies in the wall's vertical plane
 (no x component: never sideways), tilted ``pull_angle`` out of the wall plane, pulling down or up,
-with the palm facing the wall and twisted by ``twist`` about the pull axis. Case ``i`` depends
+with the palm facing the wall and twisted by ``twist`` about the pull axis: the pose of
+:func:`hand_grip_node.atlas.case_pose` with no sideways, palmar or radial turn. Case ``i`` depends
 only on (seed, i), so ``--cases K`` is exactly the first K cases of the full set.
 """
 
@@ -17,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .atlas import case_pose
 from .synergies import load_yaml
 
 
@@ -52,52 +54,6 @@ class SamplerSettings:
         return cls(**data)
 
 
-def matrix_quaternion(m: np.ndarray) -> tuple[float, float, float, float]:
-    """Quaternion (x, y, z, w) of a rotation matrix (w >= 0)."""
-    m = np.asarray(m, dtype=float)
-    t = np.trace(m)
-    if t > 0:
-        s = math.sqrt(t + 1.0) * 2
-        q = ((m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s, 0.25 * s)
-    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
-        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
-        q = (0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s, (m[2, 1] - m[1, 2]) / s)
-    elif m[1, 1] > m[2, 2]:
-        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
-        q = ((m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s, (m[0, 2] - m[2, 0]) / s)
-    else:
-        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
-        q = ((m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s)
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    if q[3] < 0:
-        q = -q
-    return tuple(float(v) for v in q)
-
-
-def hand_pose(pull_up: bool, pull_angle: float, twist: float = 0.0):
-    """(quaternion, e_force) of a palm facing the wall, pulled along -y_palm.
-
-    Pull down: e_force = (0, -cos a, sin a), fingers pointing up the wall;
-    pull up: e_force = (0, cos a, sin a), fingers pointing down. The palm normal z_palm faces the
-    wall (the component of -z_wall perpendicular to y_palm), then the palm twists about y_palm.
-    """
-    c, s = math.cos(pull_angle), math.sin(pull_angle)
-    if pull_up:
-        e = np.array([0.0, c, s])
-        z = np.array([0.0, s, -c])
-    else:
-        e = np.array([0.0, -c, s])
-        z = np.array([0.0, -s, -c])
-    y = -e
-    x = np.cross(y, z)
-    base = np.column_stack([x, y, z])
-    ct, st = math.cos(twist), math.sin(twist)
-    twist_about_y = np.array([[ct, 0.0, st], [0.0, 1.0, 0.0], [-st, 0.0, ct]])
-    rot = base @ twist_about_y              # rotation about the palm's own y axis
-    return matrix_quaternion(rot), tuple(float(v) for v in e)
-
-
 def sample_case(index: int, settings: SamplerSettings) -> Case:
     rng = np.random.default_rng([int(settings.seed), int(index)])
     pull_up = bool(rng.random() < settings.pull_up_probability)
@@ -105,7 +61,8 @@ def sample_case(index: int, settings: SamplerSettings) -> Case:
     angle = float(rng.uniform(lo, hi))
     tlo, thi = (math.radians(v) for v in settings.twist_deg)
     twist = float(rng.uniform(tlo, thi))
-    quat, e = hand_pose(pull_up, angle, twist)
+    # the atlas' pose with no sideways, palmar or radial turn is exactly this sampler's case
+    quat, e = case_pose("up" if pull_up else "down", math.degrees(angle), math.degrees(twist))
     return Case(index, pull_up, angle, twist, quat, e)
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from hand_grip_node.optimiser import (SearchProgress, SearchSettings, find_max_force,
-                                      initial_palm_position)
+                                      initial_palm_position, matrix_quaternion, quaternion_matrix)
 from hand_grip_node.synergies import PostureSynergies
 
 HANDLE = {"width": 0.2, "height": 0.03, "depth": 0.03, "inclination": 0.0}
@@ -85,6 +85,23 @@ def test_settings_defaults_from_config():
         SearchSettings.from_config(max_evaluations=0)
     with pytest.raises(ValueError):
         SearchSettings.from_config(no_such_option=1)
+
+
+def test_matrix_quaternion_inverts_quaternion_matrix():
+    # the sampler, the atlas and the lookup all go through this one conversion; half turns
+    # (w = 0) and turns about each axis reach all four branches of the Shepperd selection
+    rng = np.random.default_rng(3)
+    quats = [q / np.linalg.norm(q) for q in rng.standard_normal((200, 4))]
+    quats += [np.array(q, dtype=float) for q in ((1, 0, 0, 0), (0, 1, 0, 0), (0, 0, 1, 0),
+                                                 (0, 0, 0, 1), (0.6, 0.0, 0.0, -0.8))]
+    for q in quats:
+        expected = q if q[3] >= 0 else -q
+        got = np.array(matrix_quaternion(quaternion_matrix(q)))
+        assert got[3] >= 0
+        if abs(expected[3]) < 1e-12:         # q and -q are the same half turn
+            assert min(np.abs(got - expected).max(), np.abs(got + expected).max()) < 1e-12
+        else:
+            assert np.abs(got - expected).max() < 1e-12
 
 
 def test_placement_rule_puts_palm_in_front_of_the_handle_edge():
