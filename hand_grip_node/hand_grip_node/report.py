@@ -73,7 +73,7 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
             max_force=best.max_force, fingertips_in_contact=best.fingertips_in_contact)
         handle = {"width": best.handle.width, "height": best.handle.height,
                   "depth": best.handle.depth, "inclination": best.handle.inclination}
-        render_grip(ax3, grip, handle=handle, bodies=_bodies(),
+        render_grip(ax3, grip, handle=handle,
                     title=f"{chosen}: F_max {best.max_force:.1f} N, "
                           f"{best.fingertips_in_contact} fingertips (evaluation {best.id})")
     else:
@@ -82,19 +82,4 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     plt.close(fig)
-    return out
-
-
-def _bodies() -> dict:
-    """Body shapes for render_grip from simcore.hand_description."""
-    import simcore
-
-    from .urdf import body_shape
-    from .messages import attr
-
-    out = {}
-    for body in attr(simcore.hand_description(simcore.load_config()), "bodies"):
-        shape, dims = body_shape(body)
-        out[str(attr(body, "name"))] = ({"shape": "box", "size": dims} if shape == "box" else
-                                        {"shape": "capsule", "radius": dims[0], "length": dims[1]})
     return out
