@@ -18,6 +18,7 @@ import argparse
 import math
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Mapping, Sequence
 
 from .lookup import GripAtlas, default_atlas_path
@@ -25,48 +26,43 @@ from .lookup import GripAtlas, default_atlas_path
 SERVICE_NAME = "/hand_grip/lookup_max_force"
 
 
-def _vector(values, cls):
-    x, y, z = (float(v) for v in (list(values or ()) + [math.nan] * 3)[:3])
-    return cls(x=x, y=y, z=z)
+def _three(values) -> list:
+    return (list(values or ()) + [math.nan] * 3)[:3]
 
 
 def grip_msg(row: Mapping | None):
     """GripEvaluation of an atlas row (the best evaluation of that case's search)."""
-    from geometry_msgs.msg import Point, Quaternion, Vector3  # noqa: PLC0415
-    from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry  # noqa: PLC0415
+    from hand_grip_msgs.msg import GripEvaluation, HandleGeometry  # noqa: PLC0415
 
-    msg = GripEvaluation()
+    from .messages import evaluation_msg  # noqa: PLC0415 - ROS messages only when serving
+
     if row is None:
+        msg = GripEvaluation()
         msg.status = GripEvaluation.STATUS_INVALID_INPUT
         msg.status_message = "no atlas case"
         msg.objective = math.nan
         return msg
-    msg.id = int(row.get("case_index", 0))
-    x, y, z, w = (float(v) for v in row["hand_orientation"])
-    msg.hand_orientation = Quaternion(x=x, y=y, z=z, w=w)
-    msg.force_direction = _vector(row["force_direction"], Vector3)
-    msg.palm_position_init = _vector(row["palm_position_init"], Point)
-    msg.finger_angles_target = [float(v) for v in row["finger_angles_target"]]
-    msg.gravity = bool(row["gravity"])
-    msg.handle = HandleGeometry(preset=str(row["handle"]), width=float(row["handle_width"]),
-                                height=float(row["handle_height"]),
-                                depth=float(row["handle_depth"]),
-                                inclination=float(row["handle_inclination"]))
-    status = int(row["status"])
-    msg.status = status if 0 <= status <= 255 else GripEvaluation.STATUS_CANCELED
-    msg.status_message = str(row.get("message", ""))
-    msg.max_force = float(row["max_force"])
-    msg.palm_position = _vector(row["palm_position"], Point)
-    msg.finger_angles = [float(v) for v in row["finger_angles"]]
-    msg.contacts = [Contact(body=str(c["body"]), fingertip=bool(c["fingertip"]),
-                            position=_vector(c["position"], Point),
-                            normal=_vector(c["normal"], Vector3),
-                            force=_vector(c["force"], Vector3)) for c in row.get("contacts") or []]
-    msg.fingertips_in_contact = int(row["fingertips_in_contact"])
-    msg.objective = float(row["objective"])
-    msg.steps = int(row["steps"])
-    msg.cpu_time = float(row["cpu_time"])
-    return msg
+    # a row holds a search's best request and result: the evaluation message of both
+    request = SimpleNamespace(
+        hand_orientation=row["hand_orientation"], force_direction=_three(row["force_direction"]),
+        palm_position_init=_three(row["palm_position_init"]),
+        finger_angles_target=row["finger_angles_target"], gravity=row["gravity"])
+    status = int(row["status"])            # -1: no evaluation ran; the message has no such code
+    result = SimpleNamespace(
+        status=status if 0 <= status <= 255 else GripEvaluation.STATUS_CANCELED,
+        status_message=str(row.get("message", "")), status_name="",
+        max_force=row["max_force"], palm_position=_three(row["palm_position"]),
+        finger_angles=row["finger_angles"],
+        contacts=[SimpleNamespace(body=c["body"], fingertip=c["fingertip"],
+                                  position=_three(c["position"]), normal=_three(c["normal"]),
+                                  force=_three(c["force"])) for c in row.get("contacts") or []],
+        fingertips_in_contact=row["fingertips_in_contact"], steps=row["steps"],
+        cpu_time=row["cpu_time"])
+    handle = HandleGeometry(preset=str(row["handle"]), width=float(row["handle_width"]),
+                            height=float(row["handle_height"]), depth=float(row["handle_depth"]),
+                            inclination=float(row["handle_inclination"]))
+    return evaluation_msg(request, result, int(row.get("case_index", 0)), 0, handle,
+                          float(row["objective"]))
 
 
 class LookupHandler:
