@@ -32,7 +32,7 @@ class CpuStandIn:
     seconds = 0.05
 
     @staticmethod
-    def load_config():
+    def load_config(config_dir=None):
         return {}
 
     def evaluate(self, request, config):

@@ -57,7 +57,7 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 import yaml
 
-from .optimiser import matrix_quaternion
+from .optimiser import matrix_quaternion, simulator_config
 from .synergies import JOINT_NAMES, load_yaml, resolve_config_dir
 
 FORMAT = "hand_grip_atlas/1"
@@ -202,6 +202,9 @@ class AtlasSpec:
     default_handle: str
     raw: dict                            # the spec as loaded (goes into the file metadata)
     output: str | None = None
+    # the config folder the cases are computed with and their rows' config hash names; absolute,
+    # so workers in another working directory load the same one (None: each process's default)
+    config_dir: str | None = None
 
 
 def _axis_values(spec_axes: Mapping, key: str, rng=None, samples: int = 0):
@@ -227,6 +230,7 @@ def _handle_entries(raw_handles, config_dir) -> list[tuple[str, tuple, Any]]:
     """[(name, geometry tuple, find_max_force handle argument)] of the spec's handles."""
     from .optimiser import handle_geometry  # noqa: PLC0415
 
+    config = simulator_config(config_dir)       # presets of the folder the cases run with
     out = []
     for entry in raw_handles if isinstance(raw_handles, list) else [raw_handles]:
         if isinstance(entry, Mapping):
@@ -238,11 +242,9 @@ def _handle_entries(raw_handles, config_dir) -> list[tuple[str, tuple, Any]]:
             out.append((str(entry["name"]), tuple(geom[k] for k in
                         ("width", "height", "depth", "inclination")), dict(geom)))
             continue
-        name = "" if entry is None else str(entry)
-        if not name:
-            data = load_yaml("handles.yaml", config_dir)
-            name = str(data.get("default") or next(iter(data.get("presets", data))))
-        geom = handle_geometry(name)
+        # a case row names its preset: the default ("") is spelled out
+        name = str(entry or config.handles["default"])
+        geom = handle_geometry(name, config)
         out.append((name, tuple(geom[k] for k in ("width", "height", "depth", "inclination")), name))
     return out
 
@@ -326,7 +328,8 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     if len(set(ids)) != len(ids):
         raise ValueError("atlas spec: the axes repeat a case (same inputs twice)")
     return AtlasSpec(str(raw.get("name", "atlas")), tuple(cases), search_dict, handles[0][0], raw,
-                     raw.get("output"))
+                     raw.get("output"),
+                     None if config_dir is None else str(Path(config_dir).resolve()))
 
 
 # ----------------------------------------------------------------------------- provenance
@@ -371,8 +374,8 @@ class SimulatorUnavailable(RuntimeError):
 
 
 def load_simulator(name: str = "simcore"):
-    """(simulator, config) for ``module``, ``module:attribute`` or ``path/file.py:attribute``
-    (an attribute that is a class is instantiated); cached per process."""
+    """The simulator ``module``, ``module:attribute`` or ``path/file.py:attribute`` (an attribute
+    that is a class is instantiated); cached per process (its config: ``simulator_config``)."""
     if name not in _SIMULATORS:
         module, _, attr = name.rpartition(":") if name.count(":") else (name, "", "")
         if module.endswith(".py"):
@@ -389,13 +392,13 @@ def load_simulator(name: str = "simcore"):
         if not hasattr(sim, "evaluate"):
             raise RuntimeError(f"simulator {name!r} has no evaluate(): is simcore built? "
                                "(bash scripts/bootstrap.sh)")
-        _SIMULATORS[name] = (sim, sim.load_config())
+        _SIMULATORS[name] = sim
     return _SIMULATORS[name]
 
 
-def warm_up(simulator: str = "simcore") -> str:
+def warm_up(simulator: str = "simcore", config_dir=None) -> str:
     """Load the simulator and its config in this process (``client.run(warm_up)`` on workers)."""
-    load_simulator(simulator)
+    simulator_config(config_dir, load_simulator(simulator))
     return f"{platform.node()}:{os.getpid()}"
 
 
@@ -408,7 +411,8 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
     """Algorithm 2 for one case; returns its table row. Runs on a Dask worker (or in-process)."""
     from .optimiser import SearchSettings, find_max_force  # noqa: PLC0415
 
-    sim, config = load_simulator(simulator)
+    sim = load_simulator(simulator)
+    config = simulator_config(config_dir, sim)
     settings = dict(search, strength=case.strength)
     restarts = int(settings.pop("restarts", 1))
     settings["placement_offset_m"] = tuple(settings["placement_offset_m"])
@@ -610,6 +614,10 @@ def sweep(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLike,
     t0 = time.monotonic()
     if not isinstance(spec, AtlasSpec):
         spec = load_spec(spec, config_dir)
+    elif config_dir is not None and str(Path(config_dir).resolve()) != spec.config_dir:
+        raise ValueError(f"sweep: config_dir {config_dir} is not the spec's ({spec.config_dir})")
+    # the spec's folder throughout: the hash checked here is the one the cases' rows carry
+    config_dir = spec.config_dir
     out = Path(out)
     local_hash = config_hash(config_dir)
     done, notes = finished_rows(out, local_hash)
@@ -641,7 +649,7 @@ def sweep(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLike,
         if serial or not todo:
             if todo:
                 try:
-                    load_simulator(simulator)
+                    warm_up(simulator, config_dir)
                 except Exception as exc:  # noqa: BLE001
                     raise SimulatorUnavailable(f"cannot load simulator {simulator!r}: "
                                                f"{type(exc).__name__}: {exc}") from exc
@@ -706,14 +714,14 @@ def _dask_sweep(todo, spec, simulator, workers, scheduler, finish, errors):
         client = Client(cluster)
     try:
         try:        # fail fast, once, when the workers cannot load the simulator or its config
-            client.run(warm_up, simulator)
+            client.run(warm_up, simulator, spec.config_dir)
         except Exception as exc:  # noqa: BLE001
             raise SimulatorUnavailable(f"the Dask workers cannot load simulator {simulator!r}: "
                                        f"{type(exc).__name__}: {exc}") from exc
         futures = {}
         for i, case in enumerate(todo):
-            fut = client.submit(run_case, case, spec.search, simulator, key=f"atlas-{case.case_id}",
-                                pure=False, priority=-i)
+            fut = client.submit(run_case, case, spec.search, simulator, spec.config_dir,
+                                key=f"atlas-{case.case_id}", pure=False, priority=-i)
             futures[fut] = case
         for fut in as_completed(futures):
             case = futures[fut]

@@ -76,7 +76,7 @@ def _fill_common(msg, args) -> None:
         if len(args.handle_size) not in (3, 4):
             raise SystemExit("--handle-size needs WIDTH HEIGHT DEPTH [INCLINATION]")
         msg.handle.width, msg.handle.height, msg.handle.depth, msg.handle.inclination = sizes
-    elif not args.handle and isinstance(ref.handle, str) and ref.handle != "preset":
+    elif not args.handle and isinstance(ref.handle, str):
         msg.handle.preset = ref.handle
 
 

@@ -16,8 +16,8 @@ from geometry_msgs.msg import Point, Quaternion, Vector3
 from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry, SearchOutcome, SearchProgress
 from sensor_msgs.msg import JointState
 
-from .optimiser import handle_geometry
-from .synergies import JOINT_NAMES, load_yaml
+from .optimiser import handle_geometry, simulator_config
+from .synergies import JOINT_NAMES
 
 
 class InvalidInput(ValueError):
@@ -108,13 +108,12 @@ def synergy_coefficients(values: Sequence[float], limits: Limits,
     return out
 
 
-def load_handle_presets(config_dir=None) -> tuple[dict, str]:
-    """(presets {name: {width, height, depth, inclination}}, default name) from handles.yaml."""
-    data = load_yaml("handles.yaml", config_dir)
-    table = data.get("presets") if isinstance(data.get("presets"), dict) else data
-    presets = {str(name): handle_geometry(str(name)) for name, entry in table.items()
-               if isinstance(entry, dict) and name != "default"}
-    return presets, str(data.get("default", ""))
+def load_handle_presets(config=None) -> tuple[dict, str]:
+    """(presets {name: {width, height, depth, inclination}}, default name) of a simcore config
+    (None: the default folder's), in the geometry simcore simulates."""
+    config = config if config is not None else simulator_config()
+    presets = {str(name): handle_geometry(str(name), config) for name in config.handles["presets"]}
+    return presets, str(config.handles["default"])
 
 
 def handle(h: HandleGeometry, presets: dict, default_preset: str, limits: Limits,

@@ -49,7 +49,7 @@ from hand_grip_msgs.srv import EvaluateGrip
 from . import messages as m
 from .markers import MarkerSettings, grip_markers
 from .objective import Objective
-from .optimiser import SearchSettings, find_max_force
+from .optimiser import SearchSettings, find_max_force, simulator_config
 from .recorder import BagWriter, Qos
 from .synergies import PostureSynergies, resolve_config_dir
 from .urdf import generate_urdf
@@ -209,12 +209,12 @@ class HandGripNode(Node):
             self.declare_parameter(name, defaults[name], _descriptor(description, limits))
 
         self._sim = Simulator(self.p("simulation.serialize"))
-        self._sim_config = simcore.load_config()
+        self._sim_config = simulator_config()
         self._description = simcore.hand_description(self._sim_config)
         self._urdf = generate_urdf(self._description)
         self._synergies = PostureSynergies.from_config()
         self._objective = Objective.from_config()
-        self._presets, self._default_preset = m.load_handle_presets()
+        self._presets, self._default_preset = m.load_handle_presets(self._sim_config)
 
         self._ids = iter(range(1, 2 ** 63))
         self._id_lock = threading.Lock()

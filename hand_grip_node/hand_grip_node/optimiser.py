@@ -21,7 +21,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 
 from .objective import STATUS_OK, Objective
-from .synergies import PostureSynergies, load_yaml
+from .synergies import PostureSynergies, load_yaml, resolve_config_dir
 
 N_PALM = 3
 
@@ -183,25 +183,28 @@ def effective_force_direction(hand_orientation, force_direction) -> np.ndarray:
     return e / n
 
 
+def simcore_handle(handle):
+    """A request's handle as simcore takes it: a mapping of sizes as it is, a preset name, or
+    None for the default preset, which callers also spell "" or "preset" (the CLI default)."""
+    if isinstance(handle, Mapping):
+        return handle
+    return None if handle in (None, "", "preset") else str(handle)
+
+
 def handle_geometry(handle, config=None) -> dict:
     """{width, height, depth, inclination (rad)} of a request's handle.
 
-    A mapping is taken as it is (request convention: metres, radians); None, "preset" or a preset
-    name is looked up through the simcore config (``config.handle_geometry``) when given, else in
-    ``handles.yaml`` (sizes in m, inclination in degrees, ``default:`` names the preset).
+    A mapping is taken as it is (request convention: metres, radians); a preset name (or the
+    default, see :func:`simcore_handle`) is looked up by the simcore config's
+    ``handle_geometry``; a stand-in config without one (or None) means the default folder's.
     """
+    handle = simcore_handle(handle)
     if isinstance(handle, Mapping):
         return {"width": float(handle["width"]), "height": float(handle["height"]),
                 "depth": float(handle["depth"]), "inclination": float(handle.get("inclination", 0.0))}
-    name = None if handle in (None, "preset") else str(handle)
-    if config is not None and hasattr(config, "handle_geometry"):
-        return dict(config.handle_geometry(name))
-    data = load_yaml("handles.yaml")
-    name = name or data["default"]
-    entry = data["presets"][name]
-    return {"width": float(entry["width"]), "height": float(entry["height"]),
-            "depth": float(entry["depth"]),
-            "inclination": math.radians(float(entry.get("inclination", 0.0)))}
+    if not hasattr(config, "handle_geometry"):
+        config = simulator_config()
+    return dict(config.handle_geometry(handle))
 
 
 def grip_point(handle: Mapping[str, float], pull_up: bool) -> np.ndarray:
@@ -233,21 +236,27 @@ def initial_palm_position(hand_orientation, force_direction=(0.0, 0.0, 0.0), han
 
 
 # ----------------------------------------------------------------------------- search
-_PROCESS_CONFIG = None
+_CONFIGS: dict = {}
 
 
-def _process_init(config_dir):
-    """Worker-process initialiser: one simcore config per process."""
-    global _PROCESS_CONFIG  # noqa: PLW0603
-    import simcore  # noqa: PLC0415
+def simulator_config(config_dir=None, simulator=None):
+    """The simulator's config of a config folder, loaded once per process.
 
-    _PROCESS_CONFIG = simcore.load_config(config_dir)
+    Every case of a sweep or a reproduction needs the same config, and building it re-reads and
+    re-validates the YAML. Keyed by the simulator and the resolved folder path, so a relative
+    and an absolute name of one folder share an entry and another folder gets its own (tests
+    that write a config do so in a folder of their own).
+    """
+    sim = _load_simulator(simulator)
+    root = resolve_config_dir(config_dir).resolve()
+    key = (sim, str(root))
+    if key not in _CONFIGS:
+        _CONFIGS[key] = sim.load_config(root)
+    return _CONFIGS[key]
 
 
-def _process_evaluate(request):
-    import simcore  # noqa: PLC0415
-
-    return simcore.evaluate(request, _PROCESS_CONFIG)
+def _process_evaluate(request, config_dir):
+    return _load_simulator(None).evaluate(request, simulator_config(config_dir))
 
 
 def _make_pool(settings, sim, config):
@@ -259,7 +268,7 @@ def _make_pool(settings, sim, config):
         from concurrent.futures import ProcessPoolExecutor  # noqa: PLC0415
 
         return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_process_init, initargs=(str(config.directory),)), True
+                                   initializer=simulator_config, initargs=(str(config.directory),)), True
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grip-eval"), False
 
 
@@ -326,8 +335,8 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     each evaluation starts and between generations: when it returns True the search ends and
     returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore module
     (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is its
-    configuration (None: ``simulator.load_config()``). ``palm_position_start`` overrides the
-    placement rule (and skips the placement probe).
+    configuration (None: :func:`simulator_config` of the default folder).
+    ``palm_position_start`` overrides the placement rule (and skips the placement probe).
 
     The start x0 = (placement rule, ``initial_posture``) is evaluated first (the placement probe:
     moved out of the wall while it fails before its first step), then joins the first generation.
@@ -339,17 +348,16 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     settings = (settings or SearchSettings.from_config()).validated()
     sim = _load_simulator(simulator)
     if config is None:
-        config = sim.load_config()
+        config = simulator_config(None, sim)
     hand_orientation = tuple(float(v) for v in hand_orientation)
     effective_force_direction(hand_orientation, force_direction)   # validates both
     force_direction = tuple(float(v) for v in force_direction)    # all-zero stays: simcore's -y_palm
+    handle = simcore_handle(handle)
     if palm_position_start is None:
         palm0 = initial_palm_position(hand_orientation, force_direction, handle,
                                       settings.placement_offset_m, config)
     else:
         palm0 = np.asarray(palm_position_start, dtype=float)
-    if handle == "preset":          # the default preset; simcore spells it None
-        handle = None
     base_request = dict(hand_orientation=hand_orientation, force_direction=force_direction,
                         gravity=bool(gravity), handle=handle, strength=settings.strength,
                         stage2=settings.stage2, trajectory_every=0)
@@ -414,7 +422,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             if stop():
                 break
             request = search.request_of(x)
-            futures.append((request, pool.submit(_process_evaluate, request)))
+            futures.append((request, pool.submit(_process_evaluate, request, str(config.directory))))
         outcomes = [(request, fut.result()) for request, fut in futures]
         return outcomes + [None] * (len(batch) - len(outcomes))
 

@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .optimiser import SearchResult, SearchSettings, find_max_force
+from .optimiser import SearchResult, SearchSettings, find_max_force, simulator_config
 from .sampling import Case, SamplerSettings, sample_cases
 
 #: Table 2 of the paper (Orzechowski et al. 2020): {gravity: {group: row values}}.
@@ -112,18 +112,11 @@ def main(argv=None) -> int:
 
 
 # ----------------------------------------------------------------------------- run
-_CONFIGS: dict = {}
-
-
 def _optimise(task) -> Outcome:
     """One Algorithm-2 run (module level so worker processes can run it)."""
     case, gravity, settings, handle, config_dir = task
-    import simcore  # noqa: PLC0415
-
-    if config_dir not in _CONFIGS:
-        _CONFIGS[config_dir] = simcore.load_config(config_dir)
     result = find_max_force(case.hand_orientation, case.force_direction, gravity=gravity,
-                            handle=handle, settings=settings, config=_CONFIGS[config_dir])
+                            handle=handle, settings=settings, config=simulator_config(config_dir))
     return Outcome(case, gravity, result)
 
 
@@ -161,9 +154,7 @@ def run(args: argparse.Namespace) -> int:
     if args.cases < 1:
         print("hand-grip reproduce: --cases must be >= 1", file=sys.stderr)
         return 2
-    import simcore  # noqa: PLC0415
-
-    config = simcore.load_config()
+    config = simulator_config()
     cases = sample_cases(args.cases, SamplerSettings.from_config(seed=args.seed))
     base = SearchSettings.from_config(max_evaluations=args.max_evaluations,
                                       population_size=args.population, stage2=args.stage2,
@@ -171,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
                                       workers=1)
     seed0 = base.seed if args.search_seed is None else args.search_seed
     gravities = {"off": (False,), "on": (True,), "both": (False, True)}[args.gravity]
-    handle = None if args.handle in ("preset", "") else args.handle
+    handle = args.handle          # "preset": the default, as find_max_force and render take it
     jobs = [(case, g) for g in gravities for case in cases]
     n_jobs = args.jobs if args.jobs > 0 else (os.cpu_count() or 1)
     progress = _Progress(len(jobs), args.quiet)

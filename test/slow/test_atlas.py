@@ -39,7 +39,7 @@ class FakeSimulator:
         self.lock = threading.Lock()
 
     @staticmethod
-    def load_config():
+    def load_config(config_dir=None):
         return {"fake": True}
 
     def evaluate(self, request, config):
@@ -209,12 +209,41 @@ def test_strength_axis_reaches_the_search(tmp_path):
             seen.append(request.strength)
             return super().evaluate(request, config)
 
-    atlas._SIMULATORS["spy"] = (Spy(), {"fake": True})
+    atlas._SIMULATORS["spy"] = Spy()
     try:
         row = atlas.run_case(spec.cases[1], spec.search, "spy")
     finally:
         del atlas._SIMULATORS["spy"]
     assert set(seen) == {1.5} and row["strength"] == 1.5
+
+
+def test_cases_run_with_the_config_folder_their_rows_name(tmp_path):
+    import shutil
+
+    from hand_grip_node.synergies import resolve_config_dir
+    folder = tmp_path / "config"
+    shutil.copytree(resolve_config_dir(), folder)
+    with open(folder / "simulation.yaml", "a") as fh:        # another folder, another hash
+        fh.write("\n# copy for the atlas test\n")
+    loaded = []
+
+    class Spy(FakeSimulator):
+        @staticmethod
+        def load_config(config_dir=None):
+            loaded.append(str(config_dir))
+            return {"fake": True}
+
+    atlas._SIMULATORS["spy-config"] = Spy()
+    try:
+        report = atlas.sweep(dict(SPEC6, axes={"handle": ["jug"], "pull_angle_deg": [10.0, 20.0]}),
+                             tmp_path / "c.parquet", serial=True, simulator="spy-config",
+                             progress=False, config_dir=folder)
+    finally:
+        del atlas._SIMULATORS["spy-config"]
+    assert loaded == [str(folder.resolve())]                  # that folder, once for all cases
+    rows = atlas.read_rows(report.output)
+    assert {r["config_hash"] for r in rows} == {atlas.config_hash(folder)}
+    assert atlas.config_hash(folder) != atlas.config_hash()
 
 
 def test_sweep_on_an_existing_scheduler(tmp_path):

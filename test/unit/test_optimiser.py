@@ -36,7 +36,7 @@ class FakeSimulator:
         pass
 
     @staticmethod
-    def load_config():
+    def load_config(config_dir=None):
         return {"fake": True}
 
     def evaluate(self, request, config):
