@@ -48,6 +48,16 @@ delta_finger_speed: 0.5    # [est] rad/s: a finger pressing at its torque limit 
 stage1_min_steps: 150      # [est] 0.15 s: fingers need ~0.1 s to close at their torque limit
 stage1_settle_steps: 30    # [est] the settle condition must hold 30 ms in a row
 stage1_max_steps: 3000     # [est] 3 s timeout
+# quasi-static end of stage 1: when the thresholds above hold, the fingertips still creep into the over-damped soft
+# contacts (tau = d/k = 1.03 s, Eq. 1). Measured on the reference jug: the index tip presses 22 N at 0.2 mm depth
+# (k x depth = 0.6 N), i.e. nearly all of its force is damping, and which contacts the fixed grip keeps depended on the
+# moment stage 1 stopped (benchmark: fast and ramp 15 % apart on one input). Relax steps keep Eq. 1's stiffness k (the
+# static forces) with factor x its damping d, so the creep runs 1/factor times faster, then the grip is fixed.
+stage1_relax_steps: 200      # [est] 0.2 s = 2 tau' at factor 0.1 (tau' = 0.1 s)
+stage1_relax_damping: 0.1    # [est] d' = 313 N s/m, still over-damped (zeta = d'/(2 sqrt(k m)) ~ 40 for a 5 g phalanx).
+                             # Measured, 20 benchmark inputs x strength 2.0 / 3.03 / 4.0, gravity off: worst fast-vs-ramp
+                             # disagreement 0.4 / 0.2 / 1.7 % with 0.1; 5.8 % with 0.03, 51 % with 0.01 (other grips
+                             # result: more relaxation is not monotonically better)
 
 # --- stage 2
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released

@@ -35,7 +35,7 @@ PYBIND11_MODULE(_simcore, m) {
                           RW(SimSettings, finger_kp) RW(SimSettings, finger_ki) RW(SimSettings, finger_kd)
                               RW(SimSettings, finger_max_speed) RW(SimSettings, finger_saturation_error) RW(SimSettings, delta_palm_speed)
                                   RW(SimSettings, delta_finger_speed) RW(SimSettings, stage1_min_steps)
-                                      RW(SimSettings, stage1_settle_steps) RW(SimSettings, stage1_max_steps)
+                                      RW(SimSettings, stage1_settle_steps) RW(SimSettings, stage1_max_steps) RW(SimSettings, stage1_relax_steps) RW(SimSettings, stage1_relax_damping)
                                           RW(SimSettings, delta_holding_force) RW(SimSettings, start_force)
                                               RW(SimSettings, release_steps) RW(SimSettings, release_alternations) RW(SimSettings, torque_tolerance)
                                                   RW(SimSettings, torque_violation_steps)

@@ -311,6 +311,21 @@ GripSimulation::GripSimulation(const HandModelSpec& model, const SimSettings& si
   limits_.resize(model.axes.size());
   for (size_t i = 0; i < model.axes.size(); ++i) limits_[i] = model.axes[i].max_torque * in.strength;
   torques_.assign(model.axes.size(), 0.0);
+  set_contact_damping(1.0);
+}
+
+// Soft contacts with Eq. 1's stiffness k and `factor` x its damping d: ODE's erp = h k / (h k + d),
+// cfm = 1 / (h k + d). factor 1 gives back the configured erp and cfm.
+void GripSimulation::set_contact_damping(double factor) {
+  const double h = sim_.time_step;
+  const double k = sim_.erp / (h * sim_.cfm), d = (1.0 - sim_.erp) / sim_.cfm;
+  if (factor == 1.0) {
+    contact_erp_ = sim_.erp;
+    contact_cfm_ = sim_.cfm;
+    return;
+  }
+  contact_cfm_ = 1.0 / (h * k + factor * d);
+  contact_erp_ = h * k * contact_cfm_;
 }
 
 // Orientation lock: an angular motor to the static environment with zero velocity on the three
@@ -418,8 +433,8 @@ void GripSimulation::collide() {
           c.surface.mu = self->sim_.mu * std::max(0.0, it->second);
         }
       }
-      c.surface.soft_erp = self->sim_.erp;
-      c.surface.soft_cfm = self->sim_.cfm;
+      c.surface.soft_erp = self->contact_erp_;
+      c.surface.soft_cfm = self->contact_cfm_;
       dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
       dJointAttach(j, dGeomGetBody(o1), internal ? dGeomGetBody(o2) : nullptr);
       if (internal) {
@@ -505,7 +520,8 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
   std::vector<double> win_angles;
   Vec3 win_palm{0, 0, 0};
   bool ever_contact = false;
-  for (long k = 0; k < sim_.stage1_max_steps; ++k) {
+  long relax_left = -1;  // > 0: steps left of the quasi-static relaxation, 0: done
+  for (long k = 0; k < sim_.stage1_max_steps || relax_left > 0; ++k) {
     // finger PID -> motor velocity command, torque capped at limit x strength
     double max_rate = 0.0;
     int max_rate_axis = 0;
@@ -554,6 +570,13 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
       return Status::UNSTABLE;
     }
     ever_contact = ever_contact || data_.handle_contacts > 0;
+    if (relax_left > 0) {
+      if (--relax_left > 0) continue;
+      set_contact_damping(1.0);
+      if (data_.handle_contacts > 0) return Status::OK;
+      out.status_message = "stage 1: the hand lost the handle while its contacts relaxed";
+      return Status::NO_HANDLE_CONTACT;
+    }
     // settling is judged on the mean rates over a window of stage1_settle_steps (jitter of the light
     // phalanxes on the soft contacts averages out; a closing finger or a sliding palm does not)
     const int win = std::max(1, sim_.stage1_settle_steps);
@@ -582,7 +605,16 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
                     " rad/s, palm " + std::to_string(vp) + " m/s (window means), handle contacts " +
                     std::to_string(data_.handle_contacts);
         if (wmax < sim_.delta_finger_speed && vp < sim_.delta_palm_speed) {
-          if (data_.handle_contacts > 0) return Status::OK;
+          if (data_.handle_contacts > 0) {
+            // settled by the speeds, but a finger pressed into an over-damped soft contact still creeps
+            // (tau = d/k ~ 1 s; at 0.1 rad/s the damper carries ~15 N more than the spring). Let the
+            // contacts creep to their static state with less damping and the same stiffness, so the
+            // fixed grip does not keep forces its joints cannot hold
+            if (sim_.stage1_relax_steps <= 0) return Status::OK;
+            set_contact_damping(sim_.stage1_relax_damping);
+            relax_left = sim_.stage1_relax_steps;
+            continue;
+          }
           out.status_message = "stage 1: the hand settled without touching the handle";
           return Status::NO_HANDLE_CONTACT;
         }
@@ -738,14 +770,13 @@ void GripSimulation::restore(const RigidState& s) {
   prev_normal_ = s.prev_normal;
 }
 
-GripSimulation::Probe GripSimulation::check_equilibrium(int& torque_count) {
+GripSimulation::Probe GripSimulation::check_equilibrium(int& torque_count, Check check) {
   if (any_nonfinite_or_runaway()) return Probe::Unstable;
   compute_joint_torques();
   if (data_.handle_contacts == 0) return Probe::NoContact;
-  Vec3 r = v3(dBodyGetPosition(rigid_));
-  (void)r;
+  if (check == Check::Contact) return Probe::Held;
   if (norm(v3(dBodyGetLinearVel(rigid_))) >= sim_.delta_palm_speed) return Probe::Slip;
-  if (torque_violation()) {
+  if (check == Check::Equilibrium && torque_violation()) {
     if (++torque_count >= sim_.torque_violation_steps) return Probe::Torque;
   } else {
     torque_count = 0;
@@ -754,14 +785,14 @@ GripSimulation::Probe GripSimulation::check_equilibrium(int& torque_count) {
 }
 
 // Apply support force F (and the current holding force) for a number of steps.
-GripSimulation::Probe GripSimulation::hold(double force, int steps) {
+GripSimulation::Probe GripSimulation::hold(double force, int steps, Check check) {
   int tc = 0;
   for (int k = 0; k < steps; ++k) {
     for (int a = 0; a < 3; ++a) support_[a] = force * in_.force_direction[a];
     dBodyAddForce(rigid_, support_[0] + holding_[0], support_[1] + holding_[1], support_[2] + holding_[2]);
     collide();
     step();
-    Probe p = check_equilibrium(tc);
+    Probe p = check_equilibrium(tc, check);
     if (p != Probe::Held) return p;
     // travel check against the palm's initial position is done on the palm geom
     Vec3 pp = v3(dGeomGetPosition(hand_->geom(0)));
@@ -822,7 +853,7 @@ Vec3 GripSimulation::creep_velocity() const {
 GripSimulation::Probe GripSimulation::settle(double force, int final_steps) {
   const double tau = sim_.time_step * (1.0 - sim_.erp) / sim_.erp;
   for (int j = 0; j < sim_.settle_jumps; ++j) {
-    Probe p = hold(force, sim_.settle_window_steps);
+    Probe p = hold(force, sim_.settle_window_steps, Check::Contact);
     if (p != Probe::Held) return p;
     const dReal* r = dBodyGetPosition(rigid_);
     Vec3 vc = creep_velocity();
@@ -894,7 +925,12 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
       default: return Status::NO_HANDLE_CONTACT;
     }
   };
-  // release the holding force gradually at the smallest support force (Algorithm 1, lines 8-11)
+  // release the holding force gradually at the smallest support force (Algorithm 1, lines 8-11).
+  // The release steps check speed, contact and travel; the torque limits are checked once the hand
+  // has settled at the smallest F. Right after the merge into one rigid body the exact LCP shares the
+  // sticking friction among the fingertips anew (friction rows are hard, their split is not unique),
+  // which for a few steps puts the weakest finger over its limit (measured: reference jug, little
+  // DIP 1.3 x with 98 % of the holding force still on) although the released, settled grip holds.
   // the smallest support force: start_force, plus the hand's weight component against e_force
   // when gravity is on (otherwise a pull-up hand would just drop once the holding force is gone)
   double f_start = sim_.start_force;
@@ -924,7 +960,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
       double s = 1.0 - static_cast<double>(k) / rs;
       if (norm(h0) * s < sim_.delta_holding_force) s = 0.0;
       for (int a = 0; a < 3; ++a) holding_[a] = s * h0[a];
-      p = hold(f, 1);
+      p = hold(f, 1, Check::NoTorque);
       if (p != Probe::Held) break;
       held = save();
       s_held = s;

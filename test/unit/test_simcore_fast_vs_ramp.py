@@ -14,21 +14,7 @@ def test_benchmark_set_covers_pull_up_pull_down_and_handles():
     assert len({x.split("/")[0] for x in labels}) >= 4
 
 
-# Known defect (simcore/README.md, "Known limitations"): on this stick-slip grip the ramp's own F_max
-# depends on its step size (a wall contact of the middle fingertip survives a slip or not), and the
-# fast search follows the other branch. Strict: the test reports when the defect is fixed.
-_PATH_DEPENDENT = {
-    "sloper_20/pitch0/pull_up/tilt0": "path-dependent stick-slip: ramp 93.4 N vs fast 79.25 N at strength 3.12",
-}
-
-
-def _case(label, req):
-    if label in _PATH_DEPENDENT:
-        return pytest.param(label, req, id=label, marks=pytest.mark.xfail(strict=True, reason=_PATH_DEPENDENT[label]))
-    return pytest.param(label, req, id=label)
-
-
-@pytest.mark.parametrize("label,req", [_case(label, req) for label, req in _INPUTS])
+@pytest.mark.parametrize("label,req", [pytest.param(label, req, id=label) for label, req in _INPUTS])
 def test_fast_agrees_with_ramp(label, req):
     fast = simcore.evaluate(req, _CFG)
     req_ramp = simcore.EvaluationRequest(**{**req.__dict__, "stage2": "ramp"})

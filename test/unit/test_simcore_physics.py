@@ -183,9 +183,9 @@ def test_joint_torques_are_the_static_moments_of_the_contacts(ref, cfg):
         assert r.joint_torques[simcore.JOINT_NAMES.index(f"{f}_pip")] > 0
 
 
-@pytest.mark.xfail(strict=True, reason="known defect (simcore/README.md): at strength 3.12 stage 1 ends with the little "
-                   "fingertip ~23 mm inside the handle; stage 2 turns the frozen penetration into a thumb-little "
-                   "squeeze over the torque limits")
+@pytest.mark.xfail(strict=True, reason="known defect (simcore/README.md, Known limitations): the little finger ends "
+                   "stage 1 wedged between the ring finger and the handle (fingertip 14.5 mm deep, QuickStep realising "
+                   "2 N of its 44 N spring force); the fixed grip loads its joints to 1.7-3x their limits")
 def test_thumb_lock_variant_keeps_internal_loads_balanced(cfg):
     """Thumb flexed onto the fingers: finger-finger contacts are frozen into the fixed grip as
     internal loads; they cancel in the force balance and the torques stay within their limits."""

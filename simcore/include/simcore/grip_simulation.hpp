@@ -104,14 +104,19 @@ class GripSimulation {
   void record_trajectory();
   // stage 1
   Status stage1(EvaluationOutput& out);
+  void set_contact_damping(double factor);
   // fixed grip
   void fix_grip();
   void compute_joint_torques();
   bool torque_violation() const;
   RigidState save() const;
   void restore(const RigidState& s);
-  Probe check_equilibrium(int& torque_count);
-  Probe hold(double force, int steps);
+  // What a held step is judged on: Equilibrium = speed, torque limits, contact, travel; NoTorque (the
+  // release of the holding force) = all but the torque limits; Contact (the creep windows of a settle)
+  // = contact, travel and divergence only, speed and torques are judged in its final window
+  enum class Check { Equilibrium, NoTorque, Contact };
+  Probe check_equilibrium(int& torque_count, Check check = Check::Equilibrium);
+  Probe hold(double force, int steps, Check check = Check::Equilibrium);
   Probe settle(double force, int final_steps);
   Vec3 creep_velocity() const;
   Status stage2(EvaluationOutput& out);
@@ -136,6 +141,7 @@ class GripSimulation {
   std::vector<double> integ_;
   Vec3 palm_integ_{0, 0, 0};
   Vec3 holding_{0, 0, 0};
+  double contact_erp_ = 0.0, contact_cfm_ = 0.0;  // soft-contact parameters of new contacts
   Vec3 support_{0, 0, 0};
   std::vector<double> torques_, limits_;
   std::vector<Vec3> fixed_anchor_, fixed_axis_;

@@ -100,6 +100,8 @@ struct SimSettings {
   int stage1_min_steps = 150;
   int stage1_settle_steps = 30;
   int stage1_max_steps = 3000;
+  int stage1_relax_steps = 200;         // quasi-static end of stage 1: steps with faster-creeping contacts
+  double stage1_relax_damping = 0.1;    // contact damping factor in those steps (stiffness unchanged)
   // stage 2
   double delta_holding_force = 0.1;  // N
   double start_force = 2.0;          // N
