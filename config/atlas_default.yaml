@@ -23,9 +23,9 @@ axes:
   # Pull down and pull up: the paper's two scenarios (section 3, Table 2).
   direction: [down, up]
   # Angle of the pull out of the wall plane (0 = along the wall). config/optimiser.yaml's sampler
-  # measured F_max ~105-165 N from 0 to 40 deg and a collapse to ~2 N at 50 deg (the fingers slip
-  # off the edge); the atlas spans 0..60 deg so a climber model sees that collapse as a (small)
-  # force instead of "outside the atlas". Estimate: 10 deg steps, 7 values; the paper's Fig. 4 fits
+  # measured F_max ~77-158 N from 0 to 40 deg and a collapse to ~11 N at 50 deg (the fingers slip
+  # off the edge; no grip at 60 deg); the atlas spans 0..60 deg so a climber model sees that collapse
+  # as a (small) force instead of "outside the atlas". Estimate: 10 deg steps, 7 values; the paper's Fig. 4 fits
   # the force against this angle with a straight line, so linear interpolation between 10 deg
   # neighbours follows its trend.
   pull_angle_deg: {from: 0.0, to: 60.0, num: 7}

@@ -15,12 +15,14 @@
 # One global factor on every max_torque (a climber profile). The literature values below are for
 # the average population in isolated-finger tasks; with them (strength 1.0) the reference jug grip
 # holds only F_max ~ 19 N, 5.7x below the paper's mean 108.8 N (Table 2), and the paper itself notes
-# its forces are too small for a climber. strength 3.12 is the CMA-ES calibration of issue 4, the
-# one global factor the issue allows: `hand-grip reproduce` (57 seeded inputs, gravity off, default
-# search settings) gave mean F_max 139.6 N at strength 4.0 (F_max is torque-limited, so it scales
-# with strength); 4.0 x 108.8 / 139.6 = 3.12 gave mean 109.9 N (paper 108.8 N), 0 failures.
+# its forces are too small for a climber. strength 2.83 is the CMA-ES calibration of issue 4, the
+# one global factor the issue allows: `hand-grip reproduce --gravity off --strength S` (57 seeded
+# inputs, default search settings) gave mean F_max 122.1 / 114.0 / 102.9 N at S = 3.12 / 2.88 /
+# 2.78 (F_max is torque-limited and grows with S; the search adds +-3 N of noise to that trend);
+# S = 2.83: mean 111.5 N (paper 108.8 N), std 34.6 N (26.6), 0 failures. With the final stage 2
+# (release_steps 300, fast_step 3 N; simulation.yaml): mean 110.3 N, std 25.1 N, 0 failures.
 # For scale, climbers reach 1.23x the fingertip force of non-climbers [Q03].
-strength: 3.12
+strength: 2.83
 
 joints:
   # --- index: [PB80] MCP 1.0, PIP 0.6; DIP [est] = PIP * (PIP/MCP) = 0.36 (same distal ratio)

@@ -32,8 +32,8 @@ search:
   # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
   population_size: 10
   # Evaluation budget. Measured on this 2-core machine: one search of 200 evaluations takes
-  # 1.5-1.9 s wall with 2 threads (100-140 evaluations/s), far inside the issue's 60 s bar, and
-  # `hand-grip reproduce` (2 x 57 searches) ~4-10 min. 400 evaluations raised the no-gravity mean
+  # 2.5-3.9 s wall with 2 threads (50-80 evaluations/s), far inside the issue's 60 s bar, and
+  # `hand-grip reproduce` (2 x 57 searches) ~7 min. 400 evaluations raised the no-gravity mean
   # by 12 % and cut the gravity failures from 7 to 4, but left the gravity mean 13 % below the
   # no-gravity one (the issue asks for 10 %), so the calibration (joints.yaml strength) uses 200.
   max_evaluations: 200
@@ -97,9 +97,10 @@ sampler:
   seed: 2020                # the paper's year; any fixed seed
   pull_up_probability: 0.5  # estimate: paper got 25 up / 32 down of 57, i.e. ~even
   # Angle of the pull from the wall plane: 0 = along the wall, 90 = straight out of it.
-  # Estimate: 0..40 deg. Measured with simcore (CMA-ES, 200 evaluations, twist 0): F_max stays
-  # 105-165 N from 0 to 40 deg for both pull directions and collapses to ~2 N at 50 deg, where the
-  # fingers slip off the edge; the paper's 57 inputs had no failure, so its range ended before that.
+  # Estimate: 0..40 deg. Measured with simcore (CMA-ES, 200 evaluations; the default atlas, twists
+  # -15/0/15 deg, strength 2.83): F_max 77-158 N from 0 to 40 deg for both pull directions, ~11 N at
+  # 50 deg, where the fingers slip off the edge, no grip at 60 deg; the paper's 57 inputs had no
+  # failure, so its range ended before that.
   pull_angle_deg: [0.0, 40.0]
   # Twist of the palm about the pull axis (which keeps the pull in the wall's vertical plane).
   # Estimate: +-15 deg, a climber's natural wrist pronation/supination on an edge.

@@ -15,8 +15,10 @@ stage2_exact_solver: 1     # [est] 1: stage 2 (one rigid body, ~10 contacts, ~35
 stage2_coulomb_friction: 0 # [est] 0 (default, the calibrated model): ODE's Approx1 friction pyramid. With the Dantzig
                            # solver its friction is not limited to mu x the contact's final normal force (measured: a
                            # fingertip on the wall with 0.3-0.8 N normal force carrying 10-16 N of friction, sloper_20
-                           # pull-up). 1 (opt-in, experimental): each stage-2 contact's friction bound is mu x its normal
-                           # force of the previous step (1 ms lag). See simcore/README.md "Known limitations".
+                           # pull-up, strength 3.12, an earlier stage 2). 1 (opt-in, experimental): each stage-2
+                           # contact's friction bound is mu x its normal force of the previous step (1 ms lag); measured
+                           # at strength 2.83: 20/20 benchmark inputs OK, fast vs ramp within 3.6 %, other F_max (it would
+                           # need its own calibration). See simcore/README.md "Known limitations".
 quickstep_sor: 1.3         # [ODE] default over-relaxation
 world_erp: 0.2             # [ODE] default joint ERP
 world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)
@@ -48,24 +50,17 @@ delta_finger_speed: 0.5    # [est] rad/s: a finger pressing at its torque limit 
 stage1_min_steps: 150      # [est] 0.15 s: fingers need ~0.1 s to close at their torque limit
 stage1_settle_steps: 30    # [est] the settle condition must hold 30 ms in a row
 stage1_max_steps: 3000     # [est] 3 s timeout
-# quasi-static end of stage 1: when the thresholds above hold, the fingertips still creep into the over-damped soft
-# contacts (tau = d/k = 1.03 s, Eq. 1). Measured on the reference jug: the index tip presses 22 N at 0.2 mm depth
-# (k x depth = 0.6 N), i.e. nearly all of its force is damping, and which contacts the fixed grip keeps depended on the
-# moment stage 1 stopped (benchmark: fast and ramp 15 % apart on one input). Relax steps keep Eq. 1's stiffness k (the
-# static forces) with factor x its damping d, so the creep runs 1/factor times faster, then the grip is fixed.
-stage1_relax_steps: 200      # [est] 0.2 s = 2 tau' at factor 0.1 (tau' = 0.1 s)
-stage1_relax_damping: 0.1    # [est] d' = 313 N s/m, still over-damped (zeta = d'/(2 sqrt(k m)) ~ 40 for a 5 g phalanx).
-                             # Measured, 20 benchmark inputs x strength 2.0 / 3.03 / 4.0, gravity off: worst fast-vs-ramp
-                             # disagreement 0.4 / 0.2 / 1.7 % with 0.1; 5.8 % with 0.03, 51 % with 0.01 (other grips
-                             # result: more relaxation is not monotonically better)
 
 # --- stage 2
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
 start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8 (with gravity on, plus the weight component against e_force)
-release_steps: 100         # [est] holding force lowered linearly to 0 over 0.1 s
+release_steps: 300         # [est] holding force lowered linearly to 0 over 0.3 s. The contacts relax with tau = 1.03 s;
+                           # released over 0.1 s the hand lagged behind and pull-up grips with gravity slipped while
+                           # being released. Measured (hand-grip reproduce, strength 2.83): gravity-on mean 99.2 N
+                           # (-11 % of the no-gravity 111.5 N) with 100 steps, 105.4 N (-1.3 % of 106.8 N) with 300
 release_alternations: 4    # [est] Algorithm 1 lines 9-16 ("too many iterations -> FAILED"): when releasing the holding
                            # force (or the settled check right after it) slips, the last held level is restored, F is
-                           # raised by one fast_growth level with that part of the holding force still on, and the
+                           # raised by alternation_growth with that part of the holding force still on, and the
                            # release continues; at most 4 times (F up to 2^4 = 16 x the smallest F, ~140 N for a
                            # pull-up with gravity, beyond the ~110 N mean F_max), else FAILED. Measured (hand-grip
                            # reproduce, 57 cases, gravity on): 7 failures with 0 (the previous behaviour), 0 with 4
@@ -88,10 +83,16 @@ ramp_hold_steps: 10        # [est] steps of the final equilibrium check of each 
 ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below). Without it the
                            # ramp lags the creep by rate x tau (~ 2 N at 2 N/s), which at small F_max is tens of %
                            # and makes the result depend on the loading rate.
-# fast: geometric growth from the last equilibrium, then bisection on saved states
-fast_growth: 2.0           # [est] F multiplied by 2 until equilibrium is lost
+# fast: a coarse ramp from the last equilibrium, then bisection on saved states
+fast_step: 3.0             # [est] N: the fast search first walks the ramp's path with coarse levels, F + max(fast_step,
+fast_step_fraction: 0.05   # [est] fast_step_fraction x F) (16 levels to a 50 N grip, ~45 to 200 N), each settled like a
+                           # ramp level, then bisects the last step. Measured (benchmark, ramp 0.1 N as the reference):
+                           # doubling F per probe ended up to 18 % away from the ramp on stick-slip grips; 2 N / 0.04
+                           # agreed within 1.8 % but only 8.9x faster than the ramp; 3 N / 0.05: 2.2 %, 10.6x
+alternation_growth: 2.0    # [est] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
-fast_probe_steps: 40       # [est] steps of the final check window of a probe (slip at 1 % overload reaches delta_palm_speed in ~15 ms)
+fast_probe_steps: 40       # [est] steps of the final check window at the smallest F after the release and of a hold test's
+                           # force (slip at 1 % overload reaches delta_palm_speed in ~15 ms); fast levels use ramp_hold_steps
 # quasi-static settling of a probe (fast mode, the start-force hold and hold tests): the Eq. 1 contacts are
 # over-damped with tau = d/k = h (1-erp)/erp = 1.03 s, so a load change needs seconds of creep. Each of
 # settle_jumps windows of settle_window_steps steps ends by moving the hand by v*tau (where the creep ends

@@ -337,9 +337,10 @@ _CONFIG_HASHES: dict[str, str] = {}
 
 
 def config_hash(config_dir=None, cached: bool = False) -> str:
-    """sha256 over the config files that decide a case's result (every top-level *.yaml but the
-    node parameters and atlas specs). ``cached``: once per process and folder (workers: their
-    simulator config is loaded once, too)."""
+    """sha256 over the content of the config files that decide a case's result (every top-level
+    *.yaml but the node parameters and atlas specs), parsed: comments and layout do not count, so
+    documenting a number does not mark an atlas stale. ``cached``: once per process and folder
+    (workers: their simulator config is loaded once, too)."""
     root = resolve_config_dir(config_dir)
     if cached and str(root) in _CONFIG_HASHES:
         return _CONFIG_HASHES[str(root)]
@@ -347,7 +348,8 @@ def config_hash(config_dir=None, cached: bool = False) -> str:
     for path in sorted(root.glob("*.yaml")):
         if path.name == "hand_grip_node.yaml" or path.name.startswith("atlas"):
             continue
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+        content = json.dumps(yaml.safe_load(path.read_text()), sort_keys=True)
+        h.update(path.name.encode() + b"\0" + content.encode() + b"\0")
     _CONFIG_HASHES[str(root)] = h.hexdigest()
     return _CONFIG_HASHES[str(root)]
 

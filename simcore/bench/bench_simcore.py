@@ -5,7 +5,8 @@ Prints one JSON line per figure:
   {"figure": "<name>", "value": <number>, "unit": "...", ...}
 Figures: cpu_ms_median / cpu_ms_p90 and steps_median per mode, ode_step_share per mode,
 speed_ratio_ramp_over_fast (median of per-input ratios and of medians), max_fmax_disagreement,
-ok_count, and the pass/fail of the issue's bars (median <= 60 ms fast, ratio >= 10, disagreement <= 3 %).
+ok_count, and the pass/fail of the issue's bars (median <= 60 ms fast, ratio >= 10, disagreement <= 3 %);
+then max_fmax_disagreement_variant for the same inputs at strength 2.0 and 4.0 and with gravity (beyond the bar).
 
 Usage: python simcore/bench/bench_simcore.py [--repeat N]
 """
@@ -72,13 +73,7 @@ def main(argv=None) -> int:
     med_ramp = statistics.median(row["ramp"].cpu_time for row in rows)
     emit("speed_ratio_ramp_over_fast", round(med_ramp / med_fast, 2), "x", per_input_median=round(statistics.median(ratios), 2),
          per_input_min=round(min(ratios), 2))
-    dis = []
-    for row in rows:
-        f, r = row["fast"], row["ramp"]
-        if f.status == 0 and r.status == 0 and r.max_force > 0:
-            dis.append((abs(f.max_force - r.max_force) / r.max_force, row["label"]))
-        elif f.status != r.status:
-            dis.append((float("inf"), row["label"]))
+    dis = _disagreements(rows)
     worst = max(dis) if dis else (float("nan"), "")
     emit("max_fmax_disagreement", round(worst[0] * 100, 3), "%", worst_input=worst[1])
     ok = sum(1 for row in rows if row["fast"].status == 0)
@@ -90,7 +85,35 @@ def main(argv=None) -> int:
             "ratio_ge_10": med_ramp / med_fast >= 10.0,
             "disagreement_le_3pct": worst[0] <= 0.03}
     emit("issue_bars", all(bars.values()), "pass", **bars, bench_wall_s=round(time.perf_counter() - t_wall, 1))
+    # beyond the issue's bar (default config): the same inputs at other strengths and with gravity, to
+    # show how far the fast search's agreement with the ramp carries (F_max of stick-slip grips can
+    # depend on the loading path; simcore/README.md, Known limitations)
+    for strength, gravity in ((2.0, False), (4.0, False), (cfg.strength, True)):
+        variant = [dict(label=label, **_both_modes(simcore, cfg, req, strength=strength, gravity=gravity))
+                   for label, req in inputs]
+        dis = _disagreements(variant)
+        worst = max(dis) if dis else (float("nan"), "")
+        emit("max_fmax_disagreement_variant", round(worst[0] * 100, 3), "%", strength=strength, gravity=gravity,
+             worst_input=worst[1], inputs_over_3pct=sum(1 for d, _ in dis if d > 0.03), inputs=len(variant),
+             both_failed=sum(1 for row in variant if row["fast"].status != 0 and row["fast"].status == row["ramp"].status))
     return 0
+
+
+def _both_modes(simcore, cfg, req, **changes) -> dict:
+    return {mode: simcore.evaluate(simcore.EvaluationRequest(**{**req.__dict__, **changes, "stage2": mode}), cfg)
+            for mode in ("fast", "ramp")}
+
+
+def _disagreements(rows) -> list:
+    """(relative |fast - ramp| / ramp, label) per input where both found F_max; inf where only one did."""
+    out = []
+    for row in rows:
+        f, r = row["fast"], row["ramp"]
+        if f.status == 0 and r.status == 0 and r.max_force > 0:
+            out.append((abs(f.max_force - r.max_force) / r.max_force, row["label"]))
+        elif f.status != r.status:
+            out.append((float("inf"), row["label"]))
+    return out
 
 
 if __name__ == "__main__":

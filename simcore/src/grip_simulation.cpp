@@ -311,21 +311,6 @@ GripSimulation::GripSimulation(const HandModelSpec& model, const SimSettings& si
   limits_.resize(model.axes.size());
   for (size_t i = 0; i < model.axes.size(); ++i) limits_[i] = model.axes[i].max_torque * in.strength;
   torques_.assign(model.axes.size(), 0.0);
-  set_contact_damping(1.0);
-}
-
-// Soft contacts with Eq. 1's stiffness k and `factor` x its damping d: ODE's erp = h k / (h k + d),
-// cfm = 1 / (h k + d). factor 1 gives back the configured erp and cfm.
-void GripSimulation::set_contact_damping(double factor) {
-  const double h = sim_.time_step;
-  const double k = sim_.erp / (h * sim_.cfm), d = (1.0 - sim_.erp) / sim_.cfm;
-  if (factor == 1.0) {
-    contact_erp_ = sim_.erp;
-    contact_cfm_ = sim_.cfm;
-    return;
-  }
-  contact_cfm_ = 1.0 / (h * k + factor * d);
-  contact_erp_ = h * k * contact_cfm_;
 }
 
 // Orientation lock: an angular motor to the static environment with zero velocity on the three
@@ -433,8 +418,8 @@ void GripSimulation::collide() {
           c.surface.mu = self->sim_.mu * std::max(0.0, it->second);
         }
       }
-      c.surface.soft_erp = self->contact_erp_;
-      c.surface.soft_cfm = self->contact_cfm_;
+      c.surface.soft_erp = self->sim_.erp;
+      c.surface.soft_cfm = self->sim_.cfm;
       dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
       dJointAttach(j, dGeomGetBody(o1), internal ? dGeomGetBody(o2) : nullptr);
       if (internal) {
@@ -520,8 +505,7 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
   std::vector<double> win_angles;
   Vec3 win_palm{0, 0, 0};
   bool ever_contact = false;
-  long relax_left = -1;  // > 0: steps left of the quasi-static relaxation, 0: done
-  for (long k = 0; k < sim_.stage1_max_steps || relax_left > 0; ++k) {
+  for (long k = 0; k < sim_.stage1_max_steps; ++k) {
     // finger PID -> motor velocity command, torque capped at limit x strength
     double max_rate = 0.0;
     int max_rate_axis = 0;
@@ -570,13 +554,6 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
       return Status::UNSTABLE;
     }
     ever_contact = ever_contact || data_.handle_contacts > 0;
-    if (relax_left > 0) {
-      if (--relax_left > 0) continue;
-      set_contact_damping(1.0);
-      if (data_.handle_contacts > 0) return Status::OK;
-      out.status_message = "stage 1: the hand lost the handle while its contacts relaxed";
-      return Status::NO_HANDLE_CONTACT;
-    }
     // settling is judged on the mean rates over a window of stage1_settle_steps (jitter of the light
     // phalanxes on the soft contacts averages out; a closing finger or a sliding palm does not)
     const int win = std::max(1, sim_.stage1_settle_steps);
@@ -605,16 +582,7 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
                     " rad/s, palm " + std::to_string(vp) + " m/s (window means), handle contacts " +
                     std::to_string(data_.handle_contacts);
         if (wmax < sim_.delta_finger_speed && vp < sim_.delta_palm_speed) {
-          if (data_.handle_contacts > 0) {
-            // settled by the speeds, but a finger pressed into an over-damped soft contact still creeps
-            // (tau = d/k ~ 1 s; at 0.1 rad/s the damper carries ~15 N more than the spring). Let the
-            // contacts creep to their static state with less damping and the same stiffness, so the
-            // fixed grip does not keep forces its joints cannot hold
-            if (sim_.stage1_relax_steps <= 0) return Status::OK;
-            set_contact_damping(sim_.stage1_relax_damping);
-            relax_left = sim_.stage1_relax_steps;
-            continue;
-          }
+          if (data_.handle_contacts > 0) return Status::OK;
           out.status_message = "stage 1: the hand settled without touching the handle";
           return Status::NO_HANDLE_CONTACT;
         }
@@ -868,6 +836,10 @@ GripSimulation::Probe GripSimulation::settle(double force, int final_steps) {
   return hold(force, final_steps);
 }
 
+double GripSimulation::coarse_level(double f) const {
+  return f + std::max(sim_.fast_step, sim_.fast_step_fraction * f);
+}
+
 const char* GripSimulation::probe_text(Probe p) {
   switch (p) {
     case Probe::Held: return "held";
@@ -941,8 +913,8 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
   }
   // Algorithm 1, lines 9-16: alternate "decrease |F_fix| while in equilibrium" and "increase F while
   // in equilibrium". When releasing the holding force breaks equilibrium, the state of the last held
-  // level is restored (the hand keeps that part of the holding force), F is raised by one fast_growth
-  // level there (a larger pull presses a pull-up grip into the handle) and the release continues;
+  // level is restored (the hand keeps that part of the holding force), F is multiplied by
+  // alternation_growth there (a larger pull presses a pull-up grip into the handle) and the release continues;
   // at most release_alternations times, else the failure is returned. A release that holds at the
   // smallest F right away runs exactly the plain release below (no alternation).
   const int rs = std::max(1, sim_.release_steps);
@@ -995,7 +967,7 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     ++alternations;
     restore(held);
     for (int a = 0; a < 3; ++a) holding_[a] = s_held * h0[a];
-    f *= sim_.fast_growth;
+    f *= sim_.alternation_growth;
     held = save();
     round_state = held;
     s_round = s_held;
@@ -1009,11 +981,12 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
   double f_lo = f;
 
   if (in_.fixed_force >= 0.0) {  // hold test at one force
-    // load quasi-statically along the fast search's path (x fast_growth per settled level), then F:
-    // a sudden jump would load only the contacts that exist before the hand sinks into the soft contacts
+    // load quasi-statically along the fast search's path (its coarse ramp levels), then F: a sudden
+    // jump would load only the contacts that exist before the hand sinks into the soft contacts, and
+    // a stick-slip grip ends where its loading path leads
     Probe p = Probe::Held;
-    for (double f = f_lo * sim_.fast_growth; f < in_.fixed_force && p == Probe::Held; f *= sim_.fast_growth)
-      p = settle(f, sim_.fast_probe_steps);
+    for (double f = coarse_level(f_lo); f < in_.fixed_force && p == Probe::Held; f = coarse_level(f))
+      p = settle(f, sim_.ramp_hold_steps);
     if (p == Probe::Held) p = settle(in_.fixed_force, sim_.fast_probe_steps);
     out.held = p == Probe::Held;
     out.fail_reason = probe_text(p);
@@ -1030,10 +1003,11 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
   if (in_.fast) {
     double f_hi = -1.0;
     // one probe at f from the last held state: a hold raises f_lo (and saves the state), a loss of
-    // equilibrium lowers f_hi; growth and bisection differ only in the forces they probe
+    // equilibrium lowers f_hi; the coarse ramp and the bisection differ only in the forces they probe,
+    // and each probe is judged like a ramp level
     auto probe_at = [&](double f) {
       restore(lo_state);
-      Probe p = settle(f, sim_.fast_probe_steps);
+      Probe p = settle(f, sim_.ramp_hold_steps);
       if (p == Probe::Held) {
         lo_state = save();
         f_lo = f;
@@ -1043,15 +1017,16 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
       }
       return p;
     };
-    double f = f_lo * sim_.fast_growth;
+    // the ramp's path with coarser levels (F_max of a stick-slip grip depends on the loading path:
+    // doubling F per probe slid the hand into other contact sets than the ramp, up to 18 % apart)
     while (f_hi < 0) {
+      const double f = coarse_level(f_lo);
       if (f > sim_.max_force) {
         capped = true;
         break;
       }
       Probe p = probe_at(f);
       if (p == Probe::Unstable) return fail_status(p, "stage 2");
-      if (p == Probe::Held) f *= sim_.fast_growth;
       if (step_count_ - s2_start > sim_.stage2_max_steps) {
         out.status_message = "stage 2: too many steps";
         return Status::STAGE2_TIMEOUT;

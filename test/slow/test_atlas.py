@@ -6,6 +6,7 @@ simcore with a tiny budget when it is built.
 """
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -218,13 +219,12 @@ def test_strength_axis_reaches_the_search(tmp_path):
 
 
 def test_cases_run_with_the_config_folder_their_rows_name(tmp_path):
-    import shutil
 
     from hand_grip_node.synergies import resolve_config_dir
     folder = tmp_path / "config"
     shutil.copytree(resolve_config_dir(), folder)
-    with open(folder / "simulation.yaml", "a") as fh:        # another folder, another hash
-        fh.write("\n# copy for the atlas test\n")
+    with open(folder / "simulation.yaml", "a") as fh:        # another setting, another hash
+        fh.write("\nstart_force: 2.5\n")
     loaded = []
 
     class Spy(FakeSimulator):
@@ -243,6 +243,18 @@ def test_cases_run_with_the_config_folder_their_rows_name(tmp_path):
     assert loaded == [str(folder.resolve())]                  # that folder, once for all cases
     rows = atlas.read_rows(report.output)
     assert {r["config_hash"] for r in rows} == {atlas.config_hash(folder)}
+    assert atlas.config_hash(folder) != atlas.config_hash()
+
+
+def test_config_hash_ignores_comments_and_layout(tmp_path):
+    from hand_grip_node.synergies import resolve_config_dir
+    folder = tmp_path / "config"
+    shutil.copytree(resolve_config_dir(), folder)
+    path = folder / "joints.yaml"
+    text = path.read_text()
+    path.write_text("# a note on the calibration\n" + text.replace("\nstrength: ", "\n\nstrength:    "))
+    assert atlas.config_hash(folder) == atlas.config_hash()
+    path.write_text(text.replace("\nstrength: ", "\nstrength: 1"))   # 2.84 -> 12.84
     assert atlas.config_hash(folder) != atlas.config_hash()
 
 

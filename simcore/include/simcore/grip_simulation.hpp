@@ -104,7 +104,6 @@ class GripSimulation {
   void record_trajectory();
   // stage 1
   Status stage1(EvaluationOutput& out);
-  void set_contact_damping(double factor);
   // fixed grip
   void fix_grip();
   void compute_joint_torques();
@@ -118,6 +117,8 @@ class GripSimulation {
   Probe check_equilibrium(int& torque_count, Check check = Check::Equilibrium);
   Probe hold(double force, int steps, Check check = Check::Equilibrium);
   Probe settle(double force, int final_steps);
+  // next level of the fast search's coarse ramp above f
+  double coarse_level(double f) const;
   Vec3 creep_velocity() const;
   Status stage2(EvaluationOutput& out);
   void capture(EvaluationOutput& out, double force);
@@ -141,7 +142,6 @@ class GripSimulation {
   std::vector<double> integ_;
   Vec3 palm_integ_{0, 0, 0};
   Vec3 holding_{0, 0, 0};
-  double contact_erp_ = 0.0, contact_cfm_ = 0.0;  // soft-contact parameters of new contacts
   Vec3 support_{0, 0, 0};
   std::vector<double> torques_, limits_;
   std::vector<Vec3> fixed_anchor_, fixed_axis_;

@@ -100,8 +100,6 @@ struct SimSettings {
   int stage1_min_steps = 150;
   int stage1_settle_steps = 30;
   int stage1_max_steps = 3000;
-  int stage1_relax_steps = 200;         // quasi-static end of stage 1: steps with faster-creeping contacts
-  double stage1_relax_damping = 0.1;    // contact damping factor in those steps (stiffness unchanged)
   // stage 2
   double delta_holding_force = 0.1;  // N
   double start_force = 2.0;          // N
@@ -120,7 +118,9 @@ struct SimSettings {
   int ramp_hold_steps = 10;
   int ramp_settle = 1;  // 1: every ramp level is settled quasi-statically like a fast probe
   // fast mode
-  double fast_growth = 2.0;
+  double alternation_growth = 2.0;  // F factor of one release alternation
+  double fast_step = 3.0;            // N: coarse ramp level step of the fast search ...
+  double fast_step_fraction = 0.05;  // ... or this fraction of F when larger
   double fast_rel_tolerance = 0.004;
   int fast_probe_steps = 40;
   int settle_jumps = 3;            // quasi-static extrapolation windows per probe
