@@ -32,8 +32,8 @@ search:
   # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
   population_size: 10
   # Evaluation budget. Measured on this 2-core machine: one search of 200 evaluations takes
-  # 2.5-3.9 s wall with 2 threads (50-80 evaluations/s), far inside the issue's 60 s bar, and
-  # `hand-grip reproduce` (2 x 57 searches) ~7 min. 400 evaluations raised the no-gravity mean
+  # 1.8-2.8 s wall with 2 threads (70-110 evaluations/s), far inside the issue's 60 s bar, and
+  # `hand-grip reproduce` (2 x 57 searches) ~5 min. 400 evaluations raised the no-gravity mean
   # by 12 % and cut the gravity failures from 7 to 4, but left the gravity mean 13 % below the
   # no-gravity one (the issue asks for 10 %), so the calibration (joints.yaml strength) uses 200.
   max_evaluations: 200
