@@ -57,7 +57,8 @@ start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8 (with grav
 release_steps: 300         # [est] holding force lowered linearly to 0 over 0.3 s. The contacts relax with tau = 1.03 s;
                            # released over 0.1 s the hand lagged behind and pull-up grips with gravity slipped while
                            # being released. Measured (hand-grip reproduce, strength 2.83): gravity-on mean 99.2 N
-                           # (-11 % of the no-gravity 111.5 N) with 100 steps, 105.4 N (-1.3 % of 106.8 N) with 300
+                           # (-11 % of the no-gravity 111.5 N) with 100 steps, 105.4 N (-1.3 % of 106.8 N) with 300;
+                           # with the final fast_step below: 103.5 N (-6.2 % of 110.3 N), 0 failures
 release_alternations: 4    # [est] Algorithm 1 lines 9-16 ("too many iterations -> FAILED"): when releasing the holding
                            # force (or the settled check right after it) slips, the last held level is restored, F is
                            # raised by alternation_growth with that part of the holding force still on, and the
