@@ -218,11 +218,17 @@ def test_strength_axis_reaches_the_search(tmp_path):
     assert set(seen) == {1.5} and row["strength"] == 1.5
 
 
-def test_cases_run_with_the_config_folder_their_rows_name(tmp_path):
-
+@pytest.fixture
+def config_copy(tmp_path):
+    """A copy of the default config folder, to change one file of."""
     from hand_grip_node.synergies import resolve_config_dir
     folder = tmp_path / "config"
     shutil.copytree(resolve_config_dir(), folder)
+    return folder
+
+
+def test_cases_run_with_the_config_folder_their_rows_name(tmp_path, config_copy):
+    folder = config_copy
     with open(folder / "simulation.yaml", "a") as fh:        # another setting, another hash
         fh.write("\nstart_force: 2.5\n")
     loaded = []
@@ -246,16 +252,13 @@ def test_cases_run_with_the_config_folder_their_rows_name(tmp_path):
     assert atlas.config_hash(folder) != atlas.config_hash()
 
 
-def test_config_hash_ignores_comments_and_layout(tmp_path):
-    from hand_grip_node.synergies import resolve_config_dir
-    folder = tmp_path / "config"
-    shutil.copytree(resolve_config_dir(), folder)
-    path = folder / "joints.yaml"
+def test_config_hash_ignores_comments_and_layout(config_copy):
+    path = config_copy / "joints.yaml"
     text = path.read_text()
     path.write_text("# a note on the calibration\n" + text.replace("\nstrength: ", "\n\nstrength:    "))
-    assert atlas.config_hash(folder) == atlas.config_hash()
-    path.write_text(text.replace("\nstrength: ", "\nstrength: 1"))   # 2.84 -> 12.84
-    assert atlas.config_hash(folder) != atlas.config_hash()
+    assert atlas.config_hash(config_copy) == atlas.config_hash()
+    path.write_text(text.replace("\nstrength: ", "\nstrength: 1"))   # 2.83 -> 12.83
+    assert atlas.config_hash(config_copy) != atlas.config_hash()
 
 
 def test_sweep_on_an_existing_scheduler(tmp_path):
