@@ -7,3 +7,4 @@ uint32 max_evaluations
 float64 best_force        # [N]
 float64 best_objective
 float64 sigma
+uint32 restart           # index of the CMA-ES run (restart) this generation belongs to

@@ -277,8 +277,8 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     search_dict = {f.name: getattr(search, f.name) for f in fields(search)}
     search_dict["workers"] = 1                 # one thread per case: Dask runs cases in parallel
     search_dict["placement_offset_m"] = list(search_dict["placement_offset_m"])
-    # independent CMA-ES runs per case (seeds derived from the case's), the best one kept
-    search_dict["restarts"] = int(raw.get("restarts", 1))
+    # independent CMA-ES runs per case (the search's restarts); the spec's top-level key wins
+    search_dict["restarts"] = int(raw.get("restarts", search.restarts))
     if search_dict["restarts"] < 1:
         raise ValueError("atlas spec: restarts must be >= 1")
     base_seed = int(raw.get("seed", 1))
@@ -415,28 +415,20 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
 
     sim = load_simulator(simulator)
     config = simulator_config(config_dir, sim)
-    settings = dict(search, strength=case.strength)
-    restarts = int(settings.pop("restarts", 1))
+    settings = dict(search, strength=case.strength, seed=case.seed)
     settings["placement_offset_m"] = tuple(settings["placement_offset_m"])
+    settings["restart_postures"] = tuple(settings.get("restart_postures", ()))
     cpu = [0.0]
 
     def on_evaluation(request, result, value):
         cpu[0] += float(getattr(result, "cpu_time", 0.0) or 0.0)
 
     t0 = time.process_time()
-    res, restart, evaluations, failed, generations, wall = None, 0, 0, 0, 0, 0.0
-    for r in range(restarts):          # independent searches; the smallest objective wins
-        seed = case.seed if r == 0 else case_seed(case.seed, {"restart": r})
-        one = find_max_force(case.hand_orientation, case.force_direction, gravity=case.gravity,
-                             handle=case.handle_arg,
-                             settings=SearchSettings(**dict(settings, seed=seed)).validated(),
-                             on_evaluation=on_evaluation, config=config, simulator=sim)
-        evaluations += one.evaluations
-        failed += one.failed_evaluations
-        generations += one.generations
-        wall += one.wall_time
-        if res is None or (one.success, -one.best_objective) > (res.success, -res.best_objective):
-            res, restart = one, r
+    res = find_max_force(case.hand_orientation, case.force_direction, gravity=case.gravity,
+                         handle=case.handle_arg, settings=SearchSettings(**settings).validated(),
+                         on_evaluation=on_evaluation, config=config, simulator=sim)
+    # the run (restart) whose best is the answer
+    restart = next((run.index for run in res.restarts if run.best_objective == res.best_objective), 0)
     process_cpu = time.process_time() - t0
     best, req = res.best_result, res.best_request
     row = {k: getattr(case, k) for k in ("index", "case_id", "seed", "handle", "gravity",
@@ -467,11 +459,17 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "steps": int(getattr(best, "steps", 0) or 0),
         "palm_travel": float(getattr(best, "palm_travel", math.nan)),
         "limit_reason": str(getattr(best, "limit_reason", "") or ""),
-        "evaluations": int(evaluations), "failed_evaluations": int(failed),
-        "generations": int(generations), "stop_reason": str(res.stop_reason),
+        "evaluations": int(res.evaluations), "failed_evaluations": int(res.failed_evaluations),
+        "generations": int(res.generations), "stop_reason": str(res.stop_reason),
         "restart": int(restart),
+        # the answer's own uncertainty (optimiser.SearchResult): independent CMA-ES runs, how
+        # many reached max_force within agreement_tolerance, their spread, each run's best
+        "restarts": len(res.restarts), "restarts_agreeing": int(res.restarts_agreeing),
+        "restart_spread": float(res.restart_spread),
+        "agreement_tolerance": float(res.agreement_tolerance),
+        "restart_forces": [float(run.max_force) for run in res.restarts],
         "cpu_time": cpu[0] if cpu[0] > 0 else process_cpu,
-        "wall_time": float(wall),
+        "wall_time": float(res.wall_time),
         "config_hash": config_hash(config_dir, cached=True),
         "worker": f"{platform.node()}:{os.getpid()}",
     })
@@ -498,7 +496,10 @@ def schema():
              ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("palm_travel", f64),
              ("limit_reason", pa.string()), ("evaluations", pa.int64()),
              ("failed_evaluations", pa.int64()), ("generations", pa.int64()),
-             ("stop_reason", pa.string()), ("restart", pa.int64()), ("cpu_time", f64), ("wall_time", f64),
+             ("stop_reason", pa.string()), ("restart", pa.int64()), ("restarts", pa.int64()),
+             ("restarts_agreeing", pa.int64()), ("restart_spread", f64),
+             ("agreement_tolerance", f64), ("restart_forces", lst), ("cpu_time", f64),
+             ("wall_time", f64),
              ("config_hash", pa.string()), ("worker", pa.string())]
     return pa.schema(cols)
 

@@ -173,7 +173,7 @@ class ProgressBar:
         done = min(int(fb.evaluations), self.total)
         filled = int(self.width * done / self.total)
         line = (f"[{'#' * filled}{'.' * (self.width - filled)}] {done}/{self.total} evaluations, "
-                f"generation {fb.generation}, best {fb.best_force:.1f} N, "
+                f"restart {getattr(fb, 'restart', 0)}, generation {fb.generation}, best {fb.best_force:.1f} N, "
                 f"{time.monotonic() - self.t0:.1f} s")
         self.stream.write(("\r" + line) if self.tty else (line + "\n"))
         self.stream.flush()
@@ -235,6 +235,15 @@ def grip_summary(result) -> dict:
         "max_force_N": round(float(result.max_force), 3),
         "evaluations": int(result.evaluations),
         "failed_evaluations": int(result.failed_evaluations),
+        # the answer's own uncertainty: independent CMA-ES runs that reached it, and their spread
+        "uncertainty": {
+            "restarts": int(result.restarts),
+            "restarts_agreeing": int(result.restarts_agreeing),
+            "agreement_tolerance": round(float(result.agreement_tolerance), 4),
+            "restart_spread": (round(float(result.restart_spread), 4)
+                               if math.isfinite(result.restart_spread) else None),
+            "restart_forces_N": [round(float(f), 2) for f in result.restart_forces],
+        },
         "grip": {
             "palm_position_m": [round(v, 5) for v in (best.palm_position.x, best.palm_position.y,
                                                       best.palm_position.z)],

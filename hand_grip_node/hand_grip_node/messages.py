@@ -235,6 +235,7 @@ def progress_msg(progress, max_evaluations: int, stamp_ns: int) -> SearchProgres
     msg.best_force = _finite_or(progress.best_force, 0.0)
     msg.best_objective = _finite_or(progress.best_objective, math.nan)
     msg.sigma = _finite_or(getattr(progress, "sigma", math.nan), math.nan)
+    msg.restart = int(getattr(progress, "restart", 0))
     return msg
 
 
@@ -251,9 +252,24 @@ def outcome_msg(result, stamp_ns: int) -> SearchOutcome:
     msg = SearchOutcome()
     msg.stamp = stamp_msg(stamp_ns)
     for key in ("success", "message", "max_force", "best", "evaluations", "failed_evaluations",
-                "bag_path"):
+                "bag_path") + UNCERTAINTY_FIELDS:
         setattr(msg, key, getattr(result, key))
     return msg
+
+
+#: FindMaxForce.Result / SearchOutcome fields in which a search states its own uncertainty.
+UNCERTAINTY_FIELDS = ("restarts", "restarts_agreeing", "restart_spread", "agreement_tolerance",
+                      "restart_forces")
+
+
+def search_uncertainty(outcome) -> dict:
+    """The uncertainty fields of a FindMaxForce.Result from an optimiser ``SearchResult``: its
+    independent CMA-ES runs, how many reached the answer within the tolerance, their spread."""
+    return {"restarts": len(outcome.restarts),
+            "restarts_agreeing": int(outcome.restarts_agreeing),
+            "restart_spread": float(outcome.restart_spread),
+            "agreement_tolerance": float(outcome.agreement_tolerance),
+            "restart_forces": [float(run.max_force) for run in outcome.restarts]}
 
 
 def to_plain(msg):

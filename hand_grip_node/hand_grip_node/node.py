@@ -446,7 +446,7 @@ class HandGripNode(Node):
             feedback = FindMaxForce.Feedback()
             msg = m.progress_msg(progress, settings.max_evaluations, self.now_ns())
             for key in ("generation", "evaluations", "max_evaluations", "best_force",
-                        "best_objective", "sigma"):
+                        "best_objective", "sigma", "restart"):
                 setattr(feedback, key, getattr(msg, key))
             goal_handle.publish_feedback(feedback)
             if bag is not None:
@@ -469,7 +469,8 @@ class HandGripNode(Node):
             result = FindMaxForce.Result(
                 success=bool(outcome.success and not outcome.canceled), message=outcome.message,
                 max_force=float(outcome.max_force), evaluations=int(outcome.evaluations),
-                failed_evaluations=int(outcome.failed_evaluations), bag_path=bag_path)
+                failed_evaluations=int(outcome.failed_evaluations), bag_path=bag_path,
+                **m.search_uncertainty(outcome))
             if "msg" in best:
                 result.best = best["msg"]
             if outcome.canceled and goal_handle.is_cancel_requested:

@@ -50,6 +50,12 @@ class SearchSettings:
     placement_probe_steps: int = 8           # ... at most this many times
     tolflatfitness: int = 10                 # generations of flat fitness (all failures) tolerated
     placement_offset_m: tuple[float, float, float] = (0.0, -0.0908, -0.020)
+    restarts: int = 1                        # independent CMA-ES runs, one after the other
+    restart_postures: tuple[str, ...] = ()   # start postures of runs 1.. (cycled; () = initial)
+    population_growth: float = 1.0           # run r has population_size * growth**r (IPOP: 2)
+    agreement_tolerance: float = 0.03        # a run "reached the best" within this (relative)
+    polish_fraction: float = 0.0             # share of the budget for a last run from the best x
+    polish_sigma: float = 0.1                # its sigma0 (normalised units)
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "SearchSettings":
@@ -65,6 +71,8 @@ class SearchSettings:
         if "max_steps" in probe:
             values["placement_probe_steps"] = int(probe["max_steps"])
         values.update({k: v for k, v in overrides.items() if v is not None})
+        if "restart_postures" in values:
+            values["restart_postures"] = tuple(str(v) for v in values["restart_postures"])
         names = {f.name for f in fields(cls)}
         unknown = set(values) - names
         if unknown:
@@ -85,11 +93,18 @@ class SearchSettings:
         for name in ("sigma0", "palm_step_m", "palm_bound_m", "coefficient_bound"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ValueError(f"{name} must be a positive number")
+        if int(self.restarts) < 1:
+            raise ValueError("restarts must be >= 1")
+        if not (math.isfinite(self.population_growth) and self.population_growth >= 1.0):
+            raise ValueError("population_growth must be >= 1")
+        if not (math.isfinite(self.agreement_tolerance) and 0.0 <= self.agreement_tolerance < 1.0):
+            raise ValueError("agreement_tolerance must be in [0, 1)")
         if self.strength is not None and not (math.isfinite(self.strength) and self.strength > 0):
             raise ValueError("strength must be a positive number")
         return replace(self, max_evaluations=int(self.max_evaluations),
                        population_size=int(self.population_size), seed=int(self.seed),
-                       workers=int(self.workers))
+                       workers=int(self.workers), restarts=int(self.restarts),
+                       restart_postures=tuple(str(v) for v in self.restart_postures))
 
     @property
     def worker_count(self) -> int:
@@ -98,7 +113,7 @@ class SearchSettings:
 
 @dataclass(frozen=True)
 class SearchProgress:
-    """Reported once per CMA-ES generation."""
+    """Reported once per CMA-ES generation (of any restart)."""
 
     generation: int
     evaluations: int
@@ -106,6 +121,7 @@ class SearchProgress:
     best_force: float          # F_max of the best evaluation so far (0.0 while none succeeded)
     best_objective: float
     sigma: float
+    restart: int = 0           # index of the CMA-ES run this generation belongs to
 
 
 @dataclass
@@ -127,6 +143,12 @@ class SearchResult:
     palm_position_start: tuple[float, ...] = ()  # placement-rule r_init (the CMA-ES mean at start)
     stop_reason: str = ""
     extra: dict = field(default_factory=dict)
+    # the answer's own uncertainty: the independent CMA-ES runs, how many of them reached the
+    # best F_max within agreement_tolerance (relative), and the spread (max - min) / max of those
+    restarts: tuple = ()                  # RestartSummary per run
+    restarts_agreeing: int = 0
+    restart_spread: float = math.nan
+    agreement_tolerance: float = 0.03
 
 
 # ----------------------------------------------------------------------------- geometry
@@ -280,8 +302,33 @@ def _load_simulator(simulator):
     return simcore
 
 
+@dataclass(frozen=True)
+class RestartSummary:
+    """One independent CMA-ES run (a "restart") of a search and the best it reached."""
+
+    index: int
+    start_posture: str         # database posture of the run's start mean ("" = database mean)
+    population_size: int
+    evaluations: int
+    max_force: float           # F_max of the run's best evaluation (0.0 if none succeeded)
+    best_objective: float
+    fingertips: int
+    stop_reason: str
+
+
+def agreement(forces: Sequence[float], best: float, tolerance: float) -> tuple[int, float]:
+    """(how many of ``forces`` lie within ``tolerance`` (relative) of ``best``, and the spread
+    (max - min) / max of those that do): the uncertainty a search states about its answer."""
+    if not best > 0.0:
+        return 0, math.nan
+    near = [f for f in forces if f > 0.0 and abs(f - best) <= tolerance * best]
+    if not near:
+        return 0, math.nan
+    return len(near), (max(near) - min(near)) / max(near)
+
+
 class _Search:
-    """One run of Algorithm 2 (kept in an object so find_max_force stays readable)."""
+    """One run of Algorithm 2: its restarts share the evaluation count and the best so far."""
 
     def __init__(self, sim, config, settings, synergies, objective, base_request, palm0):
         self.sim, self.config, self.settings = sim, config, settings
@@ -294,7 +341,16 @@ class _Search:
         self.best_x = None
         self.best_request = self.best_result = None
         self.best_objective = math.inf
-        self.evaluations = self.failed = 0
+        self.evaluations = self.failed = self.generations = 0
+        self.canceled = False
+
+    def start_of(self, posture: str) -> np.ndarray:
+        """x of a start: the placement rule and a database posture ("" = the database mean)."""
+        x0 = np.zeros(N_PALM + self.synergies.n_components)
+        if posture:
+            start = self.synergies.coefficients_of(self.synergies.posture(posture))
+            x0[N_PALM:] = np.clip(start, 0.9 * self.lower[N_PALM:], 0.9 * self.upper[N_PALM:])
+        return x0
 
     def request_of(self, x: np.ndarray):
         palm = self.palm0 + np.asarray(x[:N_PALM]) * self.settings.palm_step_m
@@ -320,6 +376,123 @@ class _Search:
         ok = self.best_result is not None and int(self.best_result.status) == STATUS_OK
         return float(self.best_result.max_force) if ok else 0.0
 
+    def evaluate_batch(self, batch, pool, in_processes, stop):
+        """[(request, result) or None (not run: stop requested)] of ``batch``, by index."""
+        def run_one(x):
+            if stop():
+                return None
+            request = self.request_of(x)
+            return request, self.sim.evaluate(request, self.config)
+
+        if not in_processes:
+            return list(pool.map(run_one, batch))   # results assigned by index
+        futures = []
+        for x in batch:
+            if stop():
+                break
+            request = self.request_of(x)
+            futures.append((request, pool.submit(_process_evaluate, request,
+                                                 str(self.config.directory))))
+        outcomes = [(request, fut.result()) for request, fut in futures]
+        return outcomes + [None] * (len(batch) - len(outcomes))
+
+    def run_cmaes(self, index, posture, budget, pool, in_processes, stop, on_evaluation,
+                  on_generation, x0=None, sigma0=None) -> RestartSummary:
+        """One CMA-ES run (restart ``index``) of at most ``budget`` evaluations: ask -> evaluate
+        (in parallel, assigned by index) -> tell, until pycma stops or the budget is spent."""
+        import cma  # noqa: PLC0415
+
+        s = self.settings
+        x0 = self.start_of(posture) if x0 is None else np.asarray(x0, dtype=float)
+        popsize = max(2, int(round(s.population_size * s.population_growth ** index)))
+        # run 0 draws from the search's seed as the single run always did; run r from (seed, r)
+        rng = np.random.default_rng(s.seed if index == 0 else [s.seed, index])
+        options = {
+            "popsize": popsize,
+            "bounds": [list(self.lower), list(self.upper)],
+            "maxfevals": budget,
+            "tolfun": s.tolfun,
+            "tolx": s.tolx,
+            "tolstagnation": s.tolstagnation_generations,
+            "tolflatfitness": s.tolflatfitness,
+            # our own generator instead of numpy's global one: reproducible and thread-safe
+            "randn": lambda *shape: rng.standard_normal(shape),
+            "verbose": -9, "verb_log": 0, "verb_disp": 0,
+        }
+        es = cma.CMAEvolutionStrategy(x0, s.sigma0 if sigma0 is None else sigma0, options)
+        used, best_f, best_force, tips, generation = 0, math.inf, 0.0, 0, 0
+        stop_reason = "max_evaluations"
+        while True:
+            if budget - used <= 0:
+                break
+            if es.stop():
+                stop_reason = ",".join(sorted(es.stop()))
+                break
+            if stop():
+                self.canceled = True
+                break
+            if generation == 0:
+                # the start (placement rule + posture) joins the first generation, so CMA-ES
+                # ranks the known-good region even if the random samples around it fail
+                es.inject([x0], force=True)
+            xs = es.ask()
+            batch = xs[:budget - used]
+            values = []
+            for x, outcome in zip(batch, self.evaluate_batch(batch, pool, in_processes, stop)):
+                if outcome is None:
+                    self.canceled = True
+                    continue
+                request, result = outcome
+                value = self.objective.value(request.palm_position_init, result)
+                values.append(value)
+                self.record(x, request, result, value, on_evaluation)
+                if value < best_f:
+                    ok = int(result.status) == STATUS_OK
+                    best_f, best_force = value, float(result.max_force) if ok else 0.0
+                    tips = int(getattr(result, "fingertips_in_contact", 0)) if ok else 0
+            used += len(values)
+            generation += 1
+            self.generations += 1
+            if not self.canceled and len(batch) == len(xs):
+                es.tell(xs, values)
+            if on_generation is not None:
+                on_generation(SearchProgress(self.generations, self.evaluations, s.max_evaluations,
+                                             self.best_force, self.best_objective, float(es.sigma),
+                                             restart=index))
+            if self.canceled:
+                stop_reason = "canceled"
+                break
+        return RestartSummary(index, posture, popsize, used, best_force, best_f, tips, stop_reason)
+
+    def result(self, runs: Sequence[RestartSummary], wall: float) -> SearchResult:
+        s = self.settings
+        best = self.best_result
+        success = best is not None and int(best.status) == STATUS_OK
+        stop_reason = "canceled" if self.canceled else (runs[-1].stop_reason if runs else
+                                                         "max_evaluations")
+        force = float(best.max_force) if success else 0.0
+        agreeing, spread = agreement([run.max_force for run in runs], force, s.agreement_tolerance)
+        if success:
+            message = (f"{'canceled: ' if self.canceled else ''}best F_max {force:.1f} N with "
+                       f"{int(best.fingertips_in_contact)} fingertips after {self.evaluations} "
+                       f"evaluations ({self.failed} failed); {agreeing} of {len(runs)} restarts "
+                       f"within {100 * s.agreement_tolerance:.0f} % of it")
+        elif best is None:
+            message = "canceled before any evaluation" if self.canceled else "no evaluation ran"
+        else:
+            message = (f"{'canceled: ' if self.canceled else ''}no successful evaluation in "
+                       f"{self.evaluations}; best failure: {best.status_name}: {best.status_message}")
+        coeffs = tuple(float(v) for v in self.best_x[N_PALM:]) if self.best_x is not None else ()
+        return SearchResult(
+            success=success, message=message, max_force=force,
+            best_request=self.best_request, best_result=best,
+            best_objective=float(self.best_objective), evaluations=self.evaluations,
+            failed_evaluations=self.failed, generations=self.generations, canceled=self.canceled,
+            wall_time=wall, best_coefficients=coeffs,
+            palm_position_start=tuple(float(v) for v in self.palm0), stop_reason=stop_reason,
+            restarts=tuple(runs), restarts_agreeing=agreeing, restart_spread=spread,
+            agreement_tolerance=s.agreement_tolerance)
+
 
 def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: bool = False,
                    handle=None, settings: SearchSettings | None = None,
@@ -330,20 +503,25 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     """Algorithm 2: the maximum force for a hand orientation and pull direction, with its grip.
 
     ``on_evaluation(request, result, objective)`` is called for every evaluation in a
-    deterministic order (generation, then index in the population), from the calling thread;
-    ``on_generation(SearchProgress)`` after every generation; ``should_stop()`` is polled before
-    each evaluation starts and between generations: when it returns True the search ends and
-    returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore module
-    (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is its
-    configuration (None: :func:`simulator_config` of the default folder).
+    deterministic order (restart, generation, then index in the population), from the calling
+    thread; ``on_generation(SearchProgress)`` after every generation; ``should_stop()`` is polled
+    before each evaluation starts and between generations: when it returns True the search ends
+    and returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore
+    module (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is
+    its configuration (None: :func:`simulator_config` of the default folder).
     ``palm_position_start`` overrides the placement rule (and skips the placement probe).
 
-    The start x0 = (placement rule, ``initial_posture``) is evaluated first (the placement probe:
-    moved out of the wall while it fails before its first step), then joins the first generation.
-    Every evaluation, probes included, counts against ``max_evaluations``.
+    The search is ``settings.restarts`` independent CMA-ES runs (ask -> evaluate -> tell each),
+    run one after the other: run r starts at the placement rule with the posture
+    ``restart_postures[r]`` (cycled; the first run: ``initial_posture``), population
+    ``population_size * population_growth**r`` and its own random stream (seed, r), and gets an
+    equal share of the evaluations still left. The start x0 = (placement rule,
+    ``initial_posture``) is evaluated first (the placement probe: moved out of the wall while it
+    fails before its first step); each run's start joins its first generation. Every
+    evaluation, probes included, counts against ``max_evaluations``. The answer is the best
+    evaluation of all runs; ``SearchResult.restarts_agreeing`` says how many runs reached it
+    within ``agreement_tolerance``.
     """
-    import cma  # noqa: PLC0415
-
     t_start = time.monotonic()
     settings = (settings or SearchSettings.from_config()).validated()
     sim = _load_simulator(simulator)
@@ -365,14 +543,12 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     config_dir = getattr(config, "directory", None)
     search = _Search(sim, config, settings, PostureSynergies.from_config(config_dir),
                      Objective.from_config(config_dir), base_request, palm0)
-
-    n_dim = N_PALM + search.synergies.n_components
-    x0 = np.zeros(n_dim)
-    if settings.initial_posture:
-        if settings.initial_posture not in search.synergies.posture_names:
-            raise ValueError(f"initial_posture: unknown posture {settings.initial_posture!r}")
-        start = search.synergies.coefficients_of(search.synergies.posture(settings.initial_posture))
-        x0[N_PALM:] = np.clip(start, 0.9 * search.lower[N_PALM:], 0.9 * search.upper[N_PALM:])
+    postures = [settings.initial_posture or ""] + list(settings.restart_postures)
+    for name in postures:
+        if name and name not in search.synergies.posture_names:
+            raise ValueError(f"unknown start posture {name!r} (postures.yaml has "
+                             f"{', '.join(search.synergies.posture_names)})")
+    x0 = search.start_of(postures[0])
     # placement probe: a start whose straight fingers or palm penetrate the handle or wall fails
     # before its first step (steps == 0) and gives CMA-ES a flat, all-failing first generation;
     # move the start out of the wall (+z) until the start itself simulates.
@@ -385,103 +561,25 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             if int(result.status) == STATUS_OK or int(getattr(result, "steps", 1)) > 0:
                 break
             search.palm0 = search.palm0 + np.array([0.0, 0.0, settings.placement_probe_step_m])
-        palm0 = search.palm0
-    rng = np.random.default_rng(settings.seed)
-    options = {
-        "popsize": settings.population_size,
-        "bounds": [list(search.lower), list(search.upper)],
-        "maxfevals": settings.max_evaluations,
-        "tolfun": settings.tolfun,
-        "tolx": settings.tolx,
-        "tolstagnation": settings.tolstagnation_generations,
-        "tolflatfitness": settings.tolflatfitness,
-        # our own generator instead of numpy's global one: reproducible and thread-safe
-        "randn": lambda *shape: rng.standard_normal(shape),
-        "verbose": -9, "verb_log": 0, "verb_disp": 0,
-    }
-    es = cma.CMAEvolutionStrategy(x0, settings.sigma0, options)
-
     stop = should_stop or (lambda: False)
-    canceled = False
-    generations = 0
-    stop_reason = ""
-
     pool, in_processes = _make_pool(settings, sim, config)
-
-    def run_one(x):
-        if stop():
-            return None
-        request = search.request_of(x)
-        return request, sim.evaluate(request, config)
-
-    def run_batch(batch):
-        if not in_processes:
-            return list(pool.map(run_one, batch))   # results assigned by index
-        outcomes, futures = [], []
-        for x in batch:
-            if stop():
-                break
-            request = search.request_of(x)
-            futures.append((request, pool.submit(_process_evaluate, request, str(config.directory))))
-        outcomes = [(request, fut.result()) for request, fut in futures]
-        return outcomes + [None] * (len(batch) - len(outcomes))
-
+    runs: list[RestartSummary] = []
+    polish = int(round(settings.polish_fraction * settings.max_evaluations))
     with pool:
-        while True:
-            remaining = settings.max_evaluations - search.evaluations
-            if remaining <= 0:
-                stop_reason = "max_evaluations"
+        for r in range(settings.restarts):
+            left = settings.max_evaluations - polish - search.evaluations
+            if left <= 0 or search.canceled:
                 break
-            if es.stop():
-                stop_reason = ",".join(sorted(es.stop()))
-                break
-            if stop():
-                canceled = True
-                break
-            if generations == 0:
-                # the start (placement rule + initial posture) joins the first generation, so
-                # CMA-ES ranks the known-good region even if the random samples around it fail
-                es.inject([x0], force=True)
-            xs = es.ask()
-            batch = xs[:remaining]
-            outcomes = run_batch(batch)
-            values = []
-            for x, outcome in zip(batch, outcomes):
-                if outcome is None:
-                    canceled = True
-                    continue
-                request, result = outcome
-                value = search.objective.value(request.palm_position_init, result)
-                values.append(value)
-                search.record(x, request, result, value, on_evaluation)
-            generations += 1
-            if not canceled and len(batch) == len(xs):
-                es.tell(xs, values)
-            if on_generation is not None:
-                on_generation(SearchProgress(generations, search.evaluations, settings.max_evaluations,
-                                             search.best_force, search.best_objective, float(es.sigma)))
-            if canceled:
-                break
-
-    wall = time.monotonic() - t_start
-    best = search.best_result
-    success = best is not None and int(best.status) == STATUS_OK
-    if canceled:
-        stop_reason = "canceled"
-    if success:
-        message = (f"{'canceled: ' if canceled else ''}best F_max {best.max_force:.1f} N with "
-                   f"{int(best.fingertips_in_contact)} fingertips after {search.evaluations} evaluations "
-                   f"({search.failed} failed; stop: {stop_reason})")
-    elif best is None:
-        message = "canceled before any evaluation" if canceled else "no evaluation ran"
-    else:
-        message = (f"{'canceled: ' if canceled else ''}no successful evaluation in "
-                   f"{search.evaluations}; best failure: {best.status_name}: {best.status_message}")
-    coeffs = tuple(float(v) for v in search.best_x[N_PALM:]) if search.best_x is not None else ()
-    return SearchResult(
-        success=success, message=message, max_force=float(best.max_force) if success else 0.0,
-        best_request=search.best_request, best_result=best,
-        best_objective=float(search.best_objective), evaluations=search.evaluations,
-        failed_evaluations=search.failed, generations=generations, canceled=canceled,
-        wall_time=wall, best_coefficients=coeffs,
-        palm_position_start=tuple(float(v) for v in palm0), stop_reason=stop_reason)
+            budget = left // (settings.restarts - r)
+            if budget < 2:
+                continue
+            posture = postures[0] if r == 0 else postures[1 + (r - 1) % (len(postures) - 1)] \
+                if len(postures) > 1 else postures[0]
+            runs.append(search.run_cmaes(r, posture, budget, pool, in_processes, stop,
+                                         on_evaluation, on_generation))
+        left = settings.max_evaluations - search.evaluations
+        if polish and left >= 2 and search.best_x is not None and not search.canceled:
+            runs.append(search.run_cmaes(len(runs), "best", left, pool, in_processes, stop,
+                                         on_evaluation, on_generation, x0=search.best_x,
+                                         sigma0=settings.polish_sigma))
+    return search.result(runs, time.monotonic() - t_start)

@@ -8,6 +8,7 @@ is importable.
 import random
 import threading
 import time
+from dataclasses import fields
 from types import SimpleNamespace
 
 import numpy as np
@@ -69,9 +70,12 @@ def fake(synergies):
     return FakeSimulator(synergies, start + [0.004, -0.006, 0.003])
 
 
-def run(fake, workers, seed=3, max_evaluations=80, **kw):
+def run(fake, workers, seed=3, max_evaluations=80, restarts=1, **kw):
+    names = {f.name for f in fields(SearchSettings)}
+    chosen = dict({"polish_fraction": 0.0}, **{k: v for k, v in kw.items() if k in names})
     settings = SearchSettings.from_config(max_evaluations=max_evaluations, population_size=8,
-                                          seed=seed, workers=workers)
+                                          seed=seed, workers=workers, restarts=restarts, **chosen)
+    kw = {k: v for k, v in kw.items() if k not in names}
     return find_max_force(FACING_WALL, (0, 0, 0), handle=HANDLE, settings=settings,
                           simulator=fake, **kw)
 
@@ -189,3 +193,36 @@ def test_same_seed_same_best_on_real_simcore():
     a, b = results
     assert a.best_objective == b.best_objective
     assert a.best_request.palm_position_init == b.best_request.palm_position_init
+
+
+def test_restarts_run_share_the_budget_and_state_their_agreement(fake):
+    postures = ("half_crimp", "open_hand")
+    result = run(fake, 2, max_evaluations=120, restarts=3, restart_postures=postures)
+    runs = result.restarts
+    assert [r.index for r in runs] == [0, 1, 2]
+    assert [r.start_posture for r in runs] == ["full_crimp", "half_crimp", "open_hand"]
+    # the placement probe (one evaluation here) and the three runs spend exactly the budget
+    assert result.evaluations == 120 and sum(r.evaluations for r in runs) == 119
+    assert result.max_force == max(r.max_force for r in runs if r.best_objective == result.best_objective)
+    forces = [r.max_force for r in runs]
+    near = [f for f in forces if abs(f - result.max_force) <= 0.03 * result.max_force]
+    assert result.restarts_agreeing == len(near) >= 1
+    assert result.restart_spread == pytest.approx((max(near) - min(near)) / max(near))
+    assert f"{result.restarts_agreeing} of 3 restarts" in result.message
+
+
+def test_restarts_are_independent_of_the_worker_count(fake):
+    orders = {}
+    for workers in (1, 2):
+        order = []
+        res = run(fake, workers, max_evaluations=90, restarts=3, population_growth=2.0,
+                  polish_fraction=0.2, on_evaluation=lambda req, r, f: order.append(f))
+        orders[workers] = (order, res.best_objective, [r.population_size for r in res.restarts])
+    assert orders[1] == orders[2]
+    assert orders[1][2][:3] == [8, 16, 32] and len(orders[1][2]) == 4   # IPOP, then the polish
+
+
+def test_agreement_counts_runs_within_the_tolerance():
+    from hand_grip_node.optimiser import agreement
+    assert agreement([100.0, 98.0, 90.0, 0.0], 100.0, 0.03) == (2, pytest.approx(0.02))
+    assert agreement([0.0, 0.0], 0.0, 0.03)[0] == 0

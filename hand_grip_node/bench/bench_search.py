@@ -1,0 +1,151 @@
+"""Search benchmark (issue 11): does Algorithm 2's answer depend on the seed, the budget, the time?
+
+On a fixed bench set of hand poses (``BENCH_SET``: 12 without gravity, both pull directions,
+pull angles 0-40 deg, twists -15..+15 deg, and 4 with gravity) x ``--seeds`` seeds, each search at
+the default settings of ``config/optimiser.yaml`` and again at twice its evaluation budget.
+Prints one JSON line per figure:
+
+  search_seed_spread_median / _max   per input: (max - min) / max of F_max over the seeds
+                                     (issue bars: median <= 0.03, worst <= 0.08)
+  search_budget_gain                 |mean F_max at 2x budget - mean at 1x| / mean at 1x, over
+                                     every input and seed (bar <= 0.02)
+  search_wall_s_median               median wall seconds of one default search (bar <= 20 s on
+                                     the 2 cores; other work on the machine inflates it: the line
+                                     carries the load average and the CPU seconds per search)
+  search_restarts_agreeing_median    median of how many restarts reached the answer (within the
+                                     stated tolerance), of the default searches
+
+and the same spread/wall figures with the suffix ``_single`` for the paper-faithful search that
+was the default before issue 11 (one CMA-ES run of 200 evaluations, ``SINGLE``), in the same run.
+Every search is one line in ``--records`` (JSONL) as well. CPU-heavy (the full set is
+16 x 3 x (1 + 2 + 0.25) default budgets): ``--inputs``/``--seeds`` take a subset, ``--no-budget`` /
+``--no-single`` skip parts.
+
+    python hand_grip_node/bench/bench_search.py [--inputs 16] [--seeds 3] [--records FILE]
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hand_grip_node.atlas import case_pose
+from hand_grip_node.optimiser import SearchSettings, find_max_force
+
+#: (label, direction, pull angle deg, twist deg, gravity). Without gravity: 6 poses per direction
+#: covering 0-40 deg and -15..+15 deg; with gravity: 2 per direction.
+BENCH_SET = (
+    ("down/a0/t0", "down", 0.0, 0.0, False),
+    ("down/a10/t15", "down", 10.0, 15.0, False),
+    ("down/a20/t-15", "down", 20.0, -15.0, False),
+    ("down/a25/t5", "down", 25.0, 5.0, False),
+    ("down/a30/t-8", "down", 30.0, -7.5, False),
+    ("down/a40/t0", "down", 40.0, 0.0, False),
+    ("up/a0/t0", "up", 0.0, 0.0, False),
+    ("up/a10/t-15", "up", 10.0, -15.0, False),
+    ("up/a20/t15", "up", 20.0, 15.0, False),
+    ("up/a25/t-5", "up", 25.0, -5.0, False),
+    ("up/a30/t8", "up", 30.0, 7.5, False),
+    ("up/a40/t0", "up", 40.0, 0.0, False),
+    ("down/a0/t0/g", "down", 0.0, 0.0, True),
+    ("down/a20/t15/g", "down", 20.0, 15.0, True),
+    ("up/a0/t0/g", "up", 0.0, 0.0, True),
+    ("up/a30/t-8/g", "up", 30.0, -7.5, True),
+)
+#: The search before issue 11: one CMA-ES run of 200 evaluations from the full crimp.
+SINGLE = {"max_evaluations": 200, "restarts": 1, "polish_fraction": 0.0}
+
+
+def emit(name, value, unit, **extra):
+    print(json.dumps({"bench": "search", "name": name,
+                      "value": None if value is None or not math.isfinite(value) else round(float(value), 4),
+                      "unit": unit, **extra, "load_avg_1min": round(os.getloadavg()[0], 2)}),
+          flush=True)
+
+
+def one_search(entry, seed, overrides, records):
+    label, direction, angle, twist, gravity = entry
+    quat, force = case_pose(direction, angle, twist)
+    settings = SearchSettings.from_config(seed=seed, **overrides)
+    cpu0 = time.process_time()
+    res = find_max_force(quat, force, gravity=gravity, settings=settings)
+    rec = {"input": label, "seed": seed, "settings": overrides, "max_force": res.max_force,
+           "success": res.success, "objective": res.best_objective, "evaluations": res.evaluations,
+           "wall_s": res.wall_time, "cpu_s": time.process_time() - cpu0,
+           "restarts": len(res.restarts), "restarts_agreeing": res.restarts_agreeing,
+           "restart_forces": [run.max_force for run in res.restarts],
+           "fingertips": int(res.best_result.fingertips_in_contact) if res.success else 0}
+    if records is not None:
+        records.write(json.dumps(rec) + "\n")
+        records.flush()
+    return rec
+
+
+def spread(forces):
+    top = max(forces)
+    return (top - min(forces)) / top if top > 0 else math.nan
+
+
+def run_variant(entries, seeds, overrides, records):
+    """{input label: [record per seed]}."""
+    return {entry[0]: [one_search(entry, seed, overrides, records) for seed in seeds]
+            for entry in entries}
+
+
+def spread_figures(results, suffix, **extra):
+    spreads = [spread([r["max_force"] for r in recs]) for recs in results.values()]
+    worst = max(results, key=lambda k: spread([r["max_force"] for r in results[k]]))
+    walls = [r["wall_s"] for recs in results.values() for r in recs]
+    cpus = [r["cpu_s"] for recs in results.values() for r in recs]
+    emit("search_seed_spread_median" + suffix, float(np.median(spreads)), "fraction",
+         target=0.03, **extra)
+    emit("search_seed_spread_max" + suffix, max(spreads), "fraction", target=0.08,
+         worst_input=worst, forces=[round(r["max_force"], 1) for r in results[worst]], **extra)
+    emit("search_wall_s_median" + suffix, float(np.median(walls)), "s", target=20.0,
+         cpu_s_median=round(float(np.median(cpus)), 2), **extra)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--inputs", type=int, default=len(BENCH_SET),
+                   help="the first N inputs of the bench set (default: all 16)")
+    p.add_argument("--seeds", type=int, default=3, help="seeds 1..N per input (default 3)")
+    p.add_argument("--records", default=None, help="append one JSON line per search to this file")
+    p.add_argument("--no-budget", action="store_true", help="skip the doubled-budget searches")
+    p.add_argument("--no-single", action="store_true", help="skip the pre-issue-11 single run")
+    args = p.parse_args(argv)
+    entries = BENCH_SET[:args.inputs]
+    seeds = list(range(1, args.seeds + 1))
+    records = open(args.records, "a", encoding="utf-8") if args.records else None
+    default = SearchSettings.from_config()
+    extra = {"inputs": len(entries), "seeds": len(seeds), "max_evaluations": default.max_evaluations,
+             "restarts": default.restarts}
+    base = run_variant(entries, seeds, {}, records)
+    spread_figures(base, "", **extra)
+    agreeing = [r["restarts_agreeing"] for recs in base.values() for r in recs]
+    emit("search_restarts_agreeing_median", float(np.median(agreeing)), "restarts",
+         tolerance=default.agreement_tolerance, **extra)
+    if not args.no_budget:
+        double = run_variant(entries, seeds, {"max_evaluations": 2 * default.max_evaluations},
+                             records)
+        mean1 = float(np.mean([r["max_force"] for recs in base.values() for r in recs]))
+        mean2 = float(np.mean([r["max_force"] for recs in double.values() for r in recs]))
+        emit("search_budget_gain", abs(mean2 - mean1) / mean1, "fraction", target=0.02,
+             mean_1x=round(mean1, 2), mean_2x=round(mean2, 2), signed=round((mean2 - mean1) / mean1, 4),
+             **extra)
+    if not args.no_single:
+        single = run_variant(entries, seeds, SINGLE, records)
+        spread_figures(single, "_single", **dict(extra, **{k: SINGLE[k] for k in
+                                                          ("max_evaluations", "restarts")}))
+    if records is not None:
+        records.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
