@@ -10,15 +10,15 @@ mu: 1.0                    # [paper] friction coefficient, pyramid approximation
 max_contacts_per_pair: 3   # [est] enough for capsule-box (<= 2 per segment) and box-box faces; more costs time only
 quickstep_iterations: 8    # [est] QuickStep SOR iterations. Must stay <= 8: ODE 0.16 reorders rows randomly from
                            # iteration 8 on with a process-global seed, which breaks bit-for-bit determinism across threads.
-stage2_exact_solver: 1     # [est] 1: stage 2 (one rigid body, ~10 contacts, ~35 rows) uses ODE's exact Dantzig LCP (dWorldStep):
-                           # QuickStep's unconverged friction rows let the fixed hand creep sideways by mm over seconds
-stage2_coulomb_friction: 0 # [est] 0 (default, the calibrated model): ODE's Approx1 friction pyramid. With the Dantzig
-                           # solver its friction is not limited to mu x the contact's final normal force (measured: a
-                           # fingertip on the wall with 0.3-0.8 N normal force carrying 10-16 N of friction, sloper_20
-                           # pull-up, strength 3.12, an earlier stage 2). 1 (opt-in, experimental): each stage-2
-                           # contact's friction bound is mu x its normal force of the previous step (1 ms lag); measured
-                           # at strength 2.83: 20/20 benchmark inputs OK, fast vs ramp within 3.6 %, other F_max (it would
-                           # need its own calibration). See simcore/README.md "Known limitations".
+# stage 2 steps the fixed grip (one rigid body, ~10 contacts) with ODE's exact LCP (Dantzig, dWorldStep):
+# QuickStep's unconverged friction rows let the fixed hand creep sideways by mm over seconds. Friction is
+# Coulomb: each contact's pyramid (ODE's dPlaneSpace tangents) is mu x its normal force, and a step is
+# re-solved from the same state with the normal forces it produced until they agree (simcore/README.md).
+coulomb_tolerance: 0.005   # [est] relative: friction <= mu n (1 + 0.005) is Coulomb (the certificate's bar is 2 %)
+coulomb_abs_tolerance: 1.0e-4  # [est] N: below this a friction excess is solver round-off (1e-6 of a 100 N grip)
+coulomb_max_solves: 10     # [est] LCP solves per step at most (measured: see simcore/README.md)
+coulomb_scale_recovery: 0.01  # [est] per step a contact's friction-coefficient correction relaxes by 1 % towards mu
+                           # (back to mu within ~0.1 s once a sliding contact sticks)
 quickstep_sor: 1.3         # [ODE] default over-relaxation
 world_erp: 0.2             # [ODE] default joint ERP
 world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)
@@ -50,7 +50,6 @@ delta_finger_speed: 0.5    # [est] rad/s: a finger pressing at its torque limit 
 stage1_min_steps: 150      # [est] 0.15 s: fingers need ~0.1 s to close at their torque limit
 stage1_settle_steps: 30    # [est] the settle condition must hold 30 ms in a row
 stage1_max_steps: 3000     # [est] 3 s timeout
-
 # --- stage 2
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
 start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8 (with gravity on, plus the weight component against e_force)
@@ -66,7 +65,9 @@ release_alternations: 4    # [est] Algorithm 1 lines 9-16 ("too many iterations 
                            # pull-up with gravity, beyond the ~110 N mean F_max), else FAILED. Measured (hand-grip
                            # reproduce, 57 cases, gravity on): 7 failures with 0 (the previous behaviour), 0 with 4
 torque_tolerance: 0.01     # [est] relative tolerance on the torque limits (1 %)
-torque_violation_steps: 3  # [est] a violation must persist 3 steps (filters one-step solver noise)
+torque_violation_steps: 3  # [est] a violation (torque, force residual) must persist 3 steps (filters one-step solver noise)
+equilibrium_force_residual: 0.005  # [est] a judged equilibrium's net force on the hand is at most 0.5 % of its load (m a of
+                           # the creep is ~1e-4; a hand that starts to slide below delta_palm_speed has ~1e-2 and more)
 max_palm_travel: 0.05      # [est] m from r_init: beyond it the hand has slid off
 max_initial_penetration: 0.01  # [est] m: a start pose deeper than this inside the handle/wall is rejected (UNSTABLE) at
                            # step 0; the soft contacts (30 N per cm per point) would trap the light phalanxes

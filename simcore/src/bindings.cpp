@@ -28,7 +28,7 @@ PYBIND11_MODULE(_simcore, m) {
           RW(HandleGeometry, inclination);
   py::class_<SimSettings>(m, "SimSettings")
       .def(py::init<>()) RW(SimSettings, time_step) RW(SimSettings, erp) RW(SimSettings, cfm) RW(SimSettings, mu)
-          RW(SimSettings, max_contacts_per_pair) RW(SimSettings, quickstep_iterations) RW(SimSettings, stage2_exact_solver) RW(SimSettings, stage2_coulomb_friction)
+          RW(SimSettings, max_contacts_per_pair) RW(SimSettings, quickstep_iterations) RW(SimSettings, coulomb_tolerance) RW(SimSettings, coulomb_abs_tolerance) RW(SimSettings, coulomb_max_solves) RW(SimSettings, coulomb_scale_recovery)
               RW(SimSettings, quickstep_sor) RW(SimSettings, world_erp) RW(SimSettings, world_cfm)
                   RW(SimSettings, gravity) RW(SimSettings, orientation_lock_max_torque) RW(SimSettings, orientation_lock_rate) RW(SimSettings, palm_kp)
                       RW(SimSettings, palm_ki) RW(SimSettings, palm_kd) RW(SimSettings, palm_max_force)
@@ -37,7 +37,7 @@ PYBIND11_MODULE(_simcore, m) {
                                   RW(SimSettings, delta_finger_speed) RW(SimSettings, stage1_min_steps)
                                       RW(SimSettings, stage1_settle_steps) RW(SimSettings, stage1_max_steps)
                                           RW(SimSettings, delta_holding_force) RW(SimSettings, start_force)
-                                              RW(SimSettings, release_steps) RW(SimSettings, release_alternations) RW(SimSettings, torque_tolerance)
+                                              RW(SimSettings, release_steps) RW(SimSettings, release_alternations) RW(SimSettings, torque_tolerance) RW(SimSettings, equilibrium_force_residual)
                                                   RW(SimSettings, torque_violation_steps)
                                                       RW(SimSettings, max_palm_travel) RW(SimSettings, runaway_speed) RW(SimSettings, max_initial_penetration) RW(SimSettings, max_joint_separation) RW(SimSettings, runaway_angular_speed)
                                                           RW(SimSettings, max_force) RW(SimSettings, ramp_force_step)
@@ -54,6 +54,9 @@ PYBIND11_MODULE(_simcore, m) {
   py::class_<ContactInfo>(m, "ContactInfo")
       .def(py::init<>()) RO(ContactInfo, body) RO(ContactInfo, other) RO(ContactInfo, fingertip)
           RO(ContactInfo, position) RO(ContactInfo, normal) RO(ContactInfo, force);
+  py::class_<InternalContactInfo>(m, "InternalContactInfo")
+      .def(py::init<>()) RO(InternalContactInfo, body1) RO(InternalContactInfo, body2)
+          RO(InternalContactInfo, position) RO(InternalContactInfo, normal) RO(InternalContactInfo, force);
   py::class_<BodyPose>(m, "BodyPose") RO(BodyPose, position) RO(BodyPose, orientation);
   py::class_<TrajectoryFrame>(m, "TrajectoryFrame") RO(TrajectoryFrame, time) RO(TrajectoryFrame, poses);
   py::class_<EvaluationOutput>(m, "EvaluationOutput")
@@ -62,12 +65,14 @@ PYBIND11_MODULE(_simcore, m) {
           RO(EvaluationOutput, status_message) RO(EvaluationOutput, max_force) RO(EvaluationOutput, palm_position)
               RO(EvaluationOutput, palm_travel) RO(EvaluationOutput, finger_angles) RO(EvaluationOutput, contacts)
                   RO(EvaluationOutput, fingertips_in_contact) RO(EvaluationOutput, steps_stage1)
-                      RO(EvaluationOutput, steps_stage2) RO(EvaluationOutput, steps) RO(EvaluationOutput, cpu_time) RO(EvaluationOutput, wall_time)
+                      RO(EvaluationOutput, steps_stage2) RO(EvaluationOutput, steps) RO(EvaluationOutput, stage2_solves) RO(EvaluationOutput, force_residual) RO(EvaluationOutput, coulomb_unconverged) RO(EvaluationOutput, cpu_time) RO(EvaluationOutput, wall_time)
                           RO(EvaluationOutput, step_time) RO(EvaluationOutput, collide_time)
                               RO(EvaluationOutput, progress) RO(EvaluationOutput, body_poses)
                                   RO(EvaluationOutput, joint_torques) RO(EvaluationOutput, torque_limits)
                                       RO(EvaluationOutput, trajectory) RO(EvaluationOutput, holding_force_stage1)
                                           RO(EvaluationOutput, held) RO(EvaluationOutput, internal_contacts) RO(EvaluationOutput, fail_reason)
+                                                  RO(EvaluationOutput, stage1_joint_off_axis) RO(EvaluationOutput, stage1_joint_separation)
+                                                  RO(EvaluationOutput, joint_off_axis) RO(EvaluationOutput, joint_separation)
                                               RO(EvaluationOutput, ode_messages);
 
   m.def("evaluate", &simcore::evaluate, py::arg("model"), py::arg("sim"), py::arg("input"),

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -12,6 +13,9 @@ namespace simcore {
 namespace {
 
 constexpr int kMaxContactsPerStep = 1024;
+// a contact's friction coefficient is corrected by at most this factor per re-solve (a contact that
+// pulls, friction ratio infinite, loses its friction over a few re-solves instead of at once)
+constexpr double kMaxFrictionCorrection = 4.0;
 
 // ROS (x,y,z,w) <-> ODE (w,x,y,z)
 void to_ode(const Quat& q, dQuaternion out) {
@@ -47,6 +51,48 @@ Vec3 cross(const Vec3& a, const Vec3& b) {
 }
 double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
+Vec3 scale(const Vec3& a, double k) { return {a[0] * k, a[1] * k, a[2] * k}; }
+Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+Vec3 body_point(dBodyID b, const Vec3& local) {
+  dVector3 w;
+  dBodyGetRelPointPos(b, local[0], local[1], local[2], w);
+  return v3(w);
+}
+Vec3 body_vector(dBodyID b, const Vec3& local) {
+  dVector3 w;
+  dBodyVectorToWorld(b, local[0], local[1], local[2], w);
+  return v3(w);
+}
+Vec3 local_point(dBodyID b, const Vec3& world) {
+  dVector3 l;
+  dBodyGetPosRelPoint(b, world[0], world[1], world[2], l);
+  return v3(l);
+}
+Vec3 local_vector(dBodyID b, const Vec3& world) {
+  dVector3 l;
+  dBodyVectorFromWorld(b, world[0], world[1], world[2], l);
+  return v3(l);
+}
+double angle_between(const Vec3& a, const Vec3& b) {
+  return std::atan2(norm(cross(a, b)), dot(a, b));
+}
+// The smallest rotation (ODE rotation matrix) that turns unit vector a onto unit vector b.
+void rotation_between(const Vec3& a, const Vec3& b, dMatrix3 R) {
+  Vec3 c = cross(a, b);
+  double s = norm(c);
+  double angle = std::atan2(s, dot(a, b));
+  if (s < 1e-15) {
+    dRSetIdentity(R);
+    return;
+  }
+  dRFromAxisAndAngle(R, c[0], c[1], c[2], angle);
+}
+Vec3 mat_vec(const dMatrix3 R, const Vec3& v) {
+  dVector3 in{v[0], v[1], v[2], 0}, out;
+  dMultiply0_331(out, R, in);
+  return v3(out);
+}
+
 bool finite3(const dReal* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
 double thread_cpu_seconds() {
@@ -193,6 +239,16 @@ HandModel::HandModel(const HandModelSpec& spec, dWorldID world, dSpaceID space, 
       dJointSetHingeParam(j, dParamFMax, a.max_torque * strength);
     }
   }
+  // each axis's anchor and direction in its parent's and its child's body frame (build pose)
+  for (int i = 0; i < naxes; ++i) {
+    const AxisSpec& a = spec_.axes[i];
+    Vec3 anchor = add(rotate(q_hand, a.anchor), r_palm), ax = rotate(q_hand, a.axis);
+    OdeAxis& o = axes_[i];
+    o.anchor_parent = local_point(bodies_[a.parent], anchor);
+    o.anchor_child = local_point(bodies_[a.child], anchor);
+    o.axis_parent = local_vector(bodies_[a.parent], ax);
+    o.axis_child = local_vector(bodies_[a.child], ax);
+  }
   // distal body sets
   distal_.resize(naxes);
   for (int i = 0; i < naxes; ++i) {
@@ -258,23 +314,50 @@ void HandModel::axis_frame(int i, Vec3& anchor, Vec3& dir) const {
   dir = v3(d);
 }
 
-double HandModel::max_joint_separation() const {
-  double worst = 0.0;
-  dJointID last = nullptr;
-  for (const auto& a : axes_) {
-    if (a.joint == last) continue;
-    last = a.joint;
-    dVector3 p1, p2;
-    if (a.universal) {
-      dJointGetUniversalAnchor(a.joint, p1);
-      dJointGetUniversalAnchor2(a.joint, p2);
-    } else {
-      dJointGetHingeAnchor(a.joint, p1);
-      dJointGetHingeAnchor2(a.joint, p2);
-    }
-    worst = std::max(worst, norm(sub(v3(p1), v3(p2))));
+JointDrift HandModel::joint_drift() const {
+  JointDrift d;
+  const int n = static_cast<int>(axes_.size());
+  for (int i = 0; i < n; ++i) {
+    const OdeAxis& a = axes_[i];
+    if (a.universal && a.slot == 1) continue;  // the universal joint is judged at its first axis
+    dBodyID p = bodies_[spec_.axes[i].parent], c = bodies_[spec_.axes[i].child];
+    Vec3 ap = body_vector(p, a.axis_parent);
+    double off = a.universal ? std::fabs(0.5 * M_PI - angle_between(ap, body_vector(c, axes_[i + 1].axis_child)))
+                             : angle_between(ap, body_vector(c, a.axis_child));
+    d.off_axis = std::max(d.off_axis, off);
+    d.separation = std::max(d.separation, norm(sub(body_point(p, a.anchor_parent), body_point(c, a.anchor_child))));
   }
-  return worst;
+  return d;
+}
+
+void HandModel::project_onto_joints() {
+  const int n = static_cast<int>(axes_.size());
+  for (int i = 0; i < n; ++i) {
+    const OdeAxis& a = axes_[i];
+    if (a.universal && a.slot == 1) continue;
+    dBodyID p = bodies_[spec_.axes[i].parent], c = bodies_[spec_.axes[i].child];
+    Vec3 target, current;
+    if (a.universal) {  // axis 2 (carried by the child) back perpendicular to axis 1 (the parent's)
+      Vec3 a1 = body_vector(p, a.axis_parent);
+      current = body_vector(c, axes_[i + 1].axis_child);
+      target = sub(current, scale(a1, dot(current, a1)));
+      target = scale(target, 1.0 / norm(target));
+    } else {
+      target = body_vector(p, a.axis_parent);
+      current = body_vector(c, a.axis_child);
+    }
+    dMatrix3 R;
+    rotation_between(current, target, R);
+    const Vec3 pivot = body_point(c, a.anchor_child), anchor = body_point(p, a.anchor_parent);
+    for (int b : distal_[i]) {
+      dBodyID body = bodies_[b];
+      Vec3 x = add(anchor, mat_vec(R, sub(v3(dBodyGetPosition(body)), pivot)));
+      dMatrix3 Rb;
+      dMultiply0_333(Rb, R, dBodyGetRotation(body));
+      dBodySetPosition(body, x[0], x[1], x[2]);
+      dBodySetRotation(body, Rb);
+    }
+  }
 }
 
 void HandModel::destroy_joints() {
@@ -408,16 +491,10 @@ void GripSimulation::collide() {
       // contact identity across steps: (hand geom, other geom, index within the pair)
       const uint64_t key = (static_cast<uint64_t>(idx1) << 32) ^ (static_cast<uint64_t>(idx2) << 8) ^
                            static_cast<uint64_t>(i);
-      if (!internal && self->rigid_ && self->sim_.stage2_coulomb_friction) {
-        // opt-in: friction bound = mu x this contact's normal force of the previous step (a constant
-        // force limit) instead of ODE's Approx1 pyramid, whose Dantzig solution can give a lightly
-        // pressed contact many times mu x its normal force (README, known limitations)
-        auto it = self->prev_normal_.find(key);
-        if (it != self->prev_normal_.end()) {
-          c.surface.mode = dContactSoftERP | dContactSoftCFM;
-          c.surface.mu = self->sim_.mu * std::max(0.0, it->second);
-        }
-      }
+      // stage 2: Coulomb friction. ODE's Approx1 pyramid bounds the friction by mu x the normal force
+      // the Dantzig LCP has when it adds the friction row, not by the final one; the contact's own
+      // coefficient scale (solve_coulomb) corrects that
+      if (!internal && self->rigid_) c.surface.mu = self->sim_.mu * self->friction_scale(key);
       c.surface.soft_erp = self->sim_.erp;
       c.surface.soft_cfm = self->sim_.cfm;
       dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
@@ -448,18 +525,79 @@ void GripSimulation::collide() {
 void GripSimulation::step() {
   correct_orientation();
   auto t0 = Clock::now();
-  if (rigid_ && sim_.stage2_exact_solver)
-    dWorldStep(scene_.world.get(), sim_.time_step);  // exact LCP (Dantzig): one body, few rows
+  if (rigid_)
+    solve_coulomb();
   else
     dWorldQuickStep(scene_.world.get(), sim_.time_step);
   step_wall_ += seconds_since(t0);
   ++step_count_;
-  if (rigid_ && sim_.stage2_coulomb_friction) {
-    prev_normal_.clear();
-    for (size_t c = 0; c < data_.contact_geom.size(); ++c)
-      prev_normal_[data_.contact_key[c]] = dot(v3(feedback_[c].f1), v3(data_.contact_geom[c].normal));
-  }
   if (in_.trajectory_every > 0 && step_count_ % in_.trajectory_every == 0) record_trajectory();
+}
+
+double GripSimulation::friction_scale(uint64_t key) const {
+  for (const auto& ks : friction_scale_)
+    if (ks.first == key) return ks.second;
+  return 1.0;
+}
+
+// One stage-2 step with Coulomb friction. ODE's exact LCP (Dantzig, dWorldStep) with the Approx1
+// pyramid bounds each contact's friction by its coefficient x the normal force the solver holds when
+// it adds the friction rows; the final normal force can be smaller (the artefact CMA-ES exploited:
+// up to 2.4 mu n). A contact whose friction exceeds mu x its final normal force (per pyramid component,
+// ODE's dPlaneSpace tangents) gets its coefficient scaled down by the excess and the step is solved
+// again from the same state, until every contact is within coulomb_tolerance (or coulomb_max_solves).
+// Scales persist across steps (a sliding contact keeps its correction) and recover towards 1 by
+// coulomb_scale_recovery per step where they are not needed, so no contact stays weaker than mu n.
+void GripSimulation::solve_coulomb() {
+  const RigidState s0 = save();
+  const Vec3 force = v3(dBodyGetForce(rigid_)), torque = v3(dBodyGetTorque(rigid_));
+  for (int solve = 1;; ++solve) {
+    dWorldStep(scene_.world.get(), sim_.time_step);
+    ++solves_;
+    bool coulomb = true;
+    std::vector<std::pair<uint64_t, double>> scales;
+    scales.reserve(data_.contact_geom.size());
+    for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
+      const double ratio = friction_ratio(c);
+      const uint64_t key = data_.contact_key[c];
+      double sc = friction_scale(key);
+      if (ratio > 1.0 + sim_.coulomb_tolerance) {
+        // a contact whose friction is not at its pyramid bound does not respond to a small
+        // correction: the k-th re-solve of a step divides by ratio^(2^k)
+        coulomb = false;
+        sc /= std::pow(std::min(ratio, kMaxFrictionCorrection), std::ldexp(1.0, solve - 1)) *
+              (1.0 + 0.5 * sim_.coulomb_tolerance);
+      } else {
+        sc = std::min(1.0, sc * (1.0 + sim_.coulomb_scale_recovery));
+      }
+      if (sc < 1.0) scales.emplace_back(key, sc);
+    }
+    friction_scale_ = std::move(scales);
+    if (coulomb) return;
+    if (solve >= sim_.coulomb_max_solves) {
+      ++coulomb_unconverged_;
+      return;
+    }
+    auto corrected = std::move(friction_scale_);
+    restore(s0);
+    friction_scale_ = std::move(corrected);
+    dBodyAddForce(rigid_, force[0], force[1], force[2]);
+    dBodyAddTorque(rigid_, torque[0], torque[1], torque[2]);
+    collide();
+  }
+}
+
+// Friction of external contact c over mu x its normal force: the larger pyramid component in ODE's
+// own tangent directions (dPlaneSpace of the normal); a contact pulling (n <= 0) with friction above
+// coulomb_abs_tolerance counts as infinitely far outside.
+double GripSimulation::friction_ratio(size_t c) const {
+  const Vec3 f = v3(feedback_[c].f1), n = v3(data_.contact_geom[c].normal);
+  dVector3 nd{n[0], n[1], n[2], 0}, t1, t2;
+  dPlaneSpace(nd, t1, t2);
+  const double ft = std::max(std::fabs(dot(f, v3(t1))), std::fabs(dot(f, v3(t2))));
+  if (ft <= sim_.coulomb_abs_tolerance) return 0.0;
+  const double bound = sim_.mu * dot(f, n);
+  return bound > 0 ? ft / bound : std::numeric_limits<double>::infinity();
 }
 
 void GripSimulation::record_trajectory() {
@@ -558,7 +696,7 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
     // phalanxes on the soft contacts averages out; a closing finger or a sliding palm does not)
     const int win = std::max(1, sim_.stage1_settle_steps);
     if ((k + 1) % win == 0) {
-      double sep = hand_->max_joint_separation();
+      double sep = hand_->joint_drift().separation;
       if (sep > sim_.max_joint_separation) {
         out.status_message = "stage 1: simulation diverged (joints separated by " + std::to_string(sep * 1000) +
                              " mm)";
@@ -603,13 +741,13 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
 
 void GripSimulation::fix_grip() {
   const int n = static_cast<int>(hand_->spec().axes.size());
+  JointDrift raw = hand_->joint_drift();
+  drift_stage1_ = raw;
+  hand_->project_onto_joints();
+  drift_fixed_ = hand_->joint_drift();
   fixed_anchor_.resize(n);
   fixed_axis_.resize(n);
-  fixed_angles_.resize(n);
-  for (int i = 0; i < n; ++i) {
-    hand_->axis_frame(i, fixed_anchor_[i], fixed_axis_[i]);
-    fixed_angles_[i] = hand_->angle(i);
-  }
+  for (int i = 0; i < n; ++i) hand_->axis_frame(i, fixed_anchor_[i], fixed_axis_[i]);
   // one rigid body with all geoms at their current poses (the grip is fixed from now on)
   dMass total;
   dMassSetZero(&total);
@@ -656,6 +794,7 @@ void GripSimulation::fix_grip() {
     const dReal* p = data_.internal_geom[c].pos;
     dBodyGetPosRelPoint(rigid_, p[0], p[1], p[2], lp);
     l.local_pos = v3(lp);
+    l.local_normal = local_vector(rigid_, v3(data_.internal_geom[c].normal));
     l.force = v3(internal_feedback_[c].f1);
     internal_loads_.push_back(l);
   }
@@ -725,7 +864,7 @@ GripSimulation::RigidState GripSimulation::save() const {
   s.avel = v3(dBodyGetAngularVel(rigid_));
   const dReal* q = dBodyGetQuaternion(rigid_);
   s.quat = {q[0], q[1], q[2], q[3]};
-  s.prev_normal = prev_normal_;
+  s.friction_scale = friction_scale_;
   return s;
 }
 
@@ -735,26 +874,47 @@ void GripSimulation::restore(const RigidState& s) {
   dBodySetAngularVel(rigid_, s.avel[0], s.avel[1], s.avel[2]);
   dQuaternion q{s.quat[0], s.quat[1], s.quat[2], s.quat[3]};
   dBodySetQuaternion(rigid_, q);
-  prev_normal_ = s.prev_normal;
+  friction_scale_ = s.friction_scale;
 }
 
-GripSimulation::Probe GripSimulation::check_equilibrium(int& torque_count, Check check) {
+// Net force on the fixed hand (contacts, support force, holding force, weight) over the load it
+// carries (the larger of |support force| and the weight): 0 in a static equilibrium. The held
+// orientation takes the moments (the arm), so forces are all that must balance.
+double GripSimulation::force_residual() const {
+  Vec3 net = add(support_, holding_);
+  double load = norm(support_);
+  if (in_.gravity) {
+    dMass m;
+    dBodyGetMass(rigid_, &m);
+    net[1] -= m.mass * sim_.gravity;
+    load = std::max(load, m.mass * sim_.gravity);
+  }
+  for (size_t c = 0; c < data_.contact_geom.size(); ++c) net = add(net, v3(feedback_[c].f1));
+  return load > 0 ? norm(net) / load : norm(net);
+}
+
+GripSimulation::Probe GripSimulation::check_equilibrium(Violations& count, Check check) {
   if (any_nonfinite_or_runaway()) return Probe::Unstable;
   compute_joint_torques();
   if (data_.handle_contacts == 0) return Probe::NoContact;
   if (check == Check::Contact) return Probe::Held;
   if (norm(v3(dBodyGetLinearVel(rigid_))) >= sim_.delta_palm_speed) return Probe::Slip;
-  if (check == Check::Equilibrium && torque_violation()) {
-    if (++torque_count >= sim_.torque_violation_steps) return Probe::Torque;
-  } else {
-    torque_count = 0;
+  if (check != Check::Equilibrium) {
+    count = Violations{};
+    return Probe::Held;
   }
+  // a violation must persist torque_violation_steps (one-step solver noise, and the step after a
+  // settle jump, whose contact damping first has to pick the creep up again)
+  count.torque = torque_violation() ? count.torque + 1 : 0;
+  if (count.torque >= sim_.torque_violation_steps) return Probe::Torque;
+  count.residual = force_residual() > sim_.equilibrium_force_residual ? count.residual + 1 : 0;
+  if (count.residual >= sim_.torque_violation_steps) return Probe::Unbalanced;
   return Probe::Held;
 }
 
 // Apply support force F (and the current holding force) for a number of steps.
 GripSimulation::Probe GripSimulation::hold(double force, int steps, Check check) {
-  int tc = 0;
+  Violations tc;
   for (int k = 0; k < steps; ++k) {
     for (int a = 0; a < 3; ++a) support_[a] = force * in_.force_direction[a];
     dBodyAddForce(rigid_, support_[0] + holding_[0], support_[1] + holding_[1], support_[2] + holding_[2]);
@@ -846,6 +1006,7 @@ const char* GripSimulation::probe_text(Probe p) {
     case Probe::Torque: return "joint torque limit exceeded";
     case Probe::Slip: return "palm moved (slip or travel limit)";
     case Probe::NoContact: return "lost contact with the handle";
+    case Probe::Unbalanced: return "net force on the hand not balanced (sliding)";
     case Probe::Unstable: return "simulation diverged";
   }
   return "?";
@@ -880,6 +1041,19 @@ void GripSimulation::capture(EvaluationOutput& out, double force) {
     out.body_poses.push_back({v3(dGeomGetPosition(g)), from_ode(q)});
   }
   out.palm_position = out.body_poses[0].position;
+  out.internal_contacts.clear();
+  if (rigid_) {
+    out.force_residual = force_residual();
+    for (const auto& l : internal_loads_) {
+      InternalContactInfo ic;
+      ic.body1 = spec.bodies[l.body1].name;
+      ic.body2 = spec.bodies[l.body2].name;
+      ic.position = body_point(rigid_, l.local_pos);
+      ic.normal = body_vector(rigid_, l.local_normal);
+      ic.force = l.force;
+      out.internal_contacts.push_back(std::move(ic));
+    }
+  }
   out.palm_travel = norm(sub(out.palm_position, in_.palm_position_init));
 }
 
@@ -955,7 +1129,8 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     }
     // only a slip is answered by raising F (a larger pull presses the grip into the handle); a torque
     // limit, a lost contact or a divergence fails as before
-    if (p != Probe::Slip || alternations >= sim_.release_alternations) {
+    const bool slipped = p == Probe::Slip || p == Probe::Unbalanced;
+    if (!slipped || alternations >= sim_.release_alternations) {
       Status st = fail_status(p, where);
       if (alternations > 0)
         out.status_message += " (after " + std::to_string(alternations) + " alternations, F = " +
@@ -1095,7 +1270,10 @@ EvaluationOutput GripSimulation::run() {
       out.max_force = 0.0;
     } else {
       fix_grip();
-      out.internal_contacts = static_cast<int>(internal_loads_.size());
+      out.stage1_joint_off_axis = drift_stage1_.off_axis;
+      out.stage1_joint_separation = drift_stage1_.separation;
+      out.joint_off_axis = drift_fixed_.off_axis;
+      out.joint_separation = drift_fixed_.separation;
       out.status = stage2(out);
       if (out.status != Status::OK) {
         capture(out, 0.0);
@@ -1112,6 +1290,8 @@ EvaluationOutput GripSimulation::run() {
     out.max_force = 0.0;
   }
   out.steps = step_count_;
+  out.stage2_solves = solves_;
+  out.coulomb_unconverged = coulomb_unconverged_;
   out.steps_stage2 = step_count_ - stage1_steps_;
   out.step_time = step_wall_;
   out.collide_time = collide_wall_;

@@ -30,7 +30,8 @@ def test_without_alternation_the_release_slips(request_gravity):
     r = simcore.evaluate(request_gravity, cfg0)
     assert r.status != 0, r.status_message
     assert r.status_message.startswith("stage 2"), r.status_message
-    assert "palm moved" in r.status_message
+    # the hand slides: faster than delta_palm_speed, or a net force on it that the contacts cannot balance
+    assert "palm moved" in r.status_message or "not balanced" in r.status_message
 
 
 def test_alternation_finds_fmax_and_balances_weight(request_gravity, cfg):
@@ -48,10 +49,10 @@ def test_alternation_finds_fmax_and_balances_weight(request_gravity, cfg):
     assert err < np.linalg.norm(total + r.max_force * r.force_direction)
 
 
-def test_gravity_off_never_alternates(cfg, request_gravity):
-    """Gravity off, the release holds at the smallest F: the result is the same with and without
-    alternation, bit for bit."""
-    req = simcore.EvaluationRequest(**{**request_gravity.__dict__, "gravity": False})
+def test_a_release_that_holds_never_alternates(cfg):
+    """The reference pull-down grip (gravity off) holds at the smallest F once released: the result
+    is the same with and without alternation, bit for bit."""
+    req = simcore.reference_request(cfg)
     a = simcore.evaluate(req, cfg)
     b = simcore.evaluate(req, simcore.load_config(overrides={"release_alternations": 0}))
     assert a.status == 0 and b.status == 0

@@ -30,6 +30,11 @@ struct GeomInfo {
   int finger = -1;  // -1 palm
 };
 
+struct JointDrift {
+  double off_axis = 0.0;    // rad
+  double separation = 0.0;  // m
+};
+
 // The multibody hand: 16 ODE bodies, hinges / one universal joint, motors and stops.
 class HandModel {
  public:
@@ -49,8 +54,16 @@ class HandModel {
   void axis_frame(int axis, Vec3& anchor, Vec3& dir) const;
   // Bodies distal of a joint axis (the child and everything attached further out).
   const std::vector<int>& distal(int axis) const { return distal_[axis]; }
-  // Largest distance between a joint's anchor seen from its two bodies (constraint violation).
-  double max_joint_separation() const;
+  // How far the joints have come apart (constraint violation of the multibody): the largest
+  // angle between a hinge axis as carried by its parent and by its child (for the universal thumb
+  // CMC, the deviation of its two axes from perpendicular), and the largest distance between a
+  // joint's anchor as carried by its two bodies.
+  JointDrift joint_drift() const;
+  // Moves the bodies onto the joint constraints, proximal joints first: each child (with everything
+  // distal of it) is turned by the smallest rotation that aligns its axis with the parent's and
+  // shifted so the anchors coincide. The joint angles are kept. QuickStep's few iterations leave the
+  // light phalanxes off their joints under grip loads; the fixed grip must be a posture of the hand.
+  void project_onto_joints();
   // Destroy all hand joints (for the fixed grip).
   void destroy_joints();
 
@@ -60,6 +73,8 @@ class HandModel {
     bool universal = false;
     int slot = 0;       // 0: hinge / universal axis 1, 1: universal axis 2
     double sign = 1.0;  // ODE angle = sign * flexion angle
+    // anchor and axis in the parent's and in the child's body frame (from the build pose)
+    Vec3 anchor_parent{0, 0, 0}, anchor_child{0, 0, 0}, axis_parent{1, 0, 0}, axis_child{1, 0, 0};
   };
   HandModelSpec spec_;
   std::vector<dBodyID> bodies_;
@@ -85,21 +100,29 @@ class GripSimulation {
   };
   struct InternalLoad {
     int body1 = 0, body2 = 0;
-    Vec3 local_pos{0, 0, 0};  // rigid-body frame
-    Vec3 force{0, 0, 0};      // on body1, world frame (orientation is locked)
+    Vec3 local_pos{0, 0, 0};     // rigid-body frame
+    Vec3 local_normal{0, 0, 0};  // rigid-body frame, into body1
+    Vec3 force{0, 0, 0};         // on body1, world frame (orientation is locked)
   };
   struct RigidState {
     Vec3 pos, vel, avel;
     Quat quat;  // ODE order w,x,y,z
-    std::map<uint64_t, double> prev_normal;  // stage2_coulomb_friction: last normal forces
+    std::vector<std::pair<uint64_t, double>> friction_scale;  // contacts whose coefficient is scaled
   };
-  enum class Probe { Held, Torque, Slip, NoContact, Unstable };
+  enum class Probe { Held, Torque, Slip, NoContact, Unbalanced, Unstable };
+  // consecutive judged steps that broke a limit
+  struct Violations {
+    int torque = 0, residual = 0;
+  };
 
   void build_environment();
   void lock_orientation(dBodyID body);
   void correct_orientation();
   void collide();
   void step();
+  void solve_coulomb();
+  double friction_scale(uint64_t key) const;
+  double friction_ratio(size_t contact) const;
   bool any_nonfinite_or_runaway();
   void record_trajectory();
   // stage 1
@@ -114,7 +137,8 @@ class GripSimulation {
   // release of the holding force) = all but the torque limits; Contact (the creep windows of a settle)
   // = contact, travel and divergence only, speed and torques are judged in its final window
   enum class Check { Equilibrium, NoTorque, Contact };
-  Probe check_equilibrium(int& torque_count, Check check = Check::Equilibrium);
+  double force_residual() const;
+  Probe check_equilibrium(Violations& count, Check check = Check::Equilibrium);
   Probe hold(double force, int steps, Check check = Check::Equilibrium);
   Probe settle(double force, int final_steps);
   // next level of the fast search's coarse ramp above f
@@ -138,16 +162,19 @@ class GripSimulation {
   std::vector<InternalLoad> internal_loads_;
   std::vector<dJointID> contact_joints_;
   StepData data_;
-  std::map<uint64_t, double> prev_normal_;  // contact key -> normal force of the last step (N)
+  // contact key -> scale (< 1) of its friction coefficient that keeps its friction within mu x its
+  // final normal force (solve_coulomb); contacts not listed have scale 1
+  std::vector<std::pair<uint64_t, double>> friction_scale_;
   std::vector<double> integ_;
   Vec3 palm_integ_{0, 0, 0};
   Vec3 holding_{0, 0, 0};
   Vec3 support_{0, 0, 0};
   std::vector<double> torques_, limits_;
   std::vector<Vec3> fixed_anchor_, fixed_axis_;
-  std::vector<double> fixed_angles_;
-  std::vector<Vec3> body_com_offset_;  // body COM offset from the rigid body COM (world frame)
+  JointDrift drift_stage1_, drift_fixed_;
   long step_count_ = 0;
+  long solves_ = 0;               // stage-2 LCP solves (a step is re-solved until friction is Coulomb)
+  long coulomb_unconverged_ = 0;  // stage-2 steps whose friction did not reach Coulomb in coulomb_max_solves
   long stage1_steps_ = 0;
   double step_wall_ = 0.0, collide_wall_ = 0.0;
   std::vector<TrajectoryFrame> trajectory_;

@@ -75,8 +75,10 @@ struct SimSettings {
   double mu = 1.0;
   int max_contacts_per_pair = 3;
   int quickstep_iterations = 8;
-  int stage2_exact_solver = 1;  // 1: dWorldStep for the rigid fixed-grip hand, 0: QuickStep
-  int stage2_coulomb_friction = 0;  // 1: stage-2 friction bound = mu x the previous step's normal force
+  double coulomb_tolerance = 0.005;     // relative: friction <= mu n (1 + this) counts as Coulomb
+  double coulomb_abs_tolerance = 1e-4;  // N
+  int coulomb_max_solves = 10;          // LCP solves per stage-2 step at most
+  double coulomb_scale_recovery = 0.01; // per step: a friction-coefficient scale recovers towards 1
   double quickstep_sor = 1.3;
   double world_erp = 0.2;
   double world_cfm = 1e-10;
@@ -106,6 +108,7 @@ struct SimSettings {
   int release_steps = 100;
   int release_alternations = 4;  // Algorithm 1 lines 9-16: release / raise-F rounds after a failed release
   double torque_tolerance = 0.01;    // relative
+  double equilibrium_force_residual = 0.005;  // relative net force on the hand in a judged equilibrium
   int torque_violation_steps = 3;
   double max_palm_travel = 0.05;     // m; beyond this the hand is considered slipped off
   double max_initial_penetration = 0.01;  // m
@@ -151,6 +154,15 @@ struct ContactInfo {
   Vec3 force{0, 0, 0};  // on the hand, wall frame
 };
 
+// A finger-finger contact of the last stage-1 step, frozen into the fixed grip as an internal load:
+// `force` acts on body1 (body2 takes -force); position and normal in the wall frame at F_max.
+struct InternalContactInfo {
+  std::string body1, body2;
+  Vec3 position{0, 0, 0};
+  Vec3 normal{0, 0, 0};  // points into body1
+  Vec3 force{0, 0, 0};
+};
+
 struct BodyPose {
   Vec3 position{0, 0, 0};
   Quat orientation{0, 0, 0, 1};
@@ -173,6 +185,9 @@ struct EvaluationOutput {
   long steps_stage1 = 0;
   long steps_stage2 = 0;
   long steps = 0;
+  double force_residual = 0.0;     // net force on the hand at F_max / its load (0 in equilibrium)
+  long stage2_solves = 0;          // LCP solves in stage 2 (>= its steps: re-solves for Coulomb friction)
+  long coulomb_unconverged = 0;    // stage-2 steps whose friction missed Coulomb after coulomb_max_solves
   double cpu_time = 0.0;
   double wall_time = 0.0;     // wall seconds of the whole evaluation
   double step_time = 0.0;     // wall time inside dWorldQuickStep
@@ -183,7 +198,11 @@ struct EvaluationOutput {
   std::vector<double> torque_limits;
   std::vector<TrajectoryFrame> trajectory;
   Vec3 holding_force_stage1{0, 0, 0};
-  int internal_contacts = 0;  // finger-finger contacts frozen into the fixed grip
+  std::vector<InternalContactInfo> internal_contacts;  // finger-finger loads frozen into the fixed grip
+  // joint drift of the multibody at the end of stage 1 as QuickStep left it, and of the fixed grip
+  // (after the projection onto the joints; the rigid hand keeps it up to F_max)
+  double stage1_joint_off_axis = 0.0, stage1_joint_separation = 0.0;  // rad, m
+  double joint_off_axis = 0.0, joint_separation = 0.0;                // rad, m
   bool held = false;  // hold-test result (fixed_force >= 0)
   std::string fail_reason;  // hold-test / search: why equilibrium was lost
   std::vector<std::string> ode_messages;

@@ -355,6 +355,17 @@ class Contact:
     other: str             # "handle" or "wall"
 
 
+@dataclass
+class InternalLoad:
+    """A finger-finger contact of the last stage-1 step, frozen into the fixed grip."""
+
+    body1: str
+    body2: str
+    position: np.ndarray   # wall frame at F_max
+    normal: np.ndarray     # unit, pointing into body1
+    force: np.ndarray      # on body1 (body2 takes -force), wall frame, N
+
+
 Pose = Tuple[np.ndarray, np.ndarray]
 
 
@@ -383,8 +394,22 @@ class EvaluationResult:
     step_time: float                # wall s inside dWorldQuickStep
     collide_time: float             # wall s inside collision detection
     wall_time: float                # wall s of the whole evaluation
-    internal_contacts: int          # finger-finger contacts frozen into the fixed grip
+    internal_loads: List[InternalLoad]   # finger-finger contacts frozen into the fixed grip
     ode_messages: List[str]
+    # joint drift (rad, m): the multibody at the end of stage 1 as the solver left it, and the fixed
+    # grip after its projection onto the joints (kept by the rigid hand up to F_max)
+    stage1_joint_off_axis: float = 0.0
+    stage1_joint_separation: float = 0.0
+    joint_off_axis: float = 0.0
+    joint_separation: float = 0.0
+    force_residual: float = 0.0     # net force on the hand at F_max / its load (simulator's own check)
+    stage2_solves: int = 0          # LCP solves in stage 2 (steps re-solved until friction is Coulomb)
+    coulomb_unconverged: int = 0    # stage-2 steps whose friction missed Coulomb in coulomb_max_solves
+
+    @property
+    def internal_contacts(self) -> int:
+        """Number of finger-finger contacts frozen into the fixed grip."""
+        return len(self.internal_loads)
 
     @property
     def ok(self) -> bool:
@@ -416,7 +441,14 @@ def _to_result(o, e: np.ndarray) -> EvaluationResult:
         torque_limits=np.array(o.torque_limits),
         trajectory=[(float(f.time), _poses(BODY_NAMES, f.poses)) for f in o.trajectory],
         force_direction=e, limit_reason=o.fail_reason, step_time=float(o.step_time),
-        collide_time=float(o.collide_time), wall_time=float(o.wall_time), internal_contacts=int(o.internal_contacts), ode_messages=list(o.ode_messages))
+        collide_time=float(o.collide_time), wall_time=float(o.wall_time), 
+        internal_loads=[InternalLoad(c.body1, c.body2, np.array(c.position), np.array(c.normal),
+                                     np.array(c.force)) for c in o.internal_contacts],
+        ode_messages=list(o.ode_messages),
+        stage1_joint_off_axis=float(o.stage1_joint_off_axis),
+        stage1_joint_separation=float(o.stage1_joint_separation),
+        joint_off_axis=float(o.joint_off_axis), joint_separation=float(o.joint_separation),
+        force_residual=float(o.force_residual), stage2_solves=int(o.stage2_solves), coulomb_unconverged=int(o.coulomb_unconverged))
 
 
 def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> EvaluationResult:
