@@ -5,6 +5,10 @@
 # Mass note: Table 1 masses are capsules of density 1000 kg/m^3; with the palm they sum to
 # 0.700 kg although the paper's text says "about 450 g". We follow Table 1 (DESIGN.md).
 
+# Which hand: the layout below is a right hand (DESIGN.md: palm frame x = y x z, thumb on +x);
+# "left" is its mirror image through the palm's y-z plane (thumb on -x), joint angles meaning the same.
+hand: right
+
 palm:
   # [paper] cuboid 104.6 x 88.7 x 40 mm (height along y_palm, width along x_palm, depth along z_palm)
   height: 0.1046
@@ -46,19 +50,20 @@ phalanxes:
 layout:
   # [est] MCP anchors on the palm's distal edge (y = height/2) in the palm mid-plane (z = 0);
   # x centres place the four fingers side by side (diameters 24+24+22+20 mm from Table 1) with a
-  # 1 mm gap so straight neighbours do not touch: centres -34.5, -9.5, 14.5, 36.5 mm.
-  finger_base_x: {index: -0.0345, middle: -0.0095, ring: 0.0145, little: 0.0365}
+  # 1 mm gap so straight neighbours do not touch: centres 34.5, 9.5, -14.5, -36.5 mm (index on the
+  # thumb side, +x of a right hand).
+  finger_base_x: {index: 0.0345, middle: 0.0095, ring: -0.0145, little: -0.0365}
   finger_base_z: 0.0
   # [est] flexion axis of the finger hinges: +x_palm (positive rotation turns +y into +z, i.e.
   # the fingers curl to the palmar side).
   finger_axis: [1.0, 0.0, 0.0]
-  # [est] thumb CMC (universal joint) on the radial (-x) side near the wrist, slightly palmar.
-  thumb_cmc_anchor: [-0.030, -0.035, 0.010]
-  # [est] thumb direction at zero angles: in the palm plane, 37 deg from +y towards -x.
-  thumb_direction: [-0.6, 0.8, 0.0]
-  # [est] CMC flexion axis -z_palm (flexion sweeps the thumb across the palm towards the fingers);
+  # [est] thumb CMC (universal joint) on the radial (+x) side near the wrist, slightly palmar.
+  thumb_cmc_anchor: [0.030, -0.035, 0.010]
+  # [est] thumb direction at zero angles: in the palm plane, 37 deg from +y towards +x.
+  thumb_direction: [0.6, 0.8, 0.0]
+  # [est] CMC flexion axis +z_palm (flexion sweeps the thumb across the palm towards the fingers);
   # CMC abduction axis = thumb_direction x z_palm (abduction lifts the thumb palmar, out of the
   # palm plane); thumb MCP/IP axis between the two so the thumb curls palmar and ulnar.
-  thumb_cmc_flex_axis: [0.0, 0.0, -1.0]
-  thumb_cmc_abd_axis: [0.8, 0.6, 0.0]
-  thumb_flex_axis: [0.5657, 0.4243, -0.7071]
+  thumb_cmc_flex_axis: [0.0, 0.0, 1.0]
+  thumb_cmc_abd_axis: [0.8, -0.6, 0.0]
+  thumb_flex_axis: [0.5657, -0.4243, 0.7071]

@@ -17,7 +17,7 @@ Case parametrisation (wall frame as in DESIGN.md; angles in degrees in the spec 
   and ``pull_radial_deg`` about z_palm. With the last two at 0 the pull acts "along the palm,
   pulling" (the paper's convention); otherwise e_force in the palm frame is
   (-cos p sin r, -cos p cos r, sin p): tilted towards the palmar side (+z_palm) and towards the
-  thumb (-x_palm of a right hand). With side = palmar = radial = 0 this is the pose of the
+  -x_palm (the little-finger side of a right hand). With side = palmar = radial = 0 this is the pose of the
   Table 2 sampler's cases (:mod:`hand_grip_node.sampling` calls :func:`case_pose`).
 * ``handle`` (names: presets of ``config/handles.yaml``, "" = its default, or a geometry given in
   the spec), ``gravity`` and ``strength`` (the joint-torque factor of a climber profile;

@@ -112,3 +112,50 @@ def test_config_dir_resolution(tmp_path, monkeypatch, cfg):
         simcore.config_dir()
     monkeypatch.delenv("HAND_GRIP_CONFIG_DIR")
     assert simcore.load_config(cfg.directory).directory == cfg.directory
+
+
+def _mirrored_config(tmp_path, hand):
+    import shutil
+    folder = tmp_path / f"config_{hand}"
+    shutil.copytree(simcore.config_dir(), folder)
+    path = folder / "hand_model.yaml"
+    text = path.read_text()
+    assert "\nhand: right\n" in text
+    path.write_text(text.replace("\nhand: right\n", f"\nhand: {hand}\n"))
+    return simcore.load_config(folder)
+
+
+def test_right_hand_has_its_thumb_on_plus_x():
+    desc = simcore.hand_description()
+    assert desc["hand"] == "right"
+    pos = {b["name"]: b["position"] for b in desc["bodies"]}
+    assert pos["thumb_1"][0] > 0 and pos["index_1"][0] > 0 > pos["little_1"][0]
+
+
+def test_left_hand_mirrors_the_right_hands_grip(tmp_path):
+    """hand: left is the mirror image through the palm's y-z plane: one Algorithm-1 evaluation at
+    the mirrored pose (wall frame mirrored through x = 0, the handle is symmetric) with the same
+    target angles gives the right hand's F_max within 2 %."""
+    right = simcore.load_config()
+    left = _mirrored_config(tmp_path, "left")
+    lpos = {b.name: np.array(b.position) for b in left.model.bodies}
+    rpos = {b.name: np.array(b.position) for b in right.model.bodies}
+    for name in rpos:
+        np.testing.assert_allclose(lpos[name], rpos[name] * [-1, 1, 1], atol=1e-15)
+    mirror = np.array([-1.0, 1.0, 1.0])
+    for label in ("jug/pitch0/pull_down/tilt20", "incut_20/pitch0/pull_up/tilt0"):
+        req = dict(simcore.benchmark_requests(right))[label]
+        x, y, z, w = req.hand_orientation
+        mirrored = simcore.EvaluationRequest(**{
+            **req.__dict__, "hand_orientation": (x, -y, -z, w),
+            "palm_position_init": tuple(np.array(req.palm_position_init) * mirror),
+            "force_direction": tuple(np.array(req.force_direction) * mirror)})
+        a, b = simcore.evaluate(req, right), simcore.evaluate(mirrored, left)
+        assert a.ok and b.ok, (a.status_message, b.status_message)
+        assert abs(a.max_force - b.max_force) <= 0.02 * a.max_force, (label, a.max_force, b.max_force)
+        assert a.fingertips_in_contact == b.fingertips_in_contact
+
+
+def test_unknown_hand_is_refused(tmp_path):
+    with pytest.raises(ValueError, match="hand_model.hand"):
+        _mirrored_config(tmp_path, "both")

@@ -20,6 +20,7 @@ JOINT_NAMES: Tuple[str, ...] = (
     "thumb_cmc_flex", "thumb_cmc_abd", "thumb_mcp", "thumb_ip",
 )
 FINGERS: Tuple[str, ...] = ("index", "middle", "ring", "little", "thumb")
+HANDS: Tuple[str, ...] = ("right", "left")   # hand_model.yaml "hand": the layout is a right hand
 BODY_NAMES: Tuple[str, ...] = ("palm",) + tuple(f"{f}_{k}" for f in FINGERS for k in (1, 2, 3))
 STATUS_NAMES: Tuple[str, ...] = (
     "OK", "NO_HANDLE_CONTACT", "UNSTABLE", "STAGE1_TIMEOUT", "STAGE2_TIMEOUT", "TORQUE_LIMIT",
@@ -178,6 +179,17 @@ def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
         return
 
     use_table_inertia = bool(hand.get("use_table1_inertia", True))
+    side = hand.get("hand")
+    if side not in HANDS:
+        raise ValueError(f"hand_model.hand: expected one of {HANDS}, got {side!r}")
+    # the layout is a right hand; a left hand is its mirror image through the palm's y-z plane: points
+    # (and directions) change the sign of x, rotation axes (axial vectors) the signs of y and z, so a
+    # positive angle still flexes
+    point = np.array([1.0, 1.0, 1.0]) if side == "right" else np.array([-1.0, 1.0, 1.0])
+    axial = -point if side == "left" else point
+    lay = {k: (np.asarray(v, dtype=float) * (axial if k.endswith("_axis") else point)
+               if isinstance(v, list) else v) for k, v in lay.items()}
+    lay["finger_base_x"] = {f: float(x) * point[0] for f, x in lay["finger_base_x"].items()}
     fax = _unit(lay["finger_axis"])
     half_h = float(palm["height"]) / 2
     for fi, fname in enumerate(FINGERS[:4]):
@@ -496,7 +508,7 @@ def hand_description(cfg: Optional[SimConfig] = None) -> Dict[str, List[Dict[str
                        "lower": a.lower, "upper": a.upper,
                        "max_torque": a.max_torque * cfg.strength,
                        "max_torque_unscaled": a.max_torque})
-    return {"bodies": bodies, "joints": joints, "strength": cfg.strength}
+    return {"bodies": bodies, "joints": joints, "strength": cfg.strength, "hand": cfg.hand_model["hand"]}
 
 
 # --------------------------------------------------------------------------------------------
