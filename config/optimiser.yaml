@@ -31,12 +31,14 @@ search:
   # Population: pycma's default 4 + floor(3 ln n) = 10 for the n = 10 variables of Algorithm 2
   # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
   population_size: 10
-  # Evaluation budget. Measured on this 2-core machine: one search of 200 evaluations takes
-  # 1.8-2.8 s wall with 2 threads (70-110 evaluations/s), far inside the issue's 60 s bar, and
-  # `hand-grip reproduce` (2 x 57 searches) ~5 min. 400 evaluations raised the no-gravity mean
-  # by 12 % and cut the gravity failures from 7 to 4, but left the gravity mean 13 % below the
-  # no-gravity one (the issue asks for 10 %), so the calibration (joints.yaml strength) uses 200.
-  max_evaluations: 200
+  # Evaluation budget of one search, all restarts, probes and verification replicas included.
+  # Issue 11: a single run of 200 (the paper's Algorithm 2 as first built) answered with its seed
+  # (spread 27 % median over 6 poses, 1000 evaluations no better); see restarts below. Estimate:
+  # 800 = 3 runs of ~270, what fits the 20 s bar on the 2 cores when they are free (measured:
+  # ~22 ms CPU per evaluation plus ~10 ms of Python, i.e. ~60 evaluations/s on 2 threads; under the
+  # other engineers' load 800-900 took 60-85 s wall). `python hand_grip_node/bench/bench_search.py`
+  # prints search_wall_s_median and the CPU seconds per search.
+  max_evaluations: 800
   seed: 1                   # default seed of one search (results depend only on the seed)
   workers: 0                # evaluations of a generation run in parallel; 0 = os.cpu_count()
   # threads: simcore releases the GIL (the contract); processes: spawned workers that load the
@@ -68,6 +70,42 @@ search:
   # pycma stops after `tolflatfitness` generations whose fitness values are all equal, which
   # happens when a whole generation fails alike; 10 lets the search walk out of such a region.
   tolflatfitness: 10
+  # Restarts (issue 11): independent CMA-ES runs one after the other, each from the placement
+  # rule with its own start posture and random stream (seed, r), sharing the budget equally; the
+  # best verified grip of all runs is the answer, and the result says how many runs reached it
+  # within agreement_tolerance. Measured (main's Coulomb-friction physics, pull down 10 deg /
+  # twist 15 and pull up 20 / twist -15, seeds 1-3, 900 evaluations): 3 runs from full_crimp,
+  # half_crimp, three_finger_drag with verification gave F_max spreads of 4.5 % / 4.5 % where one
+  # raw run gave 27 % (issue); half_crimp won 6 of 6, full_crimp 0, three_finger_drag 0 (0-88 N),
+  # so the later runs start from half_crimp (runs 1 and 2 are independent by their seeds).
+  restarts: 3
+  restart_postures: [half_crimp, half_crimp]
+  # pycma's IPOP factor: run r has population_size * population_growth**r. Estimate: 1 (equal
+  # populations): with ~270 evaluations per run a doubled population leaves too few generations.
+  population_growth: 1.0
+  # Verification: F_max is chaotic in the start at the 10 um scale on main's physics (measured:
+  # the best raw grips of a search, re-simulated from starts moved by 10 um / 0.1 mrad, held
+  # 0-102 N where they had held 82-102 N, while other grips held the same force within 5 % in
+  # every copy). So raw CMA-ES reports lucky outliers. The verify_top best candidates of each run
+  # are re-simulated replicas - 1 times from jittered starts (N(0, replica_palm_m) per palm
+  # coordinate, N(0, replica_angle_rad) per finger target) and count with their median objective
+  # (the median replica is the reported grip). Only verified candidates can be the answer.
+  # Measured: verifying lifted the answer to 102-107 N in 3 of 3 seeds where raw runs ended at
+  # 57-90 N; a median of 3 inside CMA-ES (every candidate 3x) found only 30.5 N in 900
+  # evaluations (too few candidates). Estimates: 5 replicas (a median that survives two outliers),
+  # 6 candidates per run (24 evaluations, 9 % of a run), jitter far below anything a hand controls.
+  replicas: 5
+  verify_top: 6
+  replica_palm_m: 1.0e-5
+  replica_angle_rad: 1.0e-4
+  # A run "reached the answer" when its best verified F_max is within this of the answer's.
+  # Estimate: 3 %, issue 11's bar for the seed-to-seed spread.
+  agreement_tolerance: 0.03
+  # A last run from the best x with a small sigma (share of the budget); measured on the old
+  # physics: it raised one seed from 125 to 152 N and another not at all, i.e. it chases the
+  # chaotic outliers that verification now removes. Off.
+  polish_fraction: 0.0
+  polish_sigma: 0.1
 
 placement_probe:
   # If the start (placement rule + initial posture) fails before its first simulation step

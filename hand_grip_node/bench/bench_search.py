@@ -34,31 +34,32 @@ from pathlib import Path
 
 import numpy as np
 
-from hand_grip_node.atlas import case_pose
+from hand_grip_node.atlas import case_pose, config_hash
 from hand_grip_node.optimiser import SearchSettings, find_max_force
 
 #: (label, direction, pull angle deg, twist deg, gravity). Without gravity: 6 poses per direction
 #: covering 0-40 deg and -15..+15 deg; with gravity: 2 per direction.
 BENCH_SET = (
     ("down/a0/t0", "down", 0.0, 0.0, False),
-    ("down/a10/t15", "down", 10.0, 15.0, False),
-    ("down/a20/t-15", "down", 20.0, -15.0, False),
-    ("down/a25/t5", "down", 25.0, 5.0, False),
-    ("down/a30/t-8", "down", 30.0, -7.5, False),
-    ("down/a40/t0", "down", 40.0, 0.0, False),
     ("up/a0/t0", "up", 0.0, 0.0, False),
+    ("down/a10/t15", "down", 10.0, 15.0, False),
     ("up/a10/t-15", "up", 10.0, -15.0, False),
+    ("down/a20/t-15", "down", 20.0, -15.0, False),
     ("up/a20/t15", "up", 20.0, 15.0, False),
+    ("down/a25/t5", "down", 25.0, 5.0, False),
     ("up/a25/t-5", "up", 25.0, -5.0, False),
+    ("down/a30/t-8", "down", 30.0, -7.5, False),
     ("up/a30/t8", "up", 30.0, 7.5, False),
+    ("down/a40/t0", "down", 40.0, 0.0, False),
     ("up/a40/t0", "up", 40.0, 0.0, False),
     ("down/a0/t0/g", "down", 0.0, 0.0, True),
-    ("down/a20/t15/g", "down", 20.0, 15.0, True),
     ("up/a0/t0/g", "up", 0.0, 0.0, True),
+    ("down/a20/t15/g", "down", 20.0, 15.0, True),
     ("up/a30/t-8/g", "up", 30.0, -7.5, True),
 )
 #: The search before issue 11: one CMA-ES run of 200 evaluations from the full crimp.
-SINGLE = {"max_evaluations": 200, "restarts": 1, "polish_fraction": 0.0}
+SINGLE = {"max_evaluations": 200, "restarts": 1, "replicas": 1, "verify_top": 0,
+          "polish_fraction": 0.0}
 
 
 def emit(name, value, unit, **extra):
@@ -68,13 +69,16 @@ def emit(name, value, unit, **extra):
           flush=True)
 
 
-def one_search(entry, seed, overrides, records):
+def one_search(entry, seed, overrides, records, reuse=None):
     label, direction, angle, twist, gravity = entry
+    key = (label, seed, json.dumps(overrides, sort_keys=True))
+    if reuse and key in reuse:
+        return reuse[key]
     quat, force = case_pose(direction, angle, twist)
     settings = SearchSettings.from_config(seed=seed, **overrides)
     cpu0 = time.process_time()
     res = find_max_force(quat, force, gravity=gravity, settings=settings)
-    rec = {"input": label, "seed": seed, "settings": overrides, "max_force": res.max_force,
+    rec = {"input": label, "seed": seed, "settings": overrides, "config_hash": config_hash(), "max_force": res.max_force,
            "success": res.success, "objective": res.best_objective, "evaluations": res.evaluations,
            "wall_s": res.wall_time, "cpu_s": time.process_time() - cpu0,
            "restarts": len(res.restarts), "restarts_agreeing": res.restarts_agreeing,
@@ -91,10 +95,22 @@ def spread(forces):
     return (top - min(forces)) / top if top > 0 else math.nan
 
 
-def run_variant(entries, seeds, overrides, records):
+def run_variant(entries, seeds, overrides, records, reuse=None):
     """{input label: [record per seed]}."""
-    return {entry[0]: [one_search(entry, seed, overrides, records) for seed in seeds]
+    return {entry[0]: [one_search(entry, seed, overrides, records, reuse) for seed in seeds]
             for entry in entries}
+
+
+def load_reuse(path):
+    """Searches already in a records file, on this config (same config hash), by key."""
+    if not path or not Path(path).exists():
+        return {}
+    current, out = config_hash(), {}
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        rec = json.loads(line)
+        if rec.get("config_hash") == current:
+            out[(rec["input"], rec["seed"], json.dumps(rec["settings"], sort_keys=True))] = rec
+    return out
 
 
 def spread_figures(results, suffix, **extra):
@@ -118,28 +134,38 @@ def main(argv=None) -> int:
     p.add_argument("--records", default=None, help="append one JSON line per search to this file")
     p.add_argument("--no-budget", action="store_true", help="skip the doubled-budget searches")
     p.add_argument("--no-single", action="store_true", help="skip the pre-issue-11 single run")
+    p.add_argument("--only", default="", help="comma-separated input labels instead of --inputs")
+    p.add_argument("--budget-inputs", type=int, default=None,
+                   help="the doubled-budget figure on the first N inputs only (default: all)")
+    p.add_argument("--reuse", action="store_true",
+                   help="take searches already in --records (same config hash) instead of rerunning")
     args = p.parse_args(argv)
     entries = BENCH_SET[:args.inputs]
+    if args.only:
+        wanted = args.only.split(",")
+        entries = [e for e in BENCH_SET if e[0] in wanted]
+    reuse = load_reuse(args.records) if args.reuse else None
     seeds = list(range(1, args.seeds + 1))
     records = open(args.records, "a", encoding="utf-8") if args.records else None
     default = SearchSettings.from_config()
     extra = {"inputs": len(entries), "seeds": len(seeds), "max_evaluations": default.max_evaluations,
              "restarts": default.restarts}
-    base = run_variant(entries, seeds, {}, records)
+    base = run_variant(entries, seeds, {}, records, reuse)
     spread_figures(base, "", **extra)
     agreeing = [r["restarts_agreeing"] for recs in base.values() for r in recs]
     emit("search_restarts_agreeing_median", float(np.median(agreeing)), "restarts",
          tolerance=default.agreement_tolerance, **extra)
     if not args.no_budget:
-        double = run_variant(entries, seeds, {"max_evaluations": 2 * default.max_evaluations},
-                             records)
-        mean1 = float(np.mean([r["max_force"] for recs in base.values() for r in recs]))
+        some = entries[:args.budget_inputs]
+        double = run_variant(some, seeds, {"max_evaluations": 2 * default.max_evaluations},
+                             records, reuse)
+        mean1 = float(np.mean([r["max_force"] for e in some for r in base[e[0]]]))
         mean2 = float(np.mean([r["max_force"] for recs in double.values() for r in recs]))
         emit("search_budget_gain", abs(mean2 - mean1) / mean1, "fraction", target=0.02,
              mean_1x=round(mean1, 2), mean_2x=round(mean2, 2), signed=round((mean2 - mean1) / mean1, 4),
-             **extra)
+             **dict(extra, inputs=len(some)))
     if not args.no_single:
-        single = run_variant(entries, seeds, SINGLE, records)
+        single = run_variant(entries, seeds, SINGLE, records, reuse)
         spread_figures(single, "_single", **dict(extra, **{k: SINGLE[k] for k in
                                                           ("max_evaluations", "restarts")}))
     if records is not None:

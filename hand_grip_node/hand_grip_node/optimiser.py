@@ -56,6 +56,10 @@ class SearchSettings:
     agreement_tolerance: float = 0.03        # a run "reached the best" within this (relative)
     polish_fraction: float = 0.0             # share of the budget for a last run from the best x
     polish_sigma: float = 0.1                # its sigma0 (normalised units)
+    replicas: int = 1                        # simulations per verified candidate (median)
+    verify_top: int = 0                      # best candidates of each run that are verified
+    replica_palm_m: float = 1e-5             # replica start jitter: palm (m) ...
+    replica_angle_rad: float = 1e-4          # ... and finger targets (rad), standard deviations
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "SearchSettings":
@@ -95,6 +99,8 @@ class SearchSettings:
                 raise ValueError(f"{name} must be a positive number")
         if int(self.restarts) < 1:
             raise ValueError("restarts must be >= 1")
+        if int(self.replicas) < 1:
+            raise ValueError("replicas must be >= 1")
         if not (math.isfinite(self.population_growth) and self.population_growth >= 1.0):
             raise ValueError("population_growth must be >= 1")
         if not (math.isfinite(self.agreement_tolerance) and 0.0 <= self.agreement_tolerance < 1.0):
@@ -104,6 +110,7 @@ class SearchSettings:
         return replace(self, max_evaluations=int(self.max_evaluations),
                        population_size=int(self.population_size), seed=int(self.seed),
                        workers=int(self.workers), restarts=int(self.restarts),
+                       replicas=int(self.replicas),
                        restart_postures=tuple(str(v) for v in self.restart_postures))
 
     @property
@@ -343,6 +350,14 @@ class _Search:
         self.best_objective = math.inf
         self.evaluations = self.failed = self.generations = 0
         self.canceled = False
+        self.raw_best_force = 0.0     # largest F_max of any single evaluation (progress only)
+        # candidates verified per run: verify_top, but at most half of a run's share of the
+        # budget (a small test budget searches raw); the same for every run of the search
+        share = settings.max_evaluations // settings.restarts
+        self.n_verify = (min(settings.verify_top, share // (2 * settings.replicas))
+                         if settings.replicas > 1 else 0)
+        # the replicas' start jitter: drawn in the calling thread, in candidate order
+        self.jitter_rng = np.random.default_rng([settings.seed, 0x5EED])
 
     def start_of(self, posture: str) -> np.ndarray:
         """x of a start: the placement rule and a database posture ("" = the database mean)."""
@@ -352,20 +367,32 @@ class _Search:
             x0[N_PALM:] = np.clip(start, 0.9 * self.lower[N_PALM:], 0.9 * self.upper[N_PALM:])
         return x0
 
-    def request_of(self, x: np.ndarray):
+    def request_of(self, x: np.ndarray, jitter: bool = False):
+        """The EvaluationRequest of x; ``jitter``: a replica, its start moved by
+        N(0, replica_palm_m) per palm coordinate and N(0, replica_angle_rad) per finger target."""
         palm = self.palm0 + np.asarray(x[:N_PALM]) * self.settings.palm_step_m
         angles = self.synergies.angles(np.asarray(x[N_PALM:]))
+        if jitter:
+            palm = palm + self.jitter_rng.normal(0.0, self.settings.replica_palm_m, N_PALM)
+            angles = angles + self.jitter_rng.normal(0.0, self.settings.replica_angle_rad,
+                                                     len(angles))
         kwargs = dict(self.base_request)
         kwargs["palm_position_init"] = tuple(float(v) for v in palm)
         kwargs["finger_angles_target"] = [float(v) for v in angles]
         return self.sim.EvaluationRequest(**kwargs)
 
-    def record(self, x, request, result, value, on_evaluation):
+    def count(self, request, result, value, on_evaluation):
+        """Every simulation (probe, candidate or replica): counted and reported."""
         self.evaluations += 1
         if int(result.status) != STATUS_OK:
             self.failed += 1
         if on_evaluation is not None:
             on_evaluation(request, result, value)
+
+    def record(self, x, request, result, value, on_evaluation=None, counted=False):
+        """A candidate's fitness ``value`` with its representative evaluation."""
+        if not counted:
+            self.count(request, result, value, on_evaluation)
         if value < self.best_objective:
             self.best_objective = value
             self.best_x = np.array(x, dtype=float)
@@ -376,33 +403,59 @@ class _Search:
         ok = self.best_result is not None and int(self.best_result.status) == STATUS_OK
         return float(self.best_result.max_force) if ok else 0.0
 
-    def evaluate_batch(self, batch, pool, in_processes, stop):
-        """[(request, result) or None (not run: stop requested)] of ``batch``, by index."""
-        def run_one(x):
+    def evaluate_batch(self, requests, pool, in_processes, stop):
+        """[(request, result) or None (not run: stop requested)] of ``requests``, by index."""
+        def run_one(request):
             if stop():
                 return None
-            request = self.request_of(x)
             return request, self.sim.evaluate(request, self.config)
 
         if not in_processes:
-            return list(pool.map(run_one, batch))   # results assigned by index
+            return list(pool.map(run_one, requests))   # results assigned by index
         futures = []
-        for x in batch:
+        for request in requests:
             if stop():
                 break
-            request = self.request_of(x)
             futures.append((request, pool.submit(_process_evaluate, request,
                                                  str(self.config.directory))))
         outcomes = [(request, fut.result()) for request, fut in futures]
-        return outcomes + [None] * (len(batch) - len(outcomes))
+        return outcomes + [None] * (len(requests) - len(outcomes))
+
+    def verify(self, candidates, pool, in_processes, stop, on_evaluation):
+        """[(fitness, request, result)] of each (value, x, request, result) in ``candidates``:
+        its own evaluation plus ``replicas`` - 1 copies with a jittered start; the fitness is
+        the median objective of the k, the evaluation the median one (the lower middle for even
+        k). A grip whose force holds only at one exact start (the evaluation is chaotic at the
+        10 um scale) does not survive this. Empty if a stop was requested."""
+        k = self.settings.replicas
+        requests = [self.request_of(x, jitter=True) for _, x, _, _ in candidates
+                    for _ in range(k - 1)]
+        outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
+        if any(o is None for o in outcomes):
+            self.canceled = True
+            return []
+        verified = []
+        for i, (value, _, request, result) in enumerate(candidates):
+            scored = [(value, request, result)]
+            for request_j, result_j in outcomes[i * (k - 1):(i + 1) * (k - 1)]:
+                value_j = self.objective.value(request_j.palm_position_init, result_j)
+                self.count(request_j, result_j, value_j, on_evaluation)
+                scored.append((value_j, request_j, result_j))
+            scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
+            verified.append(scored[(k - 1) // 2])
+        return verified
 
     def run_cmaes(self, index, posture, budget, pool, in_processes, stop, on_evaluation,
                   on_generation, x0=None, sigma0=None) -> RestartSummary:
         """One CMA-ES run (restart ``index``) of at most ``budget`` evaluations: ask -> evaluate
-        (in parallel, assigned by index) -> tell, until pycma stops or the budget is spent."""
+        (in parallel, assigned by index) -> tell, until pycma stops or its share of the budget
+        is spent; then (``replicas`` > 1) its ``verify_top`` best candidates are verified and
+        only verified candidates can become the search's answer."""
         import cma  # noqa: PLC0415
 
         s = self.settings
+        verifying = self.n_verify > 0
+        reserve = self.n_verify * (s.replicas - 1)
         x0 = self.start_of(posture) if x0 is None else np.asarray(x0, dtype=float)
         popsize = max(2, int(round(s.population_size * s.population_growth ** index)))
         # run 0 draws from the search's seed as the single run always did; run r from (seed, r)
@@ -410,7 +463,7 @@ class _Search:
         options = {
             "popsize": popsize,
             "bounds": [list(self.lower), list(self.upper)],
-            "maxfevals": budget,
+            "maxfevals": max(1, budget - reserve),
             "tolfun": s.tolfun,
             "tolx": s.tolx,
             "tolstagnation": s.tolstagnation_generations,
@@ -420,10 +473,18 @@ class _Search:
             "verbose": -9, "verb_log": 0, "verb_disp": 0,
         }
         es = cma.CMAEvolutionStrategy(x0, s.sigma0 if sigma0 is None else sigma0, options)
-        used, best_f, best_force, tips, generation = 0, math.inf, 0.0, 0, 0
+        used, generation, seen = 0, 0, []
+        run_best = (math.inf, None, None)          # (fitness, request, result) of this run
         stop_reason = "max_evaluations"
+
+        def progress():
+            if on_generation is not None:
+                on_generation(SearchProgress(self.generations, self.evaluations, s.max_evaluations,
+                                             self.best_force if self.best_result is not None
+                                             else self.raw_best_force, self.best_objective,
+                                             float(es.sigma), restart=index))
         while True:
-            if budget - used <= 0:
+            if budget - reserve - used <= 0:
                 break
             if es.stop():
                 stop_reason = ",".join(sorted(es.stop()))
@@ -436,33 +497,52 @@ class _Search:
                 # ranks the known-good region even if the random samples around it fail
                 es.inject([x0], force=True)
             xs = es.ask()
-            batch = xs[:budget - used]
+            batch = xs[:budget - reserve - used]
             values = []
-            for x, outcome in zip(batch, self.evaluate_batch(batch, pool, in_processes, stop)):
+            for x, outcome in zip(batch, self.evaluate_batch(
+                    [self.request_of(x) for x in batch], pool, in_processes, stop)):
                 if outcome is None:
                     self.canceled = True
                     continue
                 request, result = outcome
                 value = self.objective.value(request.palm_position_init, result)
                 values.append(value)
-                self.record(x, request, result, value, on_evaluation)
-                if value < best_f:
-                    ok = int(result.status) == STATUS_OK
-                    best_f, best_force = value, float(result.max_force) if ok else 0.0
-                    tips = int(getattr(result, "fingertips_in_contact", 0)) if ok else 0
+                self.count(request, result, value, on_evaluation)
+                if int(result.status) == STATUS_OK:
+                    self.raw_best_force = max(self.raw_best_force, float(result.max_force))
+                if verifying:
+                    seen.append((value, len(seen), np.array(x, dtype=float), request, result))
+                else:
+                    self.record(x, request, result, value, counted=True)
+                    if value < run_best[0]:
+                        run_best = (value, request, result)
             used += len(values)
             generation += 1
             self.generations += 1
             if not self.canceled and len(batch) == len(xs):
                 es.tell(xs, values)
-            if on_generation is not None:
-                on_generation(SearchProgress(self.generations, self.evaluations, s.max_evaluations,
-                                             self.best_force, self.best_objective, float(es.sigma),
-                                             restart=index))
+            progress()
             if self.canceled:
                 stop_reason = "canceled"
                 break
-        return RestartSummary(index, posture, popsize, used, best_force, best_f, tips, stop_reason)
+        if verifying and not self.canceled:
+            seen.sort(key=lambda t: (t[0], t[1]))
+            top = [(v, x, rq, rs) for v, _, x, rq, rs in seen if int(rs.status) == STATUS_OK]
+            top = top[:self.n_verify]
+            for (value, request, result), (_, x, _, _) in zip(
+                    self.verify(top, pool, in_processes, stop, on_evaluation), top):
+                self.record(x, request, result, value, counted=True)
+                if value < run_best[0]:
+                    run_best = (value, request, result)
+            used += len(top) * (s.replicas - 1)
+            self.generations += 1             # the verification counts as a generation
+            progress()
+        best_f, _, result = run_best
+        ok = result is not None and int(result.status) == STATUS_OK
+        return RestartSummary(index, posture, popsize, used,
+                              float(result.max_force) if ok else 0.0, best_f,
+                              int(getattr(result, "fingertips_in_contact", 0)) if ok else 0,
+                              stop_reason)
 
     def result(self, runs: Sequence[RestartSummary], wall: float) -> SearchResult:
         s = self.settings
@@ -556,8 +636,10 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
         for _ in range(min(settings.placement_probe_steps, settings.max_evaluations)):
             request = search.request_of(x0)
             result = sim.evaluate(request, config)
-            search.record(x0, request, result, search.objective.value(request.palm_position_init, result),
-                          on_evaluation)
+            value = search.objective.value(request.palm_position_init, result)
+            search.count(request, result, value, on_evaluation)
+            if search.n_verify == 0:          # else only verified candidates can win
+                search.record(x0, request, result, value, counted=True)
             if int(result.status) == STATUS_OK or int(getattr(result, "steps", 1)) > 0:
                 break
             search.palm0 = search.palm0 + np.array([0.0, 0.0, settings.placement_probe_step_m])

@@ -12,6 +12,7 @@ Pure numpy + PyYAML; no ROS. simcore supplies the joint names and the config fol
 
 from __future__ import annotations
 
+import copy
 import math
 import os
 from pathlib import Path
@@ -35,14 +36,25 @@ def resolve_config_dir(config_dir: str | os.PathLike | None = None) -> Path:
     return Path(simcore.config_dir())
 
 
+_YAML_CACHE: dict = {}
+
+
 def load_yaml(name: str, config_dir: str | os.PathLike | None = None) -> dict:
-    """Load ``name`` (e.g. ``"postures.yaml"``) from the config folder."""
+    """Load ``name`` (e.g. ``"postures.yaml"``) from the config folder.
+
+    Parsed once per file version (path, size, modification time) and returned as a deep copy:
+    a search reads three of these files, and parsing them took ~1 s of the GIL per search.
+    """
     path = resolve_config_dir(config_dir) / name
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: expected a mapping at the top level")
-    return data
+    stat = path.stat()
+    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
+    if key not in _YAML_CACHE:
+        with open(path, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+        if not isinstance(data, dict):
+            raise ValueError(f"{path}: expected a mapping at the top level")
+        _YAML_CACHE[key] = data
+    return copy.deepcopy(_YAML_CACHE[key])
 
 
 def _to_rad(value: float, unit: str) -> float:

@@ -278,10 +278,14 @@ def test_sweep_on_an_existing_scheduler(tmp_path):
 
 def test_restarts_keep_the_best_search(tmp_path):
     one = dict(SPEC6, axes={"handle": ["jug"], "pull_angle_deg": [20.0]})
-    single = atlas.read_rows(atlas.sweep(one, tmp_path / "1.parquet", serial=True, simulator=FAKE,
-                                         progress=False).output)[0]
+    single = atlas.read_rows(atlas.sweep(dict(one, restarts=1), tmp_path / "1.parquet",
+                                         serial=True, simulator=FAKE, progress=False).output)[0]
     triple = atlas.read_rows(atlas.sweep(dict(one, restarts=3), tmp_path / "3.parquet",
                                          serial=True, simulator=FAKE, progress=False).output)[0]
-    assert triple["evaluations"] == 3 * single["evaluations"]
-    assert triple["objective"] <= single["objective"] and 0 <= triple["restart"] < 3
+    # the restarts share the case's budget; the row states how many reached its answer
+    assert triple["evaluations"] == single["evaluations"] == 12
+    assert (single["restarts"], triple["restarts"]) == (1, 3) and 0 <= triple["restart"] < 3
+    assert len(triple["restart_forces"]) == 3 and triple["max_force"] in triple["restart_forces"]
+    assert 1 <= triple["restarts_agreeing"] <= 3 and 0.0 <= triple["restart_spread"] <= 0.03
+    assert triple["agreement_tolerance"] == 0.03
     assert triple["case_id"] != single["case_id"]            # another search, another case id

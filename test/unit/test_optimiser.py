@@ -72,7 +72,9 @@ def fake(synergies):
 
 def run(fake, workers, seed=3, max_evaluations=80, restarts=1, **kw):
     names = {f.name for f in fields(SearchSettings)}
-    chosen = dict({"polish_fraction": 0.0}, **{k: v for k, v in kw.items() if k in names})
+    # raw single-evaluation candidates unless a test asks for verification
+    chosen = dict({"polish_fraction": 0.0, "replicas": 1},
+                  **{k: v for k, v in kw.items() if k in names})
     settings = SearchSettings.from_config(max_evaluations=max_evaluations, population_size=8,
                                           seed=seed, workers=workers, restarts=restarts, **chosen)
     kw = {k: v for k, v in kw.items() if k not in names}
@@ -226,3 +228,20 @@ def test_agreement_counts_runs_within_the_tolerance():
     from hand_grip_node.optimiser import agreement
     assert agreement([100.0, 98.0, 90.0, 0.0], 100.0, 0.03) == (2, pytest.approx(0.02))
     assert agreement([0.0, 0.0], 0.0, 0.03)[0] == 0
+
+
+def test_verification_answers_with_the_median_replica(fake):
+    evaluations = []
+    result = run(fake, 2, max_evaluations=100, restarts=2, replicas=5, verify_top=3,
+                 on_evaluation=lambda req, res, f: evaluations.append((req, f)))
+    assert result.evaluations == len(evaluations) == 100
+    assert [r.evaluations for r in result.restarts] == [49, 50]     # + the placement probe
+    best = result.best_request
+    assert [f for req, f in evaluations if req is best] == [result.best_objective]
+
+    def near(req):               # the best's candidate and its 4 copies (jitter 10 um, 0.1 mrad)
+        return (np.max(np.abs(np.subtract(req.palm_position_init, best.palm_position_init))) < 1e-4
+                and np.max(np.abs(np.subtract(req.finger_angles_target,
+                                              best.finger_angles_target))) < 2e-3)
+    group = sorted(f for req, f in evaluations if near(req))
+    assert len(group) == 5 and result.best_objective == group[2]    # the median of the five
