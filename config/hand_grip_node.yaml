@@ -15,7 +15,7 @@ hand_grip:
 
     search:
       # CMA-ES settings of FindMaxForce goals whose field is 0. 0 here = the `search:` section of
-      # config/optimiser.yaml (200 evaluations, population 10, workers = cores; issue 4's numbers).
+      # config/optimiser.yaml (800 evaluations in 3 restarts, population 10, workers = cores; issue 11).
       max_evaluations: 0
       population_size: 0
       # Threads evaluating one CMA-ES generation in parallel; 0 = optimiser.yaml (os.cpu_count()).

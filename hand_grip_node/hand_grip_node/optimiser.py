@@ -5,10 +5,18 @@ x = [palm offset (3, in units of ``palm_step_m`` around the placement rule),
 (r_init = placement + offset, theta_init = synergy angles); the population is evaluated in
 parallel threads (simcore releases the GIL) and the results are assigned by index, so a search
 depends only on its seed, never on the number of workers. The fitness is Eq. 2
-(:mod:`hand_grip_node.objective`). The best evaluation (smallest f) is returned with all its
-outputs. No ROS in here.
-"""
+(:mod:`hand_grip_node.objective`). No ROS in here.
 
+Issue 11 (a reproducible maximum): one search is ``restarts`` independent CMA-ES runs, one after
+the other, each a visible ask -> evaluate -> tell loop from its own start posture with its own
+random stream, sharing the budget. F_max is chaotic in the start at the 10 um scale, so the
+``verify_top`` best candidates of each run are re-simulated ``replicas - 1`` times from jittered
+starts and count with their median objective; only verified candidates can become the answer,
+which is the median replica's evaluation with all its outputs. The result states its own
+uncertainty: how many runs reached the answer within ``agreement_tolerance``, their spread, and
+each run's best (``SearchResult.restarts``). Settings and the measurements behind them:
+``config/optimiser.yaml``; the seed/budget/time figures: ``hand_grip_node/bench/bench_search.py``.
+"""
 from __future__ import annotations
 
 import math
@@ -421,28 +429,34 @@ class _Search:
         outcomes = [(request, fut.result()) for request, fut in futures]
         return outcomes + [None] * (len(requests) - len(outcomes))
 
-    def verify(self, candidates, pool, in_processes, stop, on_evaluation):
+    def verify(self, candidates, pool, in_processes, stop, on_evaluation, progress):
         """[(fitness, request, result)] of each (value, x, request, result) in ``candidates``:
         its own evaluation plus ``replicas`` - 1 copies with a jittered start; the fitness is
         the median objective of the k, the evaluation the median one (the lower middle for even
         k). A grip whose force holds only at one exact start (the evaluation is chaotic at the
-        10 um scale) does not survive this. Empty if a stop was requested."""
+        10 um scale) does not survive this. Runs in chunks of about a population's worth of
+        simulations, calling ``progress()`` after each (one feedback per chunk, as per
+        generation). Empty if a stop was requested."""
         k = self.settings.replicas
-        requests = [self.request_of(x, jitter=True) for _, x, _, _ in candidates
-                    for _ in range(k - 1)]
-        outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
-        if any(o is None for o in outcomes):
-            self.canceled = True
-            return []
+        chunk = max(1, self.settings.population_size // (k - 1))
         verified = []
-        for i, (value, _, request, result) in enumerate(candidates):
-            scored = [(value, request, result)]
-            for request_j, result_j in outcomes[i * (k - 1):(i + 1) * (k - 1)]:
-                value_j = self.objective.value(request_j.palm_position_init, result_j)
-                self.count(request_j, result_j, value_j, on_evaluation)
-                scored.append((value_j, request_j, result_j))
-            scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
-            verified.append(scored[(k - 1) // 2])
+        for c in range(0, len(candidates), chunk):
+            part = candidates[c:c + chunk]
+            requests = [self.request_of(x, jitter=True) for _, x, _, _ in part for _ in range(k - 1)]
+            outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
+            if any(o is None for o in outcomes):
+                self.canceled = True
+                return []
+            for i, (value, _, request, result) in enumerate(part):
+                scored = [(value, request, result)]
+                for request_j, result_j in outcomes[i * (k - 1):(i + 1) * (k - 1)]:
+                    value_j = self.objective.value(request_j.palm_position_init, result_j)
+                    self.count(request_j, result_j, value_j, on_evaluation)
+                    scored.append((value_j, request_j, result_j))
+                scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
+                verified.append(scored[(k - 1) // 2])
+            self.generations += 1             # a verification chunk counts as a generation
+            progress()
         return verified
 
     def run_cmaes(self, index, posture, budget, pool, in_processes, stop, on_evaluation,
@@ -529,14 +543,17 @@ class _Search:
             seen.sort(key=lambda t: (t[0], t[1]))
             top = [(v, x, rq, rs) for v, _, x, rq, rs in seen if int(rs.status) == STATUS_OK]
             top = top[:self.n_verify]
-            for (value, request, result), (_, x, _, _) in zip(
-                    self.verify(top, pool, in_processes, stop, on_evaluation), top):
+            verified = self.verify(top, pool, in_processes, stop, on_evaluation, progress)
+            for (value, request, result), (_, x, _, _) in zip(verified, top):
                 self.record(x, request, result, value, counted=True)
                 if value < run_best[0]:
                     run_best = (value, request, result)
-            used += len(top) * (s.replicas - 1)
-            self.generations += 1             # the verification counts as a generation
-            progress()
+            used += len(verified) * (s.replicas - 1)
+        if verifying and self.canceled and self.best_result is None and seen:
+            # canceled before any verification: the best so far is the best raw candidate
+            value, _, x, request, result = min(seen, key=lambda t: (t[0], t[1]))
+            self.record(x, request, result, value, counted=True)
+            run_best = (value, request, result)
         best_f, _, result = run_best
         ok = result is not None and int(result.status) == STATUS_OK
         return RestartSummary(index, posture, popsize, used,
