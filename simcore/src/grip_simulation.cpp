@@ -360,13 +360,56 @@ void HandModel::project_onto_joints() {
   }
 }
 
-void HandModel::destroy_joints() {
+FixedGrip HandModel::merge(dWorldID world) {
+  FixedGrip grip;
+  const int n = static_cast<int>(axes_.size());
+  std::vector<Vec3> anchor(n), axis(n);
+  for (int i = 0; i < n; ++i) axis_frame(i, anchor[i], axis[i]);
+  // one rigid body with all geoms at their current poses, mass properties summed, momentum kept
+  dMass total;
+  dMassSetZero(&total);
+  Vec3 vel{0, 0, 0};
+  for (dBodyID b : bodies_) {
+    dMass m;
+    dBodyGetMass(b, &m);
+    dMassRotate(&m, dBodyGetRotation(b));
+    const dReal* p = dBodyGetPosition(b);
+    dMassTranslate(&m, p[0], p[1], p[2]);
+    dMassAdd(&total, &m);
+    const dReal* v = dBodyGetLinearVel(b);
+    for (int a = 0; a < 3; ++a) vel[a] += m.mass * v[a];
+  }
+  Vec3 com{total.c[0], total.c[1], total.c[2]};
+  for (auto& x : vel) x /= total.mass;
+  dMassTranslate(&total, -com[0], -com[1], -com[2]);
+  grip.body = dBodyCreate(world);
+  dBodySetPosition(grip.body, com[0], com[1], com[2]);
+  dBodySetMass(grip.body, &total);
+  dBodySetLinearVel(grip.body, vel[0], vel[1], vel[2]);
+  for (dGeomID g : geoms_) {
+    const Vec3 p = v3(dGeomGetPosition(g));
+    dQuaternion q;
+    dGeomGetQuaternion(g, q);
+    dGeomSetBody(g, grip.body);
+    dGeomSetOffsetWorldPosition(g, p[0], p[1], p[2]);
+    dGeomSetOffsetWorldQuaternion(g, q);
+  }
+  // joint anchors and axes move with the rigid hand from now on: kept in its body frame
+  grip.anchor.resize(n);
+  grip.axis.resize(n);
+  for (int i = 0; i < n; ++i) {
+    grip.anchor[i] = local_point(grip.body, anchor[i]);
+    grip.axis[i] = local_vector(grip.body, axis[i]);
+  }
   dJointID last = nullptr;
   for (auto& a : axes_) {
     if (a.joint != last) dJointDestroy(a.joint);
     last = a.joint;
     a.joint = nullptr;
   }
+  for (dBodyID b : bodies_) dBodyDestroy(b);
+  bodies_.clear();  // the multibody is gone; its geoms belong to the fixed grip's body
+  return grip;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -478,7 +521,7 @@ void GripSimulation::collide() {
     if (internal) {
       // finger-finger of different fingers only (never the palm, never within a finger)
       if (g1.finger < 0 || g2.finger < 0 || g1.finger == g2.finger) return;
-      if (self->rigid_) return;  // one rigid body in stage 2
+      if (self->grip_.body) return;  // one rigid body in stage 2
     }
     const int maxc = std::max(1, self->sim_.max_contacts_per_pair);
     dContact contacts[16];
@@ -494,7 +537,7 @@ void GripSimulation::collide() {
       // stage 2: Coulomb friction. ODE's Approx1 pyramid bounds the friction by mu x the normal force
       // the Dantzig LCP has when it adds the friction row, not by the final one; the contact's own
       // coefficient scale (solve_coulomb) corrects that
-      if (!internal && self->rigid_) c.surface.mu = self->sim_.mu * self->friction_scale(key);
+      if (!internal && self->grip_.body) c.surface.mu = self->sim_.mu * self->friction_scale(key);
       c.surface.soft_erp = self->sim_.erp;
       c.surface.soft_cfm = self->sim_.cfm;
       dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
@@ -525,7 +568,7 @@ void GripSimulation::collide() {
 void GripSimulation::step() {
   correct_orientation();
   auto t0 = Clock::now();
-  if (rigid_)
+  if (grip_.body)
     solve_coulomb();
   else
     dWorldQuickStep(scene_.world.get(), sim_.time_step);
@@ -550,7 +593,7 @@ double GripSimulation::friction_scale(uint64_t key) const {
 // coulomb_scale_recovery per step where they are not needed, so no contact stays weaker than mu n.
 void GripSimulation::solve_coulomb() {
   const RigidState s0 = save();
-  const Vec3 force = v3(dBodyGetForce(rigid_)), torque = v3(dBodyGetTorque(rigid_));
+  const Vec3 force = v3(dBodyGetForce(grip_.body)), torque = v3(dBodyGetTorque(grip_.body));
   for (int solve = 1;; ++solve) {
     dWorldStep(scene_.world.get(), sim_.time_step);
     ++solves_;
@@ -581,8 +624,8 @@ void GripSimulation::solve_coulomb() {
     auto corrected = std::move(friction_scale_);
     restore(s0);
     friction_scale_ = std::move(corrected);
-    dBodyAddForce(rigid_, force[0], force[1], force[2]);
-    dBodyAddTorque(rigid_, torque[0], torque[1], torque[2]);
+    dBodyAddForce(grip_.body, force[0], force[1], force[2]);
+    dBodyAddTorque(grip_.body, torque[0], torque[1], torque[2]);
     collide();
   }
 }
@@ -629,7 +672,7 @@ bool GripSimulation::any_nonfinite_or_runaway() {
     }
     return false;
   };
-  if (rigid_) return bad(rigid_, -1);
+  if (grip_.body) return bad(grip_.body, -1);
   for (int i = 0; i < hand_->body_count(); ++i)
     if (bad(hand_->body(i), i)) return true;
   return false;
@@ -740,76 +783,23 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
 }
 
 void GripSimulation::fix_grip() {
-  const int n = static_cast<int>(hand_->spec().axes.size());
-  JointDrift raw = hand_->joint_drift();
-  drift_stage1_ = raw;
+  drift_stage1_ = hand_->joint_drift();
   hand_->project_onto_joints();
   drift_fixed_ = hand_->joint_drift();
-  fixed_anchor_.resize(n);
-  fixed_axis_.resize(n);
-  for (int i = 0; i < n; ++i) hand_->axis_frame(i, fixed_anchor_[i], fixed_axis_[i]);
-  // one rigid body with all geoms at their current poses (the grip is fixed from now on)
-  dMass total;
-  dMassSetZero(&total);
-  Vec3 vel{0, 0, 0};
-  for (int i = 0; i < hand_->body_count(); ++i) {
-    dBodyID b = hand_->body(i);
-    dMass m;
-    dBodyGetMass(b, &m);
-    dMassRotate(&m, dBodyGetRotation(b));
-    const dReal* p = dBodyGetPosition(b);
-    dMassTranslate(&m, p[0], p[1], p[2]);
-    dMassAdd(&total, &m);
-    const dReal* v = dBodyGetLinearVel(b);
-    for (int a = 0; a < 3; ++a) vel[a] += m.mass * v[a];
-  }
-  Vec3 com{total.c[0], total.c[1], total.c[2]};
-  for (auto& x : vel) x /= total.mass;
-  dMassTranslate(&total, -com[0], -com[1], -com[2]);
-  rigid_ = dBodyCreate(scene_.world.get());
-  dBodySetPosition(rigid_, com[0], com[1], com[2]);
-  dBodySetMass(rigid_, &total);
-  dBodySetLinearVel(rigid_, vel[0], vel[1], vel[2]);
-  for (int i = 0; i < hand_->body_count(); ++i) {
-    dGeomID g = hand_->geom(i);
-    dVector3 p;
-    dQuaternion q;
-    const dReal* gp = dGeomGetPosition(g);
-    p[0] = gp[0];
-    p[1] = gp[1];
-    p[2] = gp[2];
-    dGeomGetQuaternion(g, q);
-    dGeomSetBody(g, rigid_);
-    dGeomSetOffsetWorldPosition(g, p[0], p[1], p[2]);
-    dGeomSetOffsetWorldQuaternion(g, q);
-  }
+  dJointDestroy(lock_);
+  grip_ = hand_->merge(scene_.world.get());
   // finger-finger contact forces of the last stage-1 step become constant internal loads of the
   // rigid hand (they press one finger on another, e.g. a thumb lock); positions in its body frame
-  internal_loads_.clear();
   for (size_t c = 0; c < data_.internal_geom.size(); ++c) {
-    InternalLoad l;
+    FixedGrip::InternalLoad l;
     l.body1 = data_.internal_body1[c];
     l.body2 = data_.internal_body2[c];
-    dVector3 lp;
-    const dReal* p = data_.internal_geom[c].pos;
-    dBodyGetPosRelPoint(rigid_, p[0], p[1], p[2], lp);
-    l.local_pos = v3(lp);
-    l.local_normal = local_vector(rigid_, v3(data_.internal_geom[c].normal));
+    l.local_pos = local_point(grip_.body, v3(data_.internal_geom[c].pos));
+    l.local_normal = local_vector(grip_.body, v3(data_.internal_geom[c].normal));
     l.force = v3(internal_feedback_[c].f1);
-    internal_loads_.push_back(l);
+    grip_.internal.push_back(l);
   }
-  // joint anchors and axes move with the rigid hand from now on: keep them in its body frame
-  for (int i = 0; i < n; ++i) {
-    dVector3 la, lu;
-    dBodyGetPosRelPoint(rigid_, fixed_anchor_[i][0], fixed_anchor_[i][1], fixed_anchor_[i][2], la);
-    dBodyVectorFromWorld(rigid_, fixed_axis_[i][0], fixed_axis_[i][1], fixed_axis_[i][2], lu);
-    fixed_anchor_[i] = v3(la);
-    fixed_axis_[i] = v3(lu);
-  }
-  hand_->destroy_joints();
-  dJointDestroy(lock_);
-  for (int i = 0; i < hand_->body_count(); ++i) dBodyDestroy(hand_->body(i));
-  lock_orientation(rigid_);
+  lock_orientation(grip_.body);
 }
 
 // Static constraint torque of each fixed joint: the torque about the joint axis that balances the
@@ -823,8 +813,8 @@ void GripSimulation::compute_joint_torques() {
     std::fill(in_set.begin(), in_set.end(), 0);
     for (int b : hand_->distal(i)) in_set[b] = 1;
     dVector3 aw, uw;
-    dBodyGetRelPointPos(rigid_, fixed_anchor_[i][0], fixed_anchor_[i][1], fixed_anchor_[i][2], aw);
-    dBodyVectorToWorld(rigid_, fixed_axis_[i][0], fixed_axis_[i][1], fixed_axis_[i][2], uw);
+    dBodyGetRelPointPos(grip_.body, grip_.anchor[i][0], grip_.anchor[i][1], grip_.anchor[i][2], aw);
+    dBodyVectorToWorld(grip_.body, grip_.axis[i][0], grip_.axis[i][1], grip_.axis[i][2], uw);
     const Vec3 a = v3(aw), u = v3(uw);
     double m_ext = 0.0;
     for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
@@ -832,11 +822,11 @@ void GripSimulation::compute_joint_torques() {
       Vec3 f = v3(feedback_[c].f1);
       m_ext += dot(cross(sub(v3(data_.contact_geom[c].pos), a), f), u);
     }
-    for (const auto& l : internal_loads_) {
+    for (const auto& l : grip_.internal) {
       const bool in1 = in_set[l.body1] != 0, in2 = in_set[l.body2] != 0;
       if (in1 == in2) continue;  // both or neither distal: no moment across this joint
       dVector3 pw;
-      dBodyGetRelPointPos(rigid_, l.local_pos[0], l.local_pos[1], l.local_pos[2], pw);
+      dBodyGetRelPointPos(grip_.body, l.local_pos[0], l.local_pos[1], l.local_pos[2], pw);
       Vec3 f = in1 ? l.force : Vec3{-l.force[0], -l.force[1], -l.force[2]};
       m_ext += dot(cross(sub(v3(pw), a), f), u);
     }
@@ -859,21 +849,21 @@ bool GripSimulation::torque_violation() const {
 
 GripSimulation::RigidState GripSimulation::save() const {
   RigidState s;
-  s.pos = v3(dBodyGetPosition(rigid_));
-  s.vel = v3(dBodyGetLinearVel(rigid_));
-  s.avel = v3(dBodyGetAngularVel(rigid_));
-  const dReal* q = dBodyGetQuaternion(rigid_);
+  s.pos = v3(dBodyGetPosition(grip_.body));
+  s.vel = v3(dBodyGetLinearVel(grip_.body));
+  s.avel = v3(dBodyGetAngularVel(grip_.body));
+  const dReal* q = dBodyGetQuaternion(grip_.body);
   s.quat = {q[0], q[1], q[2], q[3]};
   s.friction_scale = friction_scale_;
   return s;
 }
 
 void GripSimulation::restore(const RigidState& s) {
-  dBodySetPosition(rigid_, s.pos[0], s.pos[1], s.pos[2]);
-  dBodySetLinearVel(rigid_, s.vel[0], s.vel[1], s.vel[2]);
-  dBodySetAngularVel(rigid_, s.avel[0], s.avel[1], s.avel[2]);
+  dBodySetPosition(grip_.body, s.pos[0], s.pos[1], s.pos[2]);
+  dBodySetLinearVel(grip_.body, s.vel[0], s.vel[1], s.vel[2]);
+  dBodySetAngularVel(grip_.body, s.avel[0], s.avel[1], s.avel[2]);
   dQuaternion q{s.quat[0], s.quat[1], s.quat[2], s.quat[3]};
-  dBodySetQuaternion(rigid_, q);
+  dBodySetQuaternion(grip_.body, q);
   friction_scale_ = s.friction_scale;
 }
 
@@ -885,7 +875,7 @@ double GripSimulation::force_residual() const {
   double load = norm(support_);
   if (in_.gravity) {
     dMass m;
-    dBodyGetMass(rigid_, &m);
+    dBodyGetMass(grip_.body, &m);
     net[1] -= m.mass * sim_.gravity;
     load = std::max(load, m.mass * sim_.gravity);
   }
@@ -898,7 +888,7 @@ GripSimulation::Probe GripSimulation::check_equilibrium(Violations& count, Check
   compute_joint_torques();
   if (data_.handle_contacts == 0) return Probe::NoContact;
   if (check == Check::Contact) return Probe::Held;
-  if (norm(v3(dBodyGetLinearVel(rigid_))) >= sim_.delta_palm_speed) return Probe::Slip;
+  if (norm(v3(dBodyGetLinearVel(grip_.body))) >= sim_.delta_palm_speed) return Probe::Slip;
   if (check != Check::Equilibrium) {
     count = Violations{};
     return Probe::Held;
@@ -917,7 +907,7 @@ GripSimulation::Probe GripSimulation::hold(double force, int steps, Check check)
   Violations tc;
   for (int k = 0; k < steps; ++k) {
     for (int a = 0; a < 3; ++a) support_[a] = force * in_.force_direction[a];
-    dBodyAddForce(rigid_, support_[0] + holding_[0], support_[1] + holding_[1], support_[2] + holding_[2]);
+    dBodyAddForce(grip_.body, support_[0] + holding_[0], support_[1] + holding_[1], support_[2] + holding_[2]);
     collide();
     step();
     Probe p = check_equilibrium(tc, check);
@@ -963,7 +953,7 @@ Vec3 GripSimulation::creep_velocity() const {
     }
   }
   double lmax = std::max({M[0][0], M[1][1], M[2][2]});
-  Vec3 v = v3(dBodyGetLinearVel(rigid_)), out{0, 0, 0};
+  Vec3 v = v3(dBodyGetLinearVel(grip_.body)), out{0, 0, 0};
   if (!(lmax > 0)) return out;
   for (int e = 0; e < 3; ++e) {
     if (M[e][e] < 1e-3 * lmax) continue;
@@ -983,15 +973,15 @@ GripSimulation::Probe GripSimulation::settle(double force, int final_steps) {
   for (int j = 0; j < sim_.settle_jumps; ++j) {
     Probe p = hold(force, sim_.settle_window_steps, Check::Contact);
     if (p != Probe::Held) return p;
-    const dReal* r = dBodyGetPosition(rigid_);
+    const dReal* r = dBodyGetPosition(grip_.body);
     Vec3 vc = creep_velocity();
     double jump[3] = {vc[0] * tau, vc[1] * tau, vc[2] * tau};
     double jn = std::sqrt(jump[0] * jump[0] + jump[1] * jump[1] + jump[2] * jump[2]);
     if (jn > sim_.settle_max_jump) {
       for (double& x : jump) x *= sim_.settle_max_jump / jn;
     }
-    dBodySetPosition(rigid_, r[0] + jump[0], r[1] + jump[1], r[2] + jump[2]);
-    dBodySetLinearVel(rigid_, 0, 0, 0);
+    dBodySetPosition(grip_.body, r[0] + jump[0], r[1] + jump[1], r[2] + jump[2]);
+    dBodySetLinearVel(grip_.body, 0, 0, 0);
   }
   return hold(force, final_steps);
 }
@@ -1042,14 +1032,14 @@ void GripSimulation::capture(EvaluationOutput& out, double force) {
   }
   out.palm_position = out.body_poses[0].position;
   out.internal_contacts.clear();
-  if (rigid_) {
+  if (grip_.body) {
     out.force_residual = force_residual();
-    for (const auto& l : internal_loads_) {
+    for (const auto& l : grip_.internal) {
       InternalContactInfo ic;
       ic.body1 = spec.bodies[l.body1].name;
       ic.body2 = spec.bodies[l.body2].name;
-      ic.position = body_point(rigid_, l.local_pos);
-      ic.normal = body_vector(rigid_, l.local_normal);
+      ic.position = body_point(grip_.body, l.local_pos);
+      ic.normal = body_vector(grip_.body, l.local_normal);
       ic.force = l.force;
       out.internal_contacts.push_back(std::move(ic));
     }
@@ -1057,55 +1047,78 @@ void GripSimulation::capture(EvaluationOutput& out, double force) {
   out.palm_travel = norm(sub(out.palm_position, in_.palm_position_init));
 }
 
+// Stage 2 (Algorithm 1 lines 8-17) in three phases: release the holding force at the smallest support
+// force, then either search the largest held load (F_max) or test one given load. Every load level is
+// one probe: restore the last held state, settle at F, judge, and keep the state if it held.
 Status GripSimulation::stage2(EvaluationOutput& out) {
+  s2_start_ = step_count_;
+  Status s = release(out);
+  if (s == Status::OK) s = in_.fixed_force >= 0.0 ? hold_test(out) : load_search(out);
+  return s;
+}
+
+Status GripSimulation::fail(EvaluationOutput& out, Probe p, const std::string& where) {
+  out.fail_reason = probe_text(p);
+  out.status_message = where + ": " + probe_text(p);
+  switch (p) {
+    case Probe::Torque: return Status::TORQUE_LIMIT;
+    case Probe::Unstable:
+      out.status_message += " (" + runaway_ + ")";
+      return Status::UNSTABLE;
+    default: return Status::NO_HANDLE_CONTACT;
+  }
+}
+
+bool GripSimulation::out_of_steps(EvaluationOutput& out) const {
+  if (step_count_ - s2_start_ <= sim_.stage2_max_steps) return false;
+  out.status_message = "stage 2: too many steps (stage2_max_steps)";
+  return true;
+}
+
+GripSimulation::Probe GripSimulation::probe(double force, int final_steps) {
+  restore(held_);
+  Probe p = in_.fast || sim_.ramp_settle ? settle(force, final_steps) : hold(force, final_steps);
+  if (p == Probe::Held) {
+    held_ = save();
+    f_held_ = force;
+  }
+  return p;
+}
+
+// Release the holding force gradually at the smallest support force (Algorithm 1 lines 8-16). The
+// release steps check speed, contact and travel; the torque limits are judged once the hand has
+// settled at the smallest F. Right after the merge into one rigid body the exact LCP shares the
+// sticking friction among the fingertips anew (friction rows are hard, their split is not unique),
+// which for a few steps puts the weakest finger over its limit (measured: reference jug, little DIP
+// 1.3 x with 98 % of the holding force still on) although the released, settled grip holds.
+// Lines 9-16 alternate "decrease |F_fix| while in equilibrium" and "increase F while in equilibrium":
+// when the release slips, the state of the last held level is restored (the hand keeps that part of
+// the holding force), F is multiplied by alternation_growth there (a larger pull presses a pull-up grip
+// into the handle) and the release continues; at most release_alternations times, else it fails.
+Status GripSimulation::release(EvaluationOutput& out) {
   const Vec3 h0 = holding_;
-  long s2_start = step_count_;
-  auto fail_status = [&](Probe p, const std::string& where) {
-    out.fail_reason = probe_text(p);
-    out.status_message = where + ": " + probe_text(p);
-    switch (p) {
-      case Probe::Torque: return Status::TORQUE_LIMIT;
-      case Probe::Unstable:
-        out.status_message += " (" + runaway_ + ")";
-        return Status::UNSTABLE;
-      default: return Status::NO_HANDLE_CONTACT;
-    }
-  };
-  // release the holding force gradually at the smallest support force (Algorithm 1, lines 8-11).
-  // The release steps check speed, contact and travel; the torque limits are checked once the hand
-  // has settled at the smallest F. Right after the merge into one rigid body the exact LCP shares the
-  // sticking friction among the fingertips anew (friction rows are hard, their split is not unique),
-  // which for a few steps puts the weakest finger over its limit (measured: reference jug, little
-  // DIP 1.3 x with 98 % of the holding force still on) although the released, settled grip holds.
-  // the smallest support force: start_force, plus the hand's weight component against e_force
-  // when gravity is on (otherwise a pull-up hand would just drop once the holding force is gone)
-  double f_start = sim_.start_force;
+  // the smallest support force: start_force, plus the hand's weight component against e_force when
+  // gravity is on (otherwise a pull-up hand would just drop once the holding force is gone)
+  double f = sim_.start_force;
   if (in_.gravity) {
     dMass m;
-    dBodyGetMass(rigid_, &m);
-    f_start += std::max(0.0, m.mass * sim_.gravity * in_.force_direction[1]);
+    dBodyGetMass(grip_.body, &m);
+    f += std::max(0.0, m.mass * sim_.gravity * in_.force_direction[1]);
   }
-  // Algorithm 1, lines 9-16: alternate "decrease |F_fix| while in equilibrium" and "increase F while
-  // in equilibrium". When releasing the holding force breaks equilibrium, the state of the last held
-  // level is restored (the hand keeps that part of the holding force), F is multiplied by
-  // alternation_growth there (a larger pull presses a pull-up grip into the handle) and the release continues;
-  // at most release_alternations times, else the failure is returned. A release that holds at the
-  // smallest F right away runs exactly the plain release below (no alternation).
   const int rs = std::max(1, sim_.release_steps);
-  double f = f_start;
-  int k = 1;             // next release step
-  double s_held = 1.0;   // holding fraction of the last held level
+  int k = 1;            // next release step
+  double s_held = 1.0;  // holding fraction of the last held level
   RigidState held = save();
-  double s_round = 1.0;  // holding fraction and state where the current release round started
+  // holding fraction, release step and state where the current release round started
+  double s_round = 1.0;
   int k_round = 1;
   RigidState round_state = held;
-  int alternations = 0;
-  while (true) {
+  for (int alternations = 0;; ++alternations) {
     Probe p = Probe::Held;
     for (; k <= rs; ++k) {
       double s = 1.0 - static_cast<double>(k) / rs;
       if (norm(h0) * s < sim_.delta_holding_force) s = 0.0;
-      for (int a = 0; a < 3; ++a) holding_[a] = s * h0[a];
+      holding_ = scale(h0, s);
       p = hold(f, 1, Check::NoTorque);
       if (p != Probe::Held) break;
       held = save();
@@ -1128,10 +1141,10 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
       where = "stage 2, releasing the holding force";
     }
     // only a slip is answered by raising F (a larger pull presses the grip into the handle); a torque
-    // limit, a lost contact or a divergence fails as before
+    // limit, a lost contact or a divergence fails
     const bool slipped = p == Probe::Slip || p == Probe::Unbalanced;
     if (!slipped || alternations >= sim_.release_alternations) {
-      Status st = fail_status(p, where);
+      Status st = fail(out, p, where);
       if (alternations > 0)
         out.status_message += " (after " + std::to_string(alternations) + " alternations, F = " +
                               std::to_string(f) + " N)";
@@ -1139,114 +1152,73 @@ Status GripSimulation::stage2(EvaluationOutput& out) {
     }
     // restore the last held level (that part of the holding force stays on), raise F by one level and
     // continue the release there: each release step at the new F checks equilibrium again
-    ++alternations;
     restore(held);
-    for (int a = 0; a < 3; ++a) holding_[a] = s_held * h0[a];
+    holding_ = scale(h0, s_held);
     f *= sim_.alternation_growth;
     held = save();
     round_state = held;
     s_round = s_held;
     k_round = k;
-    if (step_count_ - s2_start > sim_.stage2_max_steps) {
-      out.status_message = "stage 2: too many steps";
-      return Status::STAGE2_TIMEOUT;
-    }
+    if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }
-  RigidState lo_state = save();
-  double f_lo = f;
+  held_ = save();
+  f_held_ = f;
+  return Status::OK;
+}
 
-  if (in_.fixed_force >= 0.0) {  // hold test at one force
-    // load quasi-statically along the fast search's path (its coarse ramp levels), then F: a sudden
-    // jump would load only the contacts that exist before the hand sinks into the soft contacts, and
-    // a stick-slip grip ends where its loading path leads
-    Probe p = Probe::Held;
-    for (double f = coarse_level(f_lo); f < in_.fixed_force && p == Probe::Held; f = coarse_level(f))
-      p = settle(f, sim_.ramp_hold_steps);
-    if (p == Probe::Held) p = settle(in_.fixed_force, sim_.fast_probe_steps);
-    out.held = p == Probe::Held;
-    out.fail_reason = probe_text(p);
-    if (p == Probe::Unstable) return fail_status(p, "hold test");
-    capture(out, out.held ? in_.fixed_force : 0.0);
-    out.progress = 1.0;
-    out.status_message = std::string("hold test: ") + probe_text(p);
-    out.steps_stage2 = step_count_ - s2_start;
-    return Status::OK;
-  }
+// Hold test at one force: load quasi-statically along the fast search's path (its coarse levels),
+// then F. A sudden jump would load only the contacts that exist before the hand sinks into the soft
+// contacts, and a stick-slip grip ends where its loading path leads.
+Status GripSimulation::hold_test(EvaluationOutput& out) {
+  Probe p = Probe::Held;
+  for (double f = coarse_level(f_held_); f < in_.fixed_force && p == Probe::Held; f = coarse_level(f))
+    p = probe(f, sim_.ramp_hold_steps);
+  if (p == Probe::Held) p = probe(in_.fixed_force, sim_.fast_probe_steps);
+  out.held = p == Probe::Held;
+  out.fail_reason = probe_text(p);
+  if (p == Probe::Unstable) return fail(out, p, "hold test");
+  capture(out, out.held ? in_.fixed_force : 0.0);
+  out.progress = 1.0;
+  out.status_message = std::string("hold test: ") + probe_text(p);
+  return Status::OK;
+}
 
+// F_max: raise F level by level from the last held state while the hand holds (stage2 "ramp": by
+// ramp_force_step, paper-faithful; "fast": the same path with coarse levels, then bisection of the
+// last level between saved states). F_max is the last held force.
+Status GripSimulation::load_search(EvaluationOutput& out) {
   std::string limit_reason = "none";
   bool capped = false;
-  if (in_.fast) {
-    double f_hi = -1.0;
-    // one probe at f from the last held state: a hold raises f_lo (and saves the state), a loss of
-    // equilibrium lowers f_hi; the coarse ramp and the bisection differ only in the forces they probe,
-    // and each probe is judged like a ramp level
-    auto probe_at = [&](double f) {
-      restore(lo_state);
-      Probe p = settle(f, sim_.ramp_hold_steps);
-      if (p == Probe::Held) {
-        lo_state = save();
-        f_lo = f;
-      } else if (p != Probe::Unstable) {
-        f_hi = f;
-        limit_reason = probe_text(p);
-      }
-      return p;
-    };
-    // the ramp's path with coarser levels (F_max of a stick-slip grip depends on the loading path:
-    // doubling F per probe slid the hand into other contact sets than the ramp, up to 18 % apart)
-    while (f_hi < 0) {
-      const double f = coarse_level(f_lo);
-      if (f > sim_.max_force) {
-        capped = true;
-        break;
-      }
-      Probe p = probe_at(f);
-      if (p == Probe::Unstable) return fail_status(p, "stage 2");
-      if (step_count_ - s2_start > sim_.stage2_max_steps) {
-        out.status_message = "stage 2: too many steps";
-        return Status::STAGE2_TIMEOUT;
-      }
+  double f_lost = -1.0;  // the smallest force found not held
+  auto judge = [&](double f) {
+    Probe p = probe(f, sim_.ramp_hold_steps);
+    if (p != Probe::Held && p != Probe::Unstable) {
+      f_lost = f;
+      limit_reason = probe_text(p);
     }
-    while (!capped && f_hi - f_lo > sim_.fast_rel_tolerance * f_hi) {
-      Probe p = probe_at(0.5 * (f_lo + f_hi));
-      if (p == Probe::Unstable) return fail_status(p, "stage 2");
-      if (step_count_ - s2_start > sim_.stage2_max_steps) {
-        out.status_message = "stage 2: too many steps";
-        return Status::STAGE2_TIMEOUT;
-      }
+    return p;
+  };
+  while (f_lost < 0) {
+    const double f = in_.fast ? coarse_level(f_held_) : f_held_ + sim_.ramp_force_step;
+    if (f > sim_.max_force) {
+      capped = true;
+      break;
     }
-  } else {
-    // paper-faithful: raise F by small fixed steps while in equilibrium
-    double f = f_lo;
-    while (true) {
-      f += sim_.ramp_force_step;
-      if (f > sim_.max_force) {
-        capped = true;
-        break;
-      }
-      Probe p = sim_.ramp_settle ? settle(f, sim_.ramp_hold_steps) : hold(f, sim_.ramp_hold_steps);
-      if (p == Probe::Unstable) return fail_status(p, "stage 2");
-      if (p != Probe::Held) {
-        limit_reason = probe_text(p);
-        break;
-      }
-      lo_state = save();
-      f_lo = f;
-      if (step_count_ - s2_start > sim_.stage2_max_steps) {
-        out.status_message = "stage 2: too many steps";
-        return Status::STAGE2_TIMEOUT;
-      }
-    }
+    if (judge(f) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
+  }
+  while (in_.fast && !capped && f_lost - f_held_ > sim_.fast_rel_tolerance * f_lost) {
+    if (judge(0.5 * (f_held_ + f_lost)) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }
   // re-create the contacts and torques of the last equilibrium for the result
-  restore(lo_state);
-  hold(f_lo, 1);
-  capture(out, f_lo);
+  restore(held_);
+  hold(f_held_, 1);
+  capture(out, f_held_);
   out.fail_reason = limit_reason;
   out.progress = 1.0;
   out.status_message = capped ? "F_max reached the search cap max_force"
                               : "F_max found; equilibrium lost above it: " + limit_reason;
-  out.steps_stage2 = step_count_ - s2_start;
   return Status::OK;
 }
 

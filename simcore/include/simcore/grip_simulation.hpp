@@ -35,13 +35,28 @@ struct JointDrift {
   double separation = 0.0;  // m
 };
 
+// The fixed grip of stage 2: the hand merged into one rigid body (every geom at its pose at the end
+// of stage 1, mass properties summed), the joint axes in that body's frame (the joints are gone; their
+// static torques are computed from the contacts), and the finger-finger loads frozen at the merge.
+struct FixedGrip {
+  struct InternalLoad {
+    int body1 = 0, body2 = 0;
+    Vec3 local_pos{0, 0, 0};     // rigid-body frame
+    Vec3 local_normal{0, 0, 0};  // rigid-body frame, into body1
+    Vec3 force{0, 0, 0};         // on body1, world frame (orientation is locked)
+  };
+  dBodyID body = nullptr;          // owned by the world
+  std::vector<Vec3> anchor, axis;  // per joint axis, rigid-body frame
+  std::vector<InternalLoad> internal;
+};
+
 // The multibody hand: 16 ODE bodies, hinges / one universal joint, motors and stops.
 class HandModel {
  public:
   HandModel(const HandModelSpec& spec, dWorldID world, dSpaceID space, const Quat& q_hand,
             const Vec3& r_palm, double strength, std::vector<GeomInfo>& geom_infos);
 
-  int body_count() const { return static_cast<int>(bodies_.size()); }
+  int body_count() const { return static_cast<int>(geoms_.size()); }
   dBodyID body(int i) const { return bodies_[i]; }
   dGeomID geom(int i) const { return geoms_[i]; }
   const HandModelSpec& spec() const { return spec_; }
@@ -64,8 +79,9 @@ class HandModel {
   // shifted so the anchors coincide. The joint angles are kept. QuickStep's few iterations leave the
   // light phalanxes off their joints under grip loads; the fixed grip must be a posture of the hand.
   void project_onto_joints();
-  // Destroy all hand joints (for the fixed grip).
-  void destroy_joints();
+  // Merge the bodies into the fixed grip's one rigid body: the joints and the 16 bodies are destroyed
+  // (body() is then invalid), the geoms move onto the new body.
+  FixedGrip merge(dWorldID world);
 
  private:
   struct OdeAxis {
@@ -98,12 +114,7 @@ class GripSimulation {
     std::vector<int> internal_body1, internal_body2;  // finger-finger contacts (stage 1)
     std::vector<dContactGeom> internal_geom;
   };
-  struct InternalLoad {
-    int body1 = 0, body2 = 0;
-    Vec3 local_pos{0, 0, 0};     // rigid-body frame
-    Vec3 local_normal{0, 0, 0};  // rigid-body frame, into body1
-    Vec3 force{0, 0, 0};         // on body1, world frame (orientation is locked)
-  };
+
   struct RigidState {
     Vec3 pos, vel, avel;
     Quat quat;  // ODE order w,x,y,z
@@ -144,7 +155,15 @@ class GripSimulation {
   // next level of the fast search's coarse ramp above f
   double coarse_level(double f) const;
   Vec3 creep_velocity() const;
+  // stage 2 and its phases
   Status stage2(EvaluationOutput& out);
+  Status release(EvaluationOutput& out);
+  Status hold_test(EvaluationOutput& out);
+  Status load_search(EvaluationOutput& out);
+  // restore the last held state, settle at force and judge; a hold becomes the last held state
+  Probe probe(double force, int final_steps);
+  bool out_of_steps(EvaluationOutput& out) const;
+  Status fail(EvaluationOutput& out, Probe p, const std::string& where);
   void capture(EvaluationOutput& out, double force);
   static const char* probe_text(Probe p);
 
@@ -156,10 +175,12 @@ class GripSimulation {
   dJointID lock_ = nullptr;
   dBodyID lock_body_ = nullptr;
   double lock_target_[4] = {1, 0, 0, 0};  // ODE order w,x,y,z
-  dBodyID rigid_ = nullptr;  // the fixed-grip hand in stage 2
+  FixedGrip grip_;  // stage 2: the fixed-grip hand (grip_.body is null in stage 1)
+  RigidState held_;        // stage 2: the last held state ...
+  double f_held_ = 0.0;    // ... and its support force
+  long s2_start_ = 0;      // step count when stage 2 began
   std::vector<dJointFeedback> feedback_;
   std::vector<dJointFeedback> internal_feedback_;
-  std::vector<InternalLoad> internal_loads_;
   std::vector<dJointID> contact_joints_;
   StepData data_;
   // contact key -> scale (< 1) of its friction coefficient that keeps its friction within mu x its
@@ -170,7 +191,6 @@ class GripSimulation {
   Vec3 holding_{0, 0, 0};
   Vec3 support_{0, 0, 0};
   std::vector<double> torques_, limits_;
-  std::vector<Vec3> fixed_anchor_, fixed_axis_;
   JointDrift drift_stage1_, drift_fixed_;
   long step_count_ = 0;
   long solves_ = 0;               // stage-2 LCP solves (a step is re-solved until friction is Coulomb)
