@@ -5,8 +5,11 @@ Prints one JSON line per figure:
   {"figure": "<name>", "value": <number>, "unit": "...", ...}
 Figures: cpu_ms_median / cpu_ms_p90 and steps_median per mode, ode_step_share per mode,
 speed_ratio_ramp_over_fast (median of per-input ratios and of medians), max_fmax_disagreement,
-ok_count, and the pass/fail of the issue's bars (median <= 60 ms fast, ratio >= 10, disagreement <= 3 %);
-then max_fmax_disagreement_variant for the same inputs at strength 2.0 and 4.0 and with gravity (beyond the bar).
+ok_count, and the pass/fail of the bars (median <= 20 ms fast, ratio >= 10, disagreement <= 3 %);
+then max_fmax_disagreement_variant for the same inputs at strength 2.0 and 4.0 and with gravity;
+then the physics of the fast results: joint_off_axis_max / joint_separation_max (the fixed grip, and
+the multibody before its projection), force_residual_max, stage2_solves_per_step_median (Coulomb
+re-solves), and fmax_timestep_sensitivity (F_max at h vs h/2, simcore.time_step_variant).
 
 Usage: python simcore/bench/bench_simcore.py [--repeat N]
 """
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import statistics
 import sys
 import time
@@ -81,7 +85,7 @@ def main(argv=None) -> int:
     emit("ok_count", ok, "inputs", inputs=n, fmax_min=round(min(forces), 2) if forces else None,
          fmax_max=round(max(forces), 2) if forces else None,
          fmax_mean=round(statistics.mean(forces), 2) if forces else None)
-    bars = {"median_fast_le_60ms": statistics.median(row["fast"].cpu_time * 1e3 for row in rows) <= 60.0,
+    bars = {"median_fast_le_20ms": statistics.median(row["fast"].cpu_time * 1e3 for row in rows) <= 20.0,
             "ratio_ge_10": med_ramp / med_fast >= 10.0,
             "disagreement_le_3pct": worst[0] <= 0.03}
     emit("issue_bars", all(bars.values()), "pass", **bars, bench_wall_s=round(time.perf_counter() - t_wall, 1))
@@ -96,6 +100,31 @@ def main(argv=None) -> int:
         emit("max_fmax_disagreement_variant", round(worst[0] * 100, 3), "%", strength=strength, gravity=gravity,
              worst_input=worst[1], inputs_over_3pct=sum(1 for d, _ in dis if d > 0.03), inputs=len(variant),
              both_failed=sum(1 for row in variant if row["fast"].status != 0 and row["fast"].status == row["ramp"].status))
+    # joint fidelity (issue 10): the fixed grip at the end of stage 1 and at F_max (the rigid hand keeps
+    # it), after the projection onto the joints, and the multibody as QuickStep left it before
+    fast = [row["fast"] for row in rows if row["fast"].status == 0]
+    emit("joint_off_axis_max", round(math.degrees(max(r.joint_off_axis for r in fast)), 6), "deg", inputs=len(fast),
+         bar=1.0, stage1_before_projection=round(math.degrees(max(r.stage1_joint_off_axis for r in fast)), 3))
+    emit("joint_separation_max", round(1e3 * max(r.joint_separation for r in fast), 6), "mm", inputs=len(fast),
+         bar=0.3, stage1_before_projection=round(1e3 * max(r.stage1_joint_separation for r in fast), 3))
+    emit("force_residual_max", max(r.force_residual for r in fast), "fraction of the load", inputs=len(fast))
+    solves = [r.stage2_solves / max(1, r.steps_stage2) for r in fast]
+    emit("stage2_solves_per_step_median", round(statistics.median(solves), 3), "LCP solves per step",
+         max=round(max(solves), 3), coulomb_unconverged_steps=sum(r.coulomb_unconverged for r in fast))
+    # time-step convergence (issue 10): F_max at h and h/2 with Eq. 1's k and d, the joint correction
+    # rate and every duration kept (simcore.time_step_variant)
+    fine = simcore.time_step_variant(cfg, 2.0)
+    dev = []
+    for row, (label, req) in zip(rows, inputs):
+        a, b = row["fast"], simcore.evaluate(req, fine)
+        if a.status == 0 and b.status == 0:
+            dev.append((abs(a.max_force - b.max_force) / max(a.max_force, b.max_force), label))
+        elif a.status != b.status:
+            dev.append((float("inf"), label))
+    worst = max(dev) if dev else (float("nan"), "")
+    emit("fmax_timestep_sensitivity", round(100 * worst[0], 2), "% (worst |F(h) - F(h/2)| / max)",
+         median=round(100 * statistics.median(d for d, _ in dev), 2), worst_input=worst[1],
+         inputs_over_3pct=sum(1 for d, _ in dev if d > 0.03), inputs=len(dev), h=cfg.settings.time_step)
     return 0
 
 

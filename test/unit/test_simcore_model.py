@@ -159,3 +159,20 @@ def test_left_hand_mirrors_the_right_hands_grip(tmp_path):
 def test_unknown_hand_is_refused(tmp_path):
     with pytest.raises(ValueError, match="hand_model.hand"):
         _mirrored_config(tmp_path, "both")
+
+
+def test_time_step_variant_keeps_eq1_stiffness_damping_and_durations():
+    cfg = simcore.load_config()
+    fine = simcore.time_step_variant(cfg, 2.0)
+    s, f = cfg.settings, fine.settings
+    assert f.time_step == pytest.approx(s.time_step / 2)
+    k = lambda x: x.erp / (x.time_step * x.cfm)        # noqa: E731  Eq. 1 stiffness
+    d = lambda x: (1 - x.erp) / x.cfm                   # noqa: E731  Eq. 1 damping
+    assert k(f) == pytest.approx(k(s), rel=1e-12) and d(f) == pytest.approx(d(s), rel=1e-12)
+    assert f.world_erp / f.time_step == pytest.approx(s.world_erp / s.time_step)
+    for key in cfg.simulation:
+        if key.endswith("_steps"):
+            assert getattr(f, key) == 2 * getattr(s, key), key
+    assert fine.strength == cfg.strength
+    with pytest.raises(ValueError, match="factor"):
+        simcore.time_step_variant(cfg, 0.0)

@@ -21,6 +21,7 @@ from ._api import (
     load_config,
     reference_placement,
     reference_request,
+    time_step_variant,
 )
 
 __all__ = [
@@ -41,4 +42,5 @@ __all__ = [
     "load_config",
     "reference_placement",
     "reference_request",
+    "time_step_variant",
 ]

@@ -254,6 +254,23 @@ def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
                      strength=strength, model=_build_model(hand, joints), settings=_build_settings(sim))
 
 
+def time_step_variant(cfg: SimConfig, factor: float) -> SimConfig:
+    """The same model at time step h / factor: Eq. 1's stiffness k = erp/(h cfm) and damping
+    d = (1 - erp)/cfm kept (erp and cfm recomputed), the joints' error-correction rate world_erp/h kept,
+    and every duration kept (each ``*_steps`` count times factor). The model's physics is k, d, mu and
+    the limits; h is a numerical choice, and F_max should not depend on it."""
+    if not (math.isfinite(factor) and factor > 0):
+        raise ValueError("factor: must be a positive number")
+    sim = cfg.simulation
+    h, erp, cfm = float(sim["time_step"]), float(sim["erp"]), float(sim["cfm"])
+    k, d = erp / (h * cfm), (1.0 - erp) / cfm
+    h2 = h / factor
+    overrides: Dict[str, Any] = {"time_step": h2, "cfm": 1.0 / (h2 * k + d), "erp": h2 * k / (h2 * k + d),
+                                 "world_erp": float(sim["world_erp"]) / factor, "strength": cfg.strength}
+    overrides.update({key: max(1, int(round(int(v) * factor))) for key, v in sim.items() if key.endswith("_steps")})
+    return load_config(cfg.directory, overrides=overrides)
+
+
 # --------------------------------------------------------------------------------------------
 # request
 
