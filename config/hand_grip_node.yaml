@@ -3,7 +3,9 @@
 # The node also reads this file (from the config folder: HAND_GRIP_CONFIG_DIR / simcore.config_dir(),
 # else the copy installed in share/hand_grip_node/config) for the defaults of every parameter, so
 # starting it without --params-file gives the same values. Ranges are enforced by the parameter
-# descriptors. Units SI (m, N, rad, s). Every number says where it came from.
+# descriptors. Units SI (m, N, rad, s). Every number says where it came from. What decides where
+# files go, the caps and limits, worker and thread counts (node.READ_ONLY) is read-only after start;
+# default_handle, gravity, search.max_evaluations/population_size and markers.* stay dynamic.
 hand_grip:
   ros__parameters:
     # Handle for requests whose HandleGeometry is empty (preset "" and all sizes 0).
@@ -61,6 +63,10 @@ hand_grip:
       # |synergy coefficient| of EvaluateGrip. Estimate: optimiser.yaml bounds the search at 2.5
       # standard deviations; 100 is only a sanity bound (angles are clipped to the ROM anyway).
       synergy_coefficient_limit: 100.0
+      # Shortest non-zero force_direction; a shorter one gives no direction and is refused
+      # (norms are computed scaled, so 1e-300 is "short", not "zero"). Estimate: a float32
+      # round trip of a unit vector is off by ~1e-7; 1e-9 is far below any intended pull.
+      direction_norm_min: 1.0e-9
 
     recording:
       enabled: true
@@ -85,3 +91,9 @@ hand_grip:
       # Diameter of the contact point spheres [m]; fingertip ones are drawn 1.5x and red.
       # Estimate: a bit smaller than a fingertip capsule (~16-18 mm diameter, Table 1).
       contact_diameter: 0.006
+
+    shutdown:
+      # Seconds a running goal gets after SIGINT/SIGTERM to stop (it checks before every
+      # evaluation; one takes 15-40 ms, a generation of workers at most ~1 s with gravity) and
+      # to send its result; then the node stops anyway. Estimate: 10x the slowest generation.
+      timeout: 10.0

@@ -59,6 +59,7 @@ import yaml
 
 from .optimiser import matrix_quaternion, simulator_config
 from .synergies import JOINT_NAMES, load_yaml, resolve_config_dir
+from .vectors import scaled_norm
 
 FORMAT = "hand_grip_atlas/1"
 METADATA_KEY = b"hand_grip_atlas"
@@ -128,22 +129,22 @@ def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequenc
 
     ``force_direction`` all zero means -y_palm (DESIGN.md). Returns direction, pull_angle_deg,
     pull_side_deg, twist_deg, pull_palmar_deg, pull_radial_deg (angles in (-180, 180]).
-    Plain floats (no numpy): the lookup calls this once per query.
+    Norms are scaled first (:func:`vectors.scaled_norm`), so extreme finite inputs work.
     """
-    qx, qy, qz, qw = (float(v) for v in hand_orientation)
-    n = math.sqrt(qx * qx + qy * qy + qz * qz + qw * qw)
+    q = [float(v) for v in hand_orientation]
+    n, unit = scaled_norm(q) if all(math.isfinite(v) for v in q) else (math.nan, None)
     if not math.isfinite(n) or n < 1e-9:
         raise ValueError("hand_orientation must be a finite, non-zero quaternion (x, y, z, w)")
-    qx, qy, qz, qw = qx / n, qy / n, qz / n, qw / n
+    qx, qy, qz, qw = (float(v) for v in unit)
     # palm axes in the wall frame (columns of the rotation matrix)
     px = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw))
     py = (2 * (qx * qy - qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz + qx * qw))
     pz = (2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy))
-    ex, ey, ez = (float(v) for v in force_direction)
-    en = math.sqrt(ex * ex + ey * ey + ez * ez)
-    if not math.isfinite(en):
+    e = [float(v) for v in force_direction]
+    if not all(math.isfinite(v) for v in e):
         raise ValueError("force_direction must be 3 finite numbers")
-    ex, ey, ez = (-py[0], -py[1], -py[2]) if en == 0.0 else (ex / en, ey / en, ez / en)
+    en, unit = scaled_norm(e)
+    ex, ey, ez = (-py[0], -py[1], -py[2]) if en == 0.0 else (float(v) for v in unit)
     direction = "up" if ey > 0.0 else "down"
     a = math.degrees(math.asin(max(-1.0, min(1.0, ez))))
     s = math.degrees(math.atan2(ex, abs(ey))) if (ex or ey) else 0.0

@@ -22,6 +22,7 @@ from types import SimpleNamespace
 from typing import Mapping, Sequence
 
 from .lookup import GripAtlas, default_atlas_path
+from .text import ECHO_LIMIT, echo
 
 SERVICE_NAME = "/hand_grip/lookup_max_force"
 
@@ -88,22 +89,26 @@ class LookupHandler:
             self._grips[key] = grip_msg(row)
         return self._grips[key]
 
+    @staticmethod
+    def _refuse(response, why: str):
+        response.success, response.message = False, why
+        response.grip = grip_msg(None)
+        response.distance, response.inside = math.inf, False
+        return response
+
     def __call__(self, request, response):
         if self.atlas is None:
-            response.success, response.message = False, self.error
-            response.grip = grip_msg(None)
-            response.distance, response.inside = math.inf, False
-            return response
+            return self._refuse(response, self.error)
         q, e = request.hand_orientation, request.force_direction
+        preset = request.handle_preset.strip()
+        if len(preset) > ECHO_LIMIT or not preset.isprintable():
+            return self._refuse(response, f"handle_preset: {echo(preset)} is not a preset name "
+                                          f"(printable, at most {ECHO_LIMIT} characters)")
         try:
-            result = self.atlas.lookup((q.x, q.y, q.z, q.w), (e.x, e.y, e.z),
-                                       handle=request.handle_preset.strip(),
+            result = self.atlas.lookup((q.x, q.y, q.z, q.w), (e.x, e.y, e.z), handle=preset,
                                        gravity=bool(request.gravity))
         except ValueError as exc:
-            response.success, response.message = False, f"invalid request: {exc}"
-            response.grip = grip_msg(None)
-            response.distance, response.inside = math.inf, False
-            return response
+            return self._refuse(response, f"invalid request: {exc}")
         response.success, response.message = bool(result.success), result.message
         response.max_force = float(result.max_force)
         response.grip = self._grip(result.grip)

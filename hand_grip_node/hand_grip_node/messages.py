@@ -18,6 +18,8 @@ from sensor_msgs.msg import JointState
 
 from .optimiser import handle_geometry, simulator_config
 from .synergies import JOINT_NAMES
+from .text import echo
+from .vectors import norm_text, scaled_norm
 
 
 class InvalidInput(ValueError):
@@ -38,6 +40,7 @@ class Limits:
     handle_size_max: float = 1.0
     handle_inclination_max: float = math.pi / 2
     synergy_coefficient_limit: float = 100.0
+    direction_norm_min: float = 1e-9
     synergy_count: int = 7
     max_evaluations_cap: int = 2000
     population_size_cap: int = 256
@@ -53,27 +56,29 @@ def _finite(values: Iterable[float], field: str) -> np.ndarray:
 
 
 def quaternion(q: Quaternion, limits: Limits, field: str = "hand_orientation") -> tuple:
-    """(x, y, z, w), normalised; rejects zero and far-from-unit quaternions."""
-    arr = _finite((q.x, q.y, q.z, q.w), field)
-    norm = float(np.linalg.norm(arr))
+    """(x, y, z, w), normalised; rejects zero and far-from-unit quaternions (norm scaled first,
+    so no component's exponent fools it)."""
+    norm, unit = scaled_norm(_finite((q.x, q.y, q.z, q.w), field))
     if norm == 0.0:
         raise InvalidInput(field, "is the zero quaternion; give a unit quaternion (x, y, z, w)")
-    if abs(norm - 1.0) > limits.quaternion_norm_tolerance:
-        raise InvalidInput(field, f"has norm {norm:.6g}; must be a unit quaternion "
+    if not abs(norm - 1.0) <= limits.quaternion_norm_tolerance:
+        raise InvalidInput(field, f"has norm {norm_text(norm)}; must be a unit quaternion "
                                   f"(|norm - 1| <= {limits.quaternion_norm_tolerance:g})")
-    return tuple(float(v) for v in arr / norm)
+    return tuple(float(v) for v in unit)
 
 
-def force_direction(v: Vector3, field: str = "force_direction") -> tuple:
-    """Unit vector, or all zero (= -y_palm, the paper's 'along the palm, pulling')."""
-    arr = _finite((v.x, v.y, v.z), field)
-    norm = float(np.linalg.norm(arr))
+def force_direction(v: Vector3, limits: Limits, field: str = "force_direction") -> tuple:
+    """Unit vector, or all zero (= -y_palm, the paper's 'along the palm, pulling').  A non-zero
+    vector shorter than ``limits.direction_norm_min`` is refused, however small its exponent;
+    a long one (up to 1e308 per component) is normalised."""
+    norm, unit = scaled_norm(_finite((v.x, v.y, v.z), field))
     if norm == 0.0:
         return (0.0, 0.0, 0.0)
-    if norm < 1e-9:
-        raise InvalidInput(field, f"has norm {norm:.3g}: too short to give a direction "
-                                  "(use all zero for the default -y_palm)")
-    return tuple(float(c) for c in arr / norm)
+    if norm < limits.direction_norm_min:
+        raise InvalidInput(field, f"has norm {norm:.3g}: too short to give a direction (at "
+                                  f"least {limits.direction_norm_min:g}; use all zero for the "
+                                  "default -y_palm)")
+    return tuple(float(c) for c in unit)
 
 
 def position(p: Point, limits: Limits, field: str = "palm_position_init") -> tuple:
@@ -125,10 +130,10 @@ def handle(h: HandleGeometry, presets: dict, default_preset: str, limits: Limits
         name = name or default_preset
         if name not in presets:
             raise InvalidInput(f"{field}.preset",
-                               f"unknown preset '{name}'; known: {', '.join(sorted(presets))}")
+                               f"unknown preset {echo(name)}; known: {', '.join(sorted(presets))}")
         return name
     if name:
-        raise InvalidInput(f"{field}.preset", f"is '{name}' but sizes are also given; "
+        raise InvalidInput(f"{field}.preset", f"is {echo(name)} but sizes are also given; "
                                               "use either a preset (sizes all zero) or sizes (preset empty)")
     for key, value in zip(("width", "height", "depth"), sizes[:3]):
         if not (limits.handle_size_min <= value <= limits.handle_size_max):

@@ -23,6 +23,7 @@ from __future__ import annotations
 import collections
 import math
 import os
+import signal
 import threading
 import time
 import uuid
@@ -52,6 +53,7 @@ from .objective import Objective
 from .optimiser import SearchSettings, find_max_force, simulator_config
 from .recorder import BagWriter, Qos
 from .synergies import PostureSynergies, resolve_config_dir
+from .text import echo, printable
 from .urdf import generate_urdf
 
 NODE_NAME = "hand_grip"
@@ -102,6 +104,8 @@ PARAMETERS = {
     "limits.handle_size_max": ("largest handle width/height/depth [m]", (0.0, 10.0)),
     "limits.handle_inclination_max": ("largest |handle inclination| [rad]", (0.0, math.pi)),
     "limits.synergy_coefficient_limit": ("largest |synergy coefficient|", (0.0, 1e6)),
+    "limits.direction_norm_min": ("shortest non-zero force_direction (shorter ones give no "
+                                  "direction and are refused)", (0.0, 1.0)),
     "recording.enabled": ("record bags (one per goal, one per run for service calls)", None),
     "recording.bag_dir": ("folder for bags, relative to the working directory", None),
     "recording.flush_period": ("seconds between chunk flushes (what a SIGKILL can lose)",
@@ -112,7 +116,18 @@ PARAMETERS = {
     "markers.force_scale": ("contact force arrow length [m per N]", (0.0, 1.0)),
     "markers.wall_size": ("side of the drawn wall patch [m]", (0.0, 10.0)),
     "markers.contact_diameter": ("diameter of contact spheres [m]", (0.0, 1.0)),
+    "shutdown.timeout": ("seconds a running goal and its result response get after SIGINT or "
+                         "SIGTERM before the node stops anyway", (0.0, 600.0)),
 }
+# Read-only after start (issue 12): anyone on the ROS domain can call SetParameters, so what
+# decides where files go, what the caps and input limits are and how many workers and threads
+# run cannot change at runtime (a SetParameters is refused with rclpy's reason "Trying to set
+# a read-only parameter"). The rest (default handle, gravity, the default search budget within
+# the caps, markers) stays dynamic: each request reads it afresh.
+READ_ONLY = frozenset(
+    [name for name in PARAMETERS if name.startswith(("limits.", "recording.", "shutdown."))]
+    + ["search.workers", "search.max_evaluations_cap", "search.population_size_cap",
+       "service.workers", "simulation.serialize", "executor_threads", "atlas_path"])
 
 
 def load_defaults() -> dict:
@@ -140,8 +155,8 @@ def _flatten(data: dict, prefix: str = "") -> dict:
     return out
 
 
-def _descriptor(description: str, limits) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=description)
+def _descriptor(description: str, limits, read_only: bool) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=description, read_only=read_only)
     if limits is not None:
         lo, hi = limits
         if isinstance(lo, int) and isinstance(hi, int):
@@ -206,7 +221,8 @@ class HandGripNode(Node):
         super().__init__(NODE_NAME)
         defaults = load_defaults()
         for name, (description, limits) in PARAMETERS.items():
-            self.declare_parameter(name, defaults[name], _descriptor(description, limits))
+            self.declare_parameter(name, defaults[name],
+                                   _descriptor(description, limits, name in READ_ONLY))
 
         self._sim = Simulator(self.p("simulation.serialize"))
         self._sim_config = simulator_config()
@@ -215,6 +231,9 @@ class HandGripNode(Node):
         self._synergies = PostureSynergies.from_config()
         self._objective = Objective.from_config()
         self._presets, self._default_preset = m.load_handle_presets(self._sim_config)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self._stopping = threading.Event()   # set by SIGINT/SIGTERM (main): goals end, then exit
+        self._stop_reason = ""
 
         self._ids = iter(range(1, 2 ** 63))
         self._id_lock = threading.Lock()
@@ -254,6 +273,17 @@ class HandGripNode(Node):
     def p(self, name: str):
         return self.get_parameter(name).value
 
+    def on_set_parameters(self, params):
+        """Checks of the dynamic parameters beyond their ranges (read-only ones never get
+        here: rclpy refuses them first)."""
+        from rcl_interfaces.msg import SetParametersResult
+        for param in params:
+            if param.name == "default_handle" and param.value and param.value not in self._presets:
+                return SetParametersResult(successful=False, reason=(
+                    f"default_handle: unknown preset {echo(param.value)}; known: "
+                    f"{', '.join(sorted(self._presets))} ('' = config/handles.yaml's default)"))
+        return SetParametersResult(successful=True)
+
     def limits(self) -> m.Limits:
         return m.Limits(
             quaternion_norm_tolerance=self.p("limits.quaternion_norm_tolerance"),
@@ -262,6 +292,7 @@ class HandGripNode(Node):
             handle_size_max=self.p("limits.handle_size_max"),
             handle_inclination_max=self.p("limits.handle_inclination_max"),
             synergy_coefficient_limit=self.p("limits.synergy_coefficient_limit"),
+            direction_norm_min=self.p("limits.direction_norm_min"),
             synergy_count=self._synergies.n_components,
             max_evaluations_cap=self.p("search.max_evaluations_cap"),
             population_size_cap=self.p("search.population_size_cap"))
@@ -357,7 +388,7 @@ class HandGripNode(Node):
         return response
 
     def refuse(self, response, why: str):
-        self.get_logger().warning(f"evaluate_grip refused: {why}")
+        self.get_logger().warning(f"evaluate_grip refused: {printable(why)}")
         response.success = False
         response.message = why
         response.evaluation = m.rejected_evaluation(why, self.next_id(), self.now_ns())
@@ -375,7 +406,7 @@ class HandGripNode(Node):
             coefficients = m.synergy_coefficients(req.synergy_coefficients, limits)
             angles = [float(a) for a in self._synergies.angles(coefficients)]
         return simcore.EvaluationRequest(
-            hand_orientation=orientation, force_direction=m.force_direction(req.force_direction),
+            hand_orientation=orientation, force_direction=m.force_direction(req.force_direction, limits),
             palm_position_init=m.position(req.palm_position_init, limits),
             finger_angles_target=angles, gravity=bool(req.gravity or self.p("gravity")),
             handle=self.request_handle(req.handle))
@@ -389,7 +420,27 @@ class HandGripNode(Node):
         self.get_logger().info("find_max_force: cancel requested")
         return CancelResponse.ACCEPT
 
+    # ------------------------------------------------------------ shutdown (issue 12)
+    def begin_shutdown(self, reason: str) -> None:
+        """Stop taking work: a running goal stops before its next evaluation and ends ABORTED
+        with a message saying the node is shutting down; new goals are aborted the same way."""
+        self._stop_reason = reason
+        self._stopping.set()
+        self.get_logger().info(f"{reason}: shutting down (a running goal ends first)")
+
+    def goal_running(self) -> bool:
+        return self._goal_lock.locked()
+
+    def shutting_down_message(self, outcome=None) -> str:
+        text = f"shutting down: the node received {self._stop_reason}"
+        if outcome is None:
+            return text + "; goal not started (resend to a running node)"
+        return (f"{text}; the search stopped after {outcome.evaluations} evaluations "
+                f"({outcome.message})")
+
     def on_execute(self, goal_handle):
+        if self._stopping.is_set():
+            return self.abort(goal_handle, self.shutting_down_message())
         if not self._goal_lock.acquire(blocking=False):
             return self.abort(goal_handle, "busy: another FindMaxForce goal is running; this node "
                                            "runs one goal at a time (resend when it has finished)")
@@ -402,7 +453,7 @@ class HandGripNode(Node):
             self._goal_lock.release()
 
     def abort(self, goal_handle, why: str, result=None):
-        self.get_logger().warning(f"find_max_force aborted: {why}")
+        self.get_logger().warning(f"find_max_force aborted: {printable(why)}")
         result = result or FindMaxForce.Result()
         result.success = False
         result.message = why
@@ -426,7 +477,7 @@ class HandGripNode(Node):
             raise m.InvalidInput("max_evaluations", f"the default {settings.max_evaluations} "
                                                     "exceeds the cap")
         return dict(hand_orientation=m.quaternion(goal.hand_orientation, limits),
-                    force_direction=m.force_direction(goal.force_direction),
+                    force_direction=m.force_direction(goal.force_direction, limits),
                     gravity=bool(goal.gravity or self.p("gravity")),
                     handle=self.request_handle(goal.handle), settings=settings)
 
@@ -436,7 +487,7 @@ class HandGripNode(Node):
         except m.InvalidInput as exc:
             return self.abort(goal_handle, str(exc))
         settings = arguments["settings"]
-        goal_id = uuid.UUID(bytes=bytes(goal_handle.goal_id.uuid)).hex[:8]
+        goal_id = uuid.UUID(bytes=bytes(goal_handle.goal_id.uuid)).hex   # whole: names cannot collide
         bag = self.open_bag(_utc_name("goal", goal_id))
         bag_path = str(bag.path) if bag is not None else ""
         self.get_logger().info(f"find_max_force {goal_id}: {settings.max_evaluations} evaluations, "
@@ -460,7 +511,8 @@ class HandGripNode(Node):
                 best.update(objective=objective, msg=evaluation)
 
         def should_stop():
-            return goal_handle.is_cancel_requested or not goal_handle.is_active or not rclpy.ok()
+            return (goal_handle.is_cancel_requested or not goal_handle.is_active
+                    or self._stopping.is_set() or not rclpy.ok())
 
         try:
             outcome = find_max_force(on_generation=on_generation, on_evaluation=on_evaluation,
@@ -474,11 +526,15 @@ class HandGripNode(Node):
                 result.best = best["msg"]
             if outcome.canceled and goal_handle.is_cancel_requested:
                 goal_handle.canceled()
+            elif outcome.canceled and self._stopping.is_set():
+                result.success = False
+                result.message = self.shutting_down_message(outcome)
+                goal_handle.abort()
             elif outcome.success:
                 goal_handle.succeed()
             else:
                 goal_handle.abort()
-            self.get_logger().info(f"find_max_force {goal_id}: {outcome.message}")
+            self.get_logger().info(f"find_max_force {goal_id}: {result.message}")
             if bag is not None:
                 bag.write(TOPIC_OUTCOME, m.outcome_msg(result, self.now_ns()))
             return result
@@ -492,15 +548,43 @@ class HandGripNode(Node):
                 self._service_bag.close()
 
 
+def _spin_while(executor, condition, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while condition() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def _pending(executor) -> bool:
+    """True while the executor has unfinished tasks (e.g. a result response still to send).
+    rclpy keeps them in Executor._tasks; without that attribute, assume none."""
+    return any(not task.done() for task, *_ in list(getattr(executor, "_tasks", [])))
+
+
 def main(args=None):
-    rclpy.init(args=args)
+    """Run the node until SIGINT or SIGTERM; then let a running goal end ABORTED ("shutting
+    down: ...") and its result reach the client, close the bags and exit 0 (issue 12).
+
+    rclpy's own signal handler would shut the context down at once, under the running goal
+    (InvalidHandle, "Failed to send result response"), so the node installs its own."""
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    received = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: received.append(signal.Signals(signum).name))
     node = None
     try:
         node = HandGripNode()
         executor = MultiThreadedExecutor(num_threads=node.p("executor_threads"))
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
+        while not received and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        if received:
+            node.begin_shutdown(received[0])
+            timeout = node.p("shutdown.timeout")
+            _spin_while(executor, node.goal_running, timeout)
+            _spin_while(executor, lambda: _pending(executor), timeout)
+        executor.shutdown(timeout_sec=1.0)
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:

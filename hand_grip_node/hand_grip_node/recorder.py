@@ -7,7 +7,8 @@ Foxglove open it.  The MCAP file uses profile ``ros2``, message encoding ``cdr``
 metadata ``offered_qos_profiles`` (YAML, as rosbag2 writes it) and ``topic_type_hash``.
 
 Messages go through the plain ``mcap`` Writer (mcap-ros2-support cannot set channel metadata) with
-bytes from ``rclpy.serialization.serialize_message``; chunks are zstd-compressed.  A background
+the bytes a subscriber receives (:func:`cdr.wire_bytes`: ``serialize_message`` cut to the true CDR
+length); chunks are zstd-compressed.  A background
 thread closes the open chunk and rewrites ``metadata.yaml`` every ``flush_period`` seconds, so a
 process killed with SIGKILL loses at most that much; :func:`read_bag` reads such a file linearly up
 to its last complete chunk.
@@ -28,7 +29,9 @@ import yaml
 from mcap.records import Channel, DataEnd, Message, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import CompressionType, Writer
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import deserialize_message
+
+from .cdr import wire_bytes
 
 METADATA_FILE = "metadata.yaml"
 ROSBAG2_METADATA_VERSION = 9  # rosbag2 Jazzy
@@ -226,7 +229,7 @@ class BagWriter:
 
     def write(self, topic: str, msg, log_time_ns: Optional[int] = None) -> None:
         """Record one message (a message object, or CDR bytes) on a registered topic."""
-        data = msg if isinstance(msg, (bytes, bytearray)) else serialize_message(msg)
+        data = msg if isinstance(msg, (bytes, bytearray)) else wire_bytes(msg)
         t = time.time_ns() if log_time_ns is None else int(log_time_ns)
         with self._lock:
             if self._closed:
