@@ -1,5 +1,6 @@
 """``hand-grip bag info`` and ``hand-grip bag play``: what ``ros2 bag info/play`` would do for our
-bags, reading finished and unfinished (killed) MCAP files alike."""
+bags, reading finished and unfinished (killed) MCAP files alike (``hand-grip bag recover``, in
+:mod:`recover`, makes an unfinished one complete)."""
 from __future__ import annotations
 
 import time
@@ -41,7 +42,9 @@ def info(path) -> dict:
     if not contents.finished:
         summary["note"] = ("unfinished file (no footer: the writer was killed or is still "
                            "running); read up to the last complete chunk"
-                           + (f" ({contents.error})" if contents.error else ""))
+                           + (f" ({contents.error})" if contents.error else "")
+                           + f"; once no writer runs, `hand-grip bag recover {path}` rewrites "
+                             "it as a complete bag that every reader opens")
     return summary
 
 

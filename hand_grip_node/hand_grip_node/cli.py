@@ -3,6 +3,7 @@
   hand-grip evaluate ...        call /hand_grip/evaluate_grip, print the answer as YAML
   hand-grip optimise ...        send a FindMaxForce goal, progress bar; Ctrl-C cancels it
   hand-grip bag info BAG        topics, counts, duration, best force (also unfinished bags)
+  hand-grip bag recover BAG     rewrite an unfinished (killed) bag as a complete one
   hand-grip bag play BAG        republish a bag with its timing (--rate, --loop)
   hand-grip report BAG          PNG: force per evaluation, best so far, the best grip
   hand-grip demo                start the node, run one goal, print and report, stop the node
@@ -278,6 +279,12 @@ def cmd_bag_info(args) -> int:
     return 0
 
 
+def cmd_bag_recover(args) -> int:
+    from .recover import recover
+    _print_yaml(recover(args.bag))
+    return 0
+
+
 def cmd_bag_play(args) -> int:
     from .bag import play
     signal.signal(signal.SIGINT, signal.default_int_handler)   # Ctrl-C ends --loop
@@ -338,6 +345,15 @@ def build_parser() -> argparse.ArgumentParser:
                                        "number of evaluations and the best force as YAML.")
     q.add_argument("bag", help="bag directory (or its .mcap file)")
     q.set_defaults(func=cmd_bag_info)
+    q = bag_sub.add_parser("recover", help="rewrite an unfinished (killed) bag as a complete one",
+                           description="Read an unfinished bag linearly (every complete record "
+                                       "up to a torn tail), write it again with MCAP summary "
+                                       "and footer, and metadata.yaml with the true counts, "
+                                       "so that seeking readers (rosbags, ros2 bag) open it. "
+                                       "Run it only once the writer is gone; a finished bag "
+                                       "is left as it is.")
+    q.add_argument("bag", help="bag directory")
+    q.set_defaults(func=cmd_bag_recover)
     q = bag_sub.add_parser("play", help="republish the recorded topics with their timing",
                            description="Republish every recorded message on its topic, with "
                                        "its recorded type and QoS (transient local stays "

@@ -265,9 +265,7 @@ class BagWriter:
                 entry.flushed_count = entry.count
             self._flushed_span = (self._start_ns, self._end_ns)
             info = self._info(final=True)
-            # as rosbag2_storage_mcap's update_metadata(): without this record rosbag2 reads the
-            # channels' offered_qos_profiles in the pre-Jazzy (version 8) format
-            self._writer.add_metadata("rosbag2", {"serialized_metadata": _yaml(info)})
+            self._writer.add_metadata("rosbag2", rosbag2_record(info))
             self._writer.finish()
             self._file.close()
             self._closed = True
@@ -297,41 +295,63 @@ class BagWriter:
     def _info(self, final: bool) -> dict:
         """rosbag2_bagfile_information of what has reached the file so far."""
         start, end = self._flushed_span
-        start = start or 0
-        duration = (end - start) if end is not None else 0
-        total = sum(t.flushed_count for t in self._topics.values())
-        info = {
-            "version": ROSBAG2_METADATA_VERSION,
-            "storage_identifier": "mcap",
-            "duration": {"nanoseconds": duration},
-            "starting_time": {"nanoseconds_since_epoch": start},
-            "message_count": total,
-            "topics_with_message_count": [
-                {"topic_metadata": {"name": t.name, "type": t.type, "serialization_format": "cdr",
-                                    "offered_qos_profiles": [t.qos.profile()],
-                                    "type_description_hash": type_hash(t.type)},
-                 "message_count": t.flushed_count}
-                for t in self._topics.values()],
-            "compression_format": "",
-            "compression_mode": "",
-            "relative_file_paths": [self.file_name],
-            "files": [{"path": self.file_name,
-                       "starting_time": {"nanoseconds_since_epoch": start},
-                       "duration": {"nanoseconds": duration},
-                       "message_count": total}],
-            "custom_data": None,
-            "ros_distro": "jazzy",
-        }
-        if not final:
-            # not a rosbag2 key: rosbag2 ignores unknown custom_data entries; tells readers the
-            # bag was still being written when this metadata was saved
-            info["custom_data"] = {"hand_grip.finished": "false"}
-        return info
+        return bagfile_information(self.file_name, [(t.name, t.type, t.qos, t.flushed_count)
+                                                    for t in self._topics.values()],
+                                   start, end, final)
 
     def _write_metadata(self, info: dict) -> None:
-        tmp = self.path / (METADATA_FILE + ".tmp")
-        tmp.write_text(_yaml({"rosbag2_bagfile_information": info}))
-        os.replace(tmp, self.path / METADATA_FILE)
+        write_metadata(self.path, info)
+
+
+def bagfile_information(file_name: str, topics, start: Optional[int], end: Optional[int],
+                        final: bool) -> dict:
+    """rosbag2 Jazzy's ``rosbag2_bagfile_information`` for one MCAP file; ``topics``:
+    (name, type, Qos, message count) each; ``final`` False marks the bag as still being
+    written (custom_data ``hand_grip.finished: "false"``)."""
+    start = start or 0
+    duration = (end - start) if end is not None else 0
+    total = sum(count for *_, count in topics)
+    info = {
+        "version": ROSBAG2_METADATA_VERSION,
+        "storage_identifier": "mcap",
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": total,
+        "topics_with_message_count": [
+            {"topic_metadata": {"name": name, "type": kind, "serialization_format": "cdr",
+                                "offered_qos_profiles": [qos.profile()],
+                                "type_description_hash": type_hash(kind)},
+             "message_count": count}
+            for name, kind, qos, count in topics],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [file_name],
+        "files": [{"path": file_name,
+                   "starting_time": {"nanoseconds_since_epoch": start},
+                   "duration": {"nanoseconds": duration},
+                   "message_count": total}],
+        "custom_data": None,
+        "ros_distro": "jazzy",
+    }
+    if not final:
+        # not a rosbag2 key: rosbag2 ignores unknown custom_data entries; tells readers the
+        # bag was still being written when this metadata was saved
+        info["custom_data"] = {"hand_grip.finished": "false"}
+    return info
+
+
+def write_metadata(bag_dir: Path, info: dict) -> None:
+    """Replace ``bag_dir/metadata.yaml`` atomically."""
+    tmp = Path(bag_dir) / (METADATA_FILE + ".tmp")
+    tmp.write_text(_yaml({"rosbag2_bagfile_information": info}))
+    os.replace(tmp, Path(bag_dir) / METADATA_FILE)
+
+
+def rosbag2_record(info: dict) -> dict:
+    """The MCAP metadata record ``rosbag2`` as rosbag2_storage_mcap's update_metadata() writes
+    it at close; without it rosbag2 reads the channels' offered_qos_profiles in the pre-Jazzy
+    (version 8) format."""
+    return {"serialized_metadata": _yaml(info)}
 
 
 def _yaml(data) -> str:
@@ -393,22 +413,31 @@ def read_bag(path) -> BagContents:
     return contents
 
 
-def _scan(contents: BagContents) -> Iterator[RecordedMessage]:
-    schemas, channels = {}, {}
+def iter_records(contents: BagContents) -> Iterator:
+    """The Schema, Channel and Message records of a bag's MCAP file in file order, read
+    linearly up to the data end (finished file) or the last complete record (a killed writer);
+    sets ``contents.finished`` and ``contents.error``."""
     with open(contents.mcap_path, "rb") as f:
         try:
             for record in StreamReader(f, record_size_limit=1 << 31).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record.name
-                elif isinstance(record, Channel):
-                    qos = Qos.from_profiles(record.metadata.get("offered_qos_profiles", ""))
-                    channels[record.id] = (record.topic, schemas.get(record.schema_id, ""), qos)
-                    contents.topics.setdefault(record.topic, (channels[record.id][1], qos))
-                elif isinstance(record, Message):
-                    topic, name, qos = channels[record.channel_id]
-                    yield RecordedMessage(topic, name, record.log_time, record.data, qos)
+                if isinstance(record, (Schema, Channel, Message)):
+                    yield record
                 elif isinstance(record, DataEnd):
                     contents.finished = True
                     break
         except Exception as exc:  # truncated or half-written last record: keep what came before
             contents.error = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+
+
+def _scan(contents: BagContents) -> Iterator[RecordedMessage]:
+    schemas, channels = {}, {}
+    for record in iter_records(contents):
+        if isinstance(record, Schema):
+            schemas[record.id] = record.name
+        elif isinstance(record, Channel):
+            qos = Qos.from_profiles(record.metadata.get("offered_qos_profiles", ""))
+            channels[record.id] = (record.topic, schemas.get(record.schema_id, ""), qos)
+            contents.topics.setdefault(record.topic, (channels[record.id][1], qos))
+        else:
+            topic, name, qos = channels[record.channel_id]
+            yield RecordedMessage(topic, name, record.log_time, record.data, qos)

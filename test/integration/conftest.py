@@ -175,10 +175,23 @@ def reference_goal(max_evaluations: int = 0, population_size: int = 0, seed: int
     return goal
 
 
+def rosbags_counts(bag_dir) -> dict:
+    """{topic: messages} of a bag read with rosbags (an independent rosbag2/MCAP reader), every
+    message deserialised with the types from the bag's own schemas: raises on a message whose
+    bytes are not exactly its CDR (issue 12)."""
+    from rosbags.highlevel import AnyReader
+    counts = {}
+    with AnyReader([Path(bag_dir)]) as reader:
+        for conn, _, raw in reader.messages(connections=reader.connections):
+            reader.deserialize(raw, conn.msgtype)
+            counts[conn.topic] = counts.get(conn.topic, 0) + 1
+    return counts
+
+
 @pytest.fixture(scope="session")
 def h():
     """The helpers above, for test modules (pytest's importlib mode cannot import conftest)."""
     from types import SimpleNamespace
     return SimpleNamespace(NodeProcess=NodeProcess, wait_for=wait_for, wait_until=wait_until, call=call,
                            reference_service_request=reference_service_request,
-                           reference_goal=reference_goal)
+                           reference_goal=reference_goal, rosbags_counts=rosbags_counts)

@@ -1,4 +1,5 @@
-"""SIGKILL mid-goal: every evaluation older than 1 s before the kill is in the bag (issue 5)."""
+"""SIGKILL mid-goal: every evaluation older than 1 s before the kill is in the bag (issue 5);
+``hand-grip bag recover`` then makes it a bag rosbags opens, nothing lost (issue 12)."""
 import signal
 import time
 
@@ -9,6 +10,7 @@ from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_node.bag import info
 from hand_grip_node.recorder import read_bag
+from hand_grip_node.recover import recover
 
 pytestmark = pytest.mark.integration
 
@@ -46,3 +48,10 @@ def test_sigkill_mid_goal_then_read_back(h, ros, tmp_path):
     summary = info(bags[0])                # the CLI's reader copes with the unfinished file
     assert summary["finished"] is False and summary["evaluations"] == len(recorded)
     assert "unfinished" in summary["note"]
+    assert f"hand-grip bag recover {bags[0]}" in summary["note"]
+
+    assert recover(bags[0])["messages"] == len(contents.messages)
+    counts = h.rosbags_counts(bags[0])     # seeking reader: needs summary and footer
+    assert counts["/hand_grip/evaluations"] == len(recorded)
+    assert sum(counts.values()) == len(contents.messages)
+    assert info(bags[0])["finished"] is True
