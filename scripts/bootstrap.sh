@@ -4,7 +4,7 @@
 #   1. system packages: libode-dev (ODE 0.16, double precision), a C++ compiler, cmake, pkg-config
 #   2. .venv on Python 3.11 with the pinned wheels (requirements/requirements.txt + constraints.txt)
 #   3. bridge the ROS 2 wheel gaps (DESIGN.md): exported CMake targets re-pointed to this interpreter
-#   4. colcon build of hand_grip_msgs into install/
+#   4. colcon build of hand_grip_msgs (and vendor/tf2_msgs, not a wheel) into install/
 #   5. simcore (C++/pybind11) and hand_grip_node installed into .venv
 #
 # Every step keeps a stamp in .stamps/ with a hash of its inputs, so a second run with nothing
@@ -115,17 +115,20 @@ export VIRTUAL_ENV="$VENV" PATH="$VENV/bin:$PATH"
 export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 
-# ---- 4. hand_grip_msgs with colcon --------------------------------------------------------------
-h="$(hash_of hand_grip_msgs)"
+# ---- 4. interface packages with colcon: hand_grip_msgs and, venv only, tf2_msgs ----------------
+# tf2_msgs is no wheel (DESIGN.md): vendor/tf2_msgs is its upstream interface package (ros2/geometry2,
+# jazzy), built here so the node can publish /tf with upstream's type hash. vendor/COLCON_IGNORE
+# keeps a normal Jazzy workspace build from seeing it: there the system's tf2_msgs is used.
+h="$(hash_of hand_grip_msgs vendor)"
 if up_to_date msgs "$h" && [ -f install/setup.sh ]; then
-  say "hand_grip_msgs up to date"
+  say "interface packages up to date"
 else
-  say "building hand_grip_msgs with colcon"
+  say "building hand_grip_msgs and tf2_msgs with colcon"
   mkdir -p log
-  colcon --log-base log build --base-paths hand_grip_msgs --build-base build --install-base install \
+  colcon --log-base log build --base-paths hand_grip_msgs vendor/tf2_msgs --build-base build --install-base install \
       --cmake-args -DPython3_EXECUTABLE="$PY" -DBUILD_TESTING=OFF \
       > log/colcon-msgs.txt 2>&1 || { tail -40 log/colcon-msgs.txt >&2
-      fail "hand_grip_msgs" "colcon build failed (full log: log/colcon-msgs.txt); a missing ament/rosidl package means constraints.txt lacks a build dependency"; }
+      fail "interface packages" "colcon build failed (full log: log/colcon-msgs.txt); a missing ament/rosidl package means constraints.txt lacks a build dependency"; }
   stamp msgs "$h"
 fi
 

@@ -9,7 +9,11 @@ strict CDR readers (rosbags: "CDR message size mismatch") refused it.  Publishin
 affected: the publisher sends the serializer's real length.
 
 :func:`wire_bytes` serialises with rclpy and cuts the buffer to the true CDR (XCDR1, little
-endian) length, computed here from the message's field types (``SLOT_TYPES``).
+endian) length, computed here from the message's field types (``SLOT_TYPES``); it pads the end
+to 4 bytes as Fast DDS does, so a recorded message has the length and every data byte a
+subscriber receives.  The alignment padding inside, which both ``rmw_serialize`` and the
+publisher leave uninitialised (measured: bits of earlier strings arrive there), is zeroed so
+bags are deterministic.
 """
 from __future__ import annotations
 
@@ -18,58 +22,93 @@ from rosidl_parser.definition import (AbstractSequence, AbstractString, Abstract
                                       BasicType, NamespacedType)
 
 ENCAPSULATION = 4   # the CDR header (representation id and options) before the payload
+# Fast DDS sends the serialized payload zero-padded to a multiple of 4 bytes (measured: a
+# 14533-byte MarkerArray arrives as 14536 bytes, options still 0); rosbag2 records those bytes.
+PAYLOAD_ALIGNMENT = 4
 _SIZES = {"boolean": 1, "octet": 1, "char": 1, "uint8": 1, "int8": 1, "int16": 2, "uint16": 2,
           "int32": 4, "uint32": 4, "float": 4, "wchar": 2, "int64": 8, "uint64": 8, "double": 8,
           "long double": 16}
 
 
-def _align(offset: int, size: int) -> int:
-    # XCDR1 aligns to the primitive's size, at most 8 (long double too)
-    return offset + (-offset) % min(size, 8)
+class _Layout:
+    """Walks a message in CDR order: the end offset and the alignment padding on the way."""
+
+    def __init__(self):
+        self.offset = 0          # from the payload start
+        self.padding = []        # (start, end) of every alignment gap
+
+    def align(self, size: int) -> None:
+        # XCDR1 aligns to the primitive's size, at most 8 (long double too)
+        gap = (-self.offset) % min(size, 8)
+        if gap:
+            self.padding.append((self.offset, self.offset + gap))
+            self.offset += gap
+
+    def primitive(self, size: int, count: int = 1) -> None:
+        self.align(size)
+        self.offset += size * count
+
+    def field(self, value, slot) -> None:
+        if isinstance(slot, BasicType):
+            self.primitive(_SIZES[slot.typename])
+        elif isinstance(slot, AbstractString):
+            self.primitive(4)
+            self.offset += len(value.encode("utf-8")) + 1
+        elif isinstance(slot, AbstractWString):
+            raise NotImplementedError("wstring fields are not supported")
+        elif isinstance(slot, NamespacedType):
+            self.message(value)
+        elif isinstance(slot, (Array, AbstractSequence)):
+            if isinstance(slot, AbstractSequence):
+                self.primitive(4)            # the element count
+            inner = slot.value_type
+            if isinstance(inner, BasicType):
+                if len(value):               # nothing follows an empty one, so no padding
+                    self.primitive(_SIZES[inner.typename], len(value))
+            else:
+                for element in value:
+                    self.field(element, inner)
+        else:
+            raise TypeError(f"unknown field type {slot!r}")
+
+    def message(self, msg) -> None:
+        for name, slot in zip(msg.__slots__, msg.SLOT_TYPES):
+            self.field(getattr(msg, name), slot)
 
 
-def _end(value, slot, offset: int) -> int:
-    """Offset (from the payload start) just after ``value`` of type ``slot`` written at
-    ``offset``."""
-    if isinstance(slot, BasicType):
-        size = _SIZES[slot.typename]
-        return _align(offset, size) + size
-    if isinstance(slot, AbstractString):
-        return _align(offset, 4) + 4 + len(value.encode("utf-8")) + 1
-    if isinstance(slot, AbstractWString):
-        raise NotImplementedError("wstring fields are not supported")
-    if isinstance(slot, NamespacedType):
-        for name, sub in zip(value.__slots__, value.SLOT_TYPES):
-            offset = _end(getattr(value, name), sub, offset)
-        return offset
-    if isinstance(slot, (Array, AbstractSequence)):
-        if isinstance(slot, AbstractSequence):
-            offset = _align(offset, 4) + 4   # the element count
-        inner = slot.value_type
-        if isinstance(inner, BasicType):
-            if len(value) == 0:
-                return offset                # nothing follows, so no padding either
-            size = _SIZES[inner.typename]
-            return _align(offset, size) + size * len(value)
-        for element in value:
-            offset = _end(element, inner, offset)
-        return offset
-    raise TypeError(f"unknown field type {slot!r}")
+def _layout(msg) -> _Layout:
+    layout = _Layout()
+    layout.message(msg)
+    return layout
+
+
+def padding(msg) -> list:
+    """(start, end) byte ranges of ``msg``'s CDR bytes that carry no data: alignment gaps and
+    the tail up to 4 bytes.  Their content is unspecified (the wire carries whatever was in
+    the sender's buffer there), so two serialisations of one message may differ only there."""
+    layout = _layout(msg)
+    gaps = [(ENCAPSULATION + a, ENCAPSULATION + b) for a, b in layout.padding]
+    end = ENCAPSULATION + layout.offset
+    return gaps + [(end, end + (-end % PAYLOAD_ALIGNMENT))]
 
 
 def cdr_length(msg) -> int:
     """Length in bytes of ``msg`` serialised as CDR, encapsulation header included."""
-    offset = 0
-    for name, slot in zip(msg.__slots__, msg.SLOT_TYPES):
-        offset = _end(getattr(msg, name), slot, offset)
-    return ENCAPSULATION + offset
+    return ENCAPSULATION + _layout(msg).offset
 
 
 def wire_bytes(msg) -> bytes:
-    """``msg`` as CDR bytes, exactly as long as on the wire."""
+    """``msg`` as CDR bytes exactly as a subscriber receives them (and rosbag2 records them):
+    what the serializer wrote, alignment padding zero (rmw_serialize leaves whatever was in its
+    buffer there, and so does the publisher: see :func:`padding`), then zeros up to a multiple
+    of 4 bytes, as Fast DDS pads the payload."""
     data = serialize_message(msg)
-    length = cdr_length(msg)
+    layout = _layout(msg)
+    length = ENCAPSULATION + layout.offset
     if length > len(data):
         raise ValueError(f"{type(msg).__name__}: computed CDR length {length} exceeds the "
                          f"{len(data)} bytes rmw_serialize returned")
-    return bytes(data[:length])
+    out = bytearray(data[:length])
+    for start, end in layout.padding:
+        out[ENCAPSULATION + start:ENCAPSULATION + end] = bytes(end - start)
+    return bytes(out) + bytes(-length % PAYLOAD_ALIGNMENT)

@@ -8,8 +8,9 @@
   (no queue: the client decides whether to resend).  Goals with bad fields are accepted and
   aborted the same way with the field named in ``message`` (a rejection in the goal callback
   could not tell the client why).
-* publishes ``/hand_grip/evaluations`` (every GripEvaluation), ``/joint_states`` and
-  ``/hand_grip/markers`` (the latest grip), ``/robot_description`` (URDF, transient local).
+* publishes ``/hand_grip/evaluations`` (every GripEvaluation), ``/joint_states``, ``/tf``
+  (wall -> palm -> every URDF link) and ``/hand_grip/markers`` (the latest grip),
+  ``/robot_description`` (URDF, transient local).
 * serves ``/hand_grip/lookup_max_force`` from the grip atlas (issue 6, parameter atlas_path).
 * records one rosbag2/MCAP bag per goal and one per node run for service calls, in ``bag_dir``.
 
@@ -41,6 +42,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from hand_grip_msgs.action import FindMaxForce
@@ -53,8 +55,9 @@ from .objective import Objective
 from .optimiser import SearchSettings, find_max_force, simulator_config
 from .recorder import BagWriter, Qos
 from .synergies import PostureSynergies, resolve_config_dir
+from .transforms import grip_transforms
 from .text import echo, printable
-from .urdf import generate_urdf
+from .urdf import generate_urdf, kinematic_tree
 
 NODE_NAME = "hand_grip"
 SERVICE = "/hand_grip/evaluate_grip"
@@ -63,6 +66,7 @@ TOPIC_EVALUATIONS = "/hand_grip/evaluations"
 TOPIC_MARKERS = "/hand_grip/markers"
 TOPIC_JOINT_STATES = "/joint_states"
 TOPIC_ROBOT_DESCRIPTION = "/robot_description"
+TOPIC_TF = "/tf"
 # recorded only (the action's own feedback/result topics carry the same data live)
 TOPIC_PROGRESS = "/hand_grip/find_max_force/progress"
 TOPIC_OUTCOME = "/hand_grip/find_max_force/outcome"
@@ -71,11 +75,13 @@ CONFIG_FILE = "hand_grip_node.yaml"
 QOS_LATCHED = Qos(depth=1, transient_local=True)
 QOS_EVENTS = Qos(depth=100)
 QOS_STATE = Qos(depth=10)
+QOS_TF = Qos(depth=100)   # tf2's own /tf QoS (reliable, volatile, keep last 100)
 RECORDED_TOPICS = {
     TOPIC_ROBOT_DESCRIPTION: (String, QOS_LATCHED),
     TOPIC_EVALUATIONS: (GripEvaluation, QOS_EVENTS),
     TOPIC_JOINT_STATES: (JointState, QOS_STATE),
     TOPIC_MARKERS: (MarkerArray, QOS_STATE),
+    TOPIC_TF: (TFMessage, QOS_TF),
     TOPIC_PROGRESS: (SearchProgress, QOS_EVENTS),
     TOPIC_OUTCOME: (SearchOutcome, QOS_LATCHED),
 }
@@ -228,6 +234,7 @@ class HandGripNode(Node):
         self._sim_config = simulator_config()
         self._description = simcore.hand_description(self._sim_config)
         self._urdf = generate_urdf(self._description)
+        self._tree = kinematic_tree(self._description)
         self._synergies = PostureSynergies.from_config()
         self._objective = Objective.from_config()
         self._presets, self._default_preset = m.load_handle_presets(self._sim_config)
@@ -249,6 +256,7 @@ class HandGripNode(Node):
                                                       QOS_EVENTS.rclpy())
         self._pub_joints = self.create_publisher(JointState, TOPIC_JOINT_STATES, QOS_STATE.rclpy())
         self._pub_markers = self.create_publisher(MarkerArray, TOPIC_MARKERS, QOS_STATE.rclpy())
+        self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, QOS_TF.rclpy())
         self._pub_description.publish(String(data=self._urdf))
 
         group = ReentrantCallbackGroup()
@@ -334,14 +342,17 @@ class HandGripNode(Node):
 
     # ------------------------------------------------------------ one evaluation out
     def publish_evaluation(self, request, result, objective: float, bag) -> GripEvaluation:
-        """Publish (and record) an evaluation: GripEvaluation, JointState, MarkerArray."""
+        """Publish (and record) an evaluation: GripEvaluation, JointState, TF, MarkerArray."""
         stamp = self.now_ns()
         handle_arg = request.handle
         evaluation = m.evaluation_msg(request, result, self.next_id(), stamp,
                                       m.handle_msg(handle_arg, self._presets), objective)
         joints = m.joint_state(evaluation.finger_angles or evaluation.finger_angles_target, stamp)
+        transforms = grip_transforms(result, self._description, stamp, self._tree)
         self._pub_evaluations.publish(evaluation)
         self._pub_joints.publish(joints)
+        if transforms.transforms:
+            self._pub_tf.publish(transforms)
         markers = None
         if self.p("markers.enabled"):
             geometry = self._presets.get(handle_arg) if isinstance(handle_arg, str) else handle_arg
@@ -353,6 +364,8 @@ class HandGripNode(Node):
             t = time.time_ns()
             bag.write(TOPIC_EVALUATIONS, evaluation, t)
             bag.write(TOPIC_JOINT_STATES, joints, t)
+            if transforms.transforms:
+                bag.write(TOPIC_TF, transforms, t)
             if markers is not None:
                 bag.write(TOPIC_MARKERS, markers, t)
         return evaluation

@@ -11,6 +11,8 @@ so robot_state_publisher can pose the model from ``/joint_states``.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -82,10 +84,35 @@ def _geometry(shape, dims, offset, rot, colour: str, collision: bool) -> list:
     return out
 
 
-def generate_urdf(description, name: str = "hand_grip_hand") -> str:
-    """URDF text of the hand from ``simcore.hand_description(cfg)``."""
+@dataclass(frozen=True)
+class UrdfLink:
+    """A URDF link: ``body`` (a hand_description body) or None for the massless link between
+    a universal joint's two axes; ``body_in_link`` = (offset, rotation) of the body in the
+    link frame; ``frame`` = (position, rotation) of the link in the description's rest pose."""
+
+    name: str
+    body: Any
+    body_in_link: tuple
+    frame: tuple
+
+
+@dataclass(frozen=True)
+class UrdfJoint:
+    """A revolute URDF joint; ``origin`` = (position, rotation) of the child link frame in the
+    parent's at angle 0; ``axis`` in the child link frame (unit); ``source`` the description's
+    joint."""
+
+    name: str
+    parent: str
+    child: str
+    origin: tuple
+    axis: np.ndarray
+    source: Any
+
+
+def kinematic_tree(description) -> tuple[list, list]:
+    """(links, joints) of the URDF of ``simcore.hand_description(cfg)``, root link first."""
     bodies = list(attr(description, "bodies"))
-    joints = list(attr(description, "joints", "axes"))
     body_names = [str(attr(b, "name")) for b in bodies]
 
     def body_name(ref):
@@ -101,25 +128,53 @@ def generate_urdf(description, name: str = "hand_grip_hand") -> str:
     # link frames: palm at its body pose; other bodies at their (first) joint anchor
     link_frame = {body_names[0]: poses[body_names[0]]}
     chains = {}   # child -> list of joints moving it (1, or 2 for a universal joint)
-    for j in joints:
+    for j in list(attr(description, "joints", "axes")):
         chains.setdefault(body_name(attr(j, "child")), []).append(j)
     for child, chain in chains.items():
         anchor = np.asarray([float(v) for v in attr(chain[0], "anchor")])
         link_frame[child] = (anchor, poses[child][1])
 
+    links = []
+    for b in bodies:
+        name = str(attr(b, "name"))
+        frame_pos, frame_rot = link_frame.get(name, poses[name])
+        body_pos, body_rot = poses[name]
+        links.append(UrdfLink(name, b, (frame_rot.T @ (body_pos - frame_pos), frame_rot.T @ body_rot),
+                              (frame_pos, frame_rot)))
+    joints = []
+    for child, chain in chains.items():
+        parent = body_name(attr(chain[0], "parent"))
+        parent_pos, parent_rot = link_frame[parent]
+        child_pos, child_rot = link_frame[child]
+        names = [parent] + [f"{child}_{attr(j, 'name')}" for j in chain[:-1]] + [child]
+        for k, j in enumerate(chain):
+            if k == 0:
+                origin = (parent_rot.T @ (child_pos - parent_pos), parent_rot.T @ child_rot)
+            else:  # universal joint: second axis at the same point
+                origin = (np.zeros(3), np.eye(3))
+            if k < len(chain) - 1:  # the massless link between the two axes
+                links.append(UrdfLink(names[k + 1], None, None, (child_pos, child_rot)))
+            axis = child_rot.T @ np.asarray([float(v) for v in attr(j, "axis")])
+            joints.append(UrdfJoint(str(attr(j, "name")), names[k], names[k + 1], origin,
+                                    axis / (np.linalg.norm(axis) or 1.0), j))
+    return links, joints
+
+
+def generate_urdf(description, name: str = "hand_grip_hand") -> str:
+    """URDF text of the hand from ``simcore.hand_description(cfg)``."""
+    links, joints = kinematic_tree(description)
+    root = links[0].name
     lines = [f'<?xml version="1.0"?>', f'<robot name={quoteattr(name)}>',
              '<material name="skin"><color rgba="0.93 0.76 0.62 1"/></material>',
              '<material name="palm"><color rgba="0.85 0.66 0.52 1"/></material>']
-    for b in bodies:
-        bname = str(attr(b, "name"))
-        shape, dims = body_shape(b)
-        frame_pos, frame_rot = link_frame.get(bname, poses[bname])
-        body_pos, body_rot = poses[bname]
-        offset = frame_rot.T @ (body_pos - frame_pos)
-        rel_rot = frame_rot.T @ body_rot
-        mass, (ixx, iyy, izz, ixy, ixz, iyz) = _inertia(b, shape, dims)
-        colour = "palm" if bname == body_names[0] else "skin"
-        lines.append(f'<link name={quoteattr(bname)}>')
+    for link in links:
+        if link.body is None:
+            continue
+        shape, dims = body_shape(link.body)
+        offset, rel_rot = link.body_in_link
+        mass, (ixx, iyy, izz, ixy, ixz, iyz) = _inertia(link.body, shape, dims)
+        colour = "palm" if link.name == root else "skin"
+        lines.append(f'<link name={quoteattr(link.name)}>')
         lines.append(f'<inertial>{_origin(offset, rel_rot)}<mass value="{mass:.6g}"/>'
                      f'<inertia ixx="{ixx:.6g}" ixy="{ixy:.6g}" ixz="{ixz:.6g}" iyy="{iyy:.6g}" '
                      f'iyz="{iyz:.6g}" izz="{izz:.6g}"/></inertial>')
@@ -127,26 +182,17 @@ def generate_urdf(description, name: str = "hand_grip_hand") -> str:
         lines += _geometry(shape, dims, offset, rel_rot, colour, collision=True)
         lines.append('</link>')
 
-    for child, chain in chains.items():
-        parent = body_name(attr(chain[0], "parent"))
-        parent_pos, parent_rot = link_frame[parent]
-        child_pos, child_rot = link_frame[child]
-        links = [parent] + [f"{child}_{attr(j, 'name')}" for j in chain[:-1]] + [child]
-        for k, j in enumerate(chain):
-            if k == 0:
-                origin = _origin(parent_rot.T @ (child_pos - parent_pos), parent_rot.T @ child_rot)
-            else:  # universal joint: second axis at the same point
-                origin = _origin((0, 0, 0), np.eye(3))
-            if k < len(chain) - 1:  # the massless link between the two axes
-                lines.append(f'<link name={quoteattr(links[k + 1])}/>')
-            axis = child_rot.T @ np.asarray([float(v) for v in attr(j, "axis")])
-            axis = axis / (np.linalg.norm(axis) or 1.0)
-            effort = float(attr(j, "max_torque", "effort", default=1.0) or 1.0)
-            lines.append(
-                f'<joint name={quoteattr(str(attr(j, "name")))} type="revolute">'
-                f'<parent link={quoteattr(links[k])}/><child link={quoteattr(links[k + 1])}/>'
-                f'{origin}<axis xyz="%.6g %.6g %.6g"/>' % tuple(axis)
-                + f'<limit lower="{float(attr(j, "lower")):.6g}" upper="{float(attr(j, "upper")):.6g}" '
-                  f'effort="{effort:.6g}" velocity="20"/></joint>')
+    massless = {link.name for link in links if link.body is None}
+    for joint in joints:
+        if joint.child in massless:
+            lines.append(f'<link name={quoteattr(joint.child)}/>')
+        j = joint.source
+        effort = float(attr(j, "max_torque", "effort", default=1.0) or 1.0)
+        lines.append(
+            f'<joint name={quoteattr(joint.name)} type="revolute">'
+            f'<parent link={quoteattr(joint.parent)}/><child link={quoteattr(joint.child)}/>'
+            f'{_origin(*joint.origin)}<axis xyz="%.6g %.6g %.6g"/>' % tuple(joint.axis)
+            + f'<limit lower="{float(attr(j, "lower")):.6g}" upper="{float(attr(j, "upper")):.6g}" '
+              f'effort="{effort:.6g}" velocity="20"/></joint>')
     lines.append('</robot>')
     return "\n".join(lines) + "\n"

@@ -1,5 +1,5 @@
 """The node's publishers seen by subscribers in this process: markers, joint states,
-evaluations and the late-joining transient-local /robot_description (issue 5)."""
+evaluations, TF (issue 12) and the late-joining transient-local /robot_description (issue 5)."""
 import time
 import xml.dom.minidom
 
@@ -7,6 +7,7 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from hand_grip_msgs.msg import GripEvaluation
@@ -18,7 +19,8 @@ pytestmark = pytest.mark.integration
 
 def test_published_grip_topics(h, ros, node):
     sub = ros.node("topic_listener")
-    got = {"markers": [], "joints": [], "evaluations": []}
+    got = {"markers": [], "joints": [], "evaluations": [], "tf": []}
+    sub.create_subscription(TFMessage, "/tf", got["tf"].append, 100)
     sub.create_subscription(MarkerArray, "/hand_grip/markers", got["markers"].append, 10)
     sub.create_subscription(JointState, "/joint_states", got["joints"].append, 10)
     sub.create_subscription(GripEvaluation, "/hand_grip/evaluations", got["evaluations"].append, 10)
@@ -26,7 +28,7 @@ def test_published_grip_topics(h, ros, node):
     assert client.wait_for_service(timeout_sec=20)
     # wait until the node's publishers have matched our subscriptions
     assert h.wait_until(lambda: all(sub.count_publishers(t) >= 1 for t in (
-        "/hand_grip/markers", "/joint_states", "/hand_grip/evaluations")), 20)
+        "/hand_grip/markers", "/joint_states", "/hand_grip/evaluations", "/tf")), 20)
     # count_publishers sees discovery, not that the node's writers matched our readers yet: a
     # first grip may be published before they did, so evaluate again until all three arrived
     for _ in range(5):
@@ -37,7 +39,16 @@ def test_published_grip_topics(h, ros, node):
     assert all(got.values()), {k: len(v) for k, v in got.items()}
     assert h.wait_until(lambda: got["evaluations"][-1].id == response.evaluation.id, 5)
     assert h.wait_until(lambda: got["joints"][-1].header.stamp == response.evaluation.stamp
-                        and got["markers"][-1].markers[0].header.stamp == response.evaluation.stamp, 5)
+                        and got["markers"][-1].markers[0].header.stamp == response.evaluation.stamp
+                        and got["tf"][-1].transforms[0].header.stamp == response.evaluation.stamp, 5)
+
+    # TF: wall -> palm -> every URDF link of this grip (RViz RobotModel, fixed frame wall)
+    tf = got["tf"][-1].transforms
+    assert (tf[0].header.frame_id, tf[0].child_frame_id) == ("wall", "palm")
+    palm = [m for m in got["markers"][-1].markers if m.ns == "palm"][0].pose.position
+    assert tf[0].transform.translation.x == pytest.approx(palm.x)
+    assert tf[0].transform.translation.y == pytest.approx(palm.y)
+    assert len(tf) == 17 and len({t.child_frame_id for t in tf}) == 17
 
     markers = got["markers"][-1].markers
     assert markers[0].action == Marker.DELETEALL
@@ -70,4 +81,4 @@ def test_late_joining_robot_description(h, ros, node):
     joints = {j.getAttribute("name") for j in urdf.getElementsByTagName("joint")}
     assert set(JOINT_NAMES) <= joints
     links = {link.getAttribute("name") for link in urdf.getElementsByTagName("link")}
-    assert "palm" in links
+    assert "palm" in links and len(links) == 17     # every link gets a /tf transform

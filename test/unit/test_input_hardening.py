@@ -88,11 +88,12 @@ def test_wire_bytes_have_the_true_cdr_length():
     joints = m.joint_state([0.1] * 16, 1_000_000_123)
     assert len(serialize_message(joints)) == cdr_length(joints) + 8  # rmw_serialize's 8 extra
     data = wire_bytes(joints)
-    assert len(data) == cdr_length(joints)
+    assert len(data) == cdr_length(joints) + (-cdr_length(joints) % 4)   # Fast DDS pads to 4
     assert deserialize_message(data, type(joints)) == joints
     from rosbags.typesys import Stores, get_typestore
     store = get_typestore(Stores.ROS2_JAZZY)
     decoded = store.deserialize_cdr(data, "sensor_msgs/msg/JointState")
     assert list(decoded.position) == [0.1] * 16 and len(decoded.velocity) == 0
+    assert data[21:24] == bytes(3)    # padding after the empty frame_id: zero, as on the wire
     empty = GripEvaluation()
     assert deserialize_message(wire_bytes(empty), GripEvaluation) == empty

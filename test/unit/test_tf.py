@@ -1,0 +1,68 @@
+"""TF of a grip (issue 12): wall -> palm -> every URDF link, consistent with the URDF, and the
+vendored tf2_msgs with upstream's type hash."""
+
+import numpy as np
+import pytest
+import simcore
+from tf2_msgs.msg import TFMessage
+
+from hand_grip_node.optimiser import quaternion_matrix
+from hand_grip_node.recorder import type_hash
+from hand_grip_node.synergies import JOINT_NAMES
+from hand_grip_node.transforms import _rotation, grip_transforms
+from hand_grip_node.urdf import kinematic_tree
+
+
+@pytest.fixture(scope="module")
+def grip():
+    cfg = simcore.load_config()
+    description = simcore.hand_description(cfg)
+    return description, simcore.evaluate(simcore.reference_request(cfg), cfg)
+
+
+def test_every_urdf_link_has_a_transform_from_wall(grip):
+    description, result = grip
+    links, joints = kinematic_tree(description)
+    msg = grip_transforms(result, description, 123)
+    assert isinstance(msg, TFMessage)
+    children = [t.child_frame_id for t in msg.transforms]
+    assert sorted(children) == sorted(link.name for link in links)   # 17 links, each once
+    first = msg.transforms[0]
+    assert (first.header.frame_id, first.child_frame_id) == ("wall", "palm")
+    palm = result.body_poses["palm"]
+    t = first.transform
+    assert np.allclose([t.translation.x, t.translation.y, t.translation.z], palm[0])
+    assert all(tf.header.stamp.nanosec == 123 for tf in msg.transforms)
+    parents = {tf.child_frame_id: tf.header.frame_id for tf in msg.transforms}
+    assert parents == {"palm": "wall", **{j.child: j.parent for j in joints}}
+
+
+def test_each_joint_transform_is_its_urdf_origin_turned_by_the_joint_angle(grip):
+    description, result = grip
+    _, joints = kinematic_tree(description)
+    angles = dict(zip(JOINT_NAMES, result.finger_angles))
+    by_child = {tf.child_frame_id: tf.transform for tf in grip_transforms(result, description, 0).transforms}
+    for joint in joints:
+        t = by_child[joint.child]
+        position = np.array([t.translation.x, t.translation.y, t.translation.z])
+        rotation = quaternion_matrix((t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w))
+        origin_pos, origin_rot = joint.origin
+        # the simulated joints separate by < 1 mm and bend as the URDF says (ODE joint error)
+        assert np.linalg.norm(position - origin_pos) < 1e-3, joint.name
+        expected = origin_rot @ _rotation(joint.axis, angles[joint.name])
+        assert np.linalg.norm(rotation - expected) < 0.03, joint.name
+
+
+def test_no_body_poses_no_transforms(grip):
+    description, _ = grip
+    from types import SimpleNamespace
+    assert grip_transforms(SimpleNamespace(body_poses={}, finger_angles=[]), description, 0).transforms == []
+
+
+def test_vendored_tf2_msgs_has_upstreams_type_hash():
+    from rosbags.typesys import Stores, get_typestore
+    upstream = get_typestore(Stores.ROS2_JAZZY)   # rosbags' own copy of the Jazzy definitions
+    for name in ("tf2_msgs/msg/TFMessage", "tf2_msgs/msg/TF2Error"):
+        assert type_hash(name) == upstream.hash_rihs01(name), name
+    assert type_hash("tf2_msgs/msg/TFMessage") == \
+        "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
