@@ -161,9 +161,13 @@ def handle_msg(handle_arg, presets: dict) -> HandleGeometry:
     return msg
 
 
-def count(value: int, cap: int, field: str) -> int:
+def count(value: int, cap: int, field: str, minimum: int = 0) -> int:
+    """A goal's count (0 = the node's default, passed through); refused above the cap and, when
+    non-zero, below ``minimum``."""
     if value > cap:
         raise InvalidInput(field, f"is {value}; the node's cap is {cap} (parameter {field}_cap)")
+    if 0 < value < minimum:
+        raise InvalidInput(field, f"is {value}; must be at least {minimum} (or 0 for the default)")
     return int(value)
 
 

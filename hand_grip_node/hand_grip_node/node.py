@@ -480,12 +480,15 @@ class HandGripNode(Node):
             max_evaluations=m.count(goal.max_evaluations or self.p("search.max_evaluations"),
                                     limits.max_evaluations_cap, "max_evaluations") or None,
             population_size=m.count(goal.population_size or self.p("search.population_size"),
-                                    limits.population_size_cap, "population_size") or None,
+                                    limits.population_size_cap, "population_size",
+                                    minimum=2) or None,   # CMA-ES needs two samples
             workers=self.p("search.workers") or None, seed=int(goal.seed))
         try:
             settings = SearchSettings.from_config(**overrides)
-        except ValueError as exc:
-            raise m.InvalidInput("goal", str(exc)) from exc
+        except ValueError as exc:   # the optimiser's own checks start with the setting's name
+            named = str(exc).split(" ", 1)[0]
+            raise m.InvalidInput(named if named in type(goal).get_fields_and_field_types()
+                                 else "goal", str(exc)) from exc
         if settings.max_evaluations > limits.max_evaluations_cap:
             raise m.InvalidInput("max_evaluations", f"the default {settings.max_evaluations} "
                                                     "exceeds the cap")
