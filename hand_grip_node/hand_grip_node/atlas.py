@@ -124,6 +124,11 @@ def case_pose(direction, pull_angle_deg, twist_deg=0.0, pull_side_deg=0.0, pull_
     return matrix_quaternion(rot), tuple(float(v) for v in e)
 
 
+# Shortest quaternion and non-zero force direction a query may give; as the node's
+# limits.direction_norm_min (config/hand_grip_node.yaml): far below any intended input.
+MIN_NORM = 1e-9
+
+
 def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequence[float]) -> dict:
     """The inverse of :func:`case_pose`: the atlas coordinates of a query.
 
@@ -133,8 +138,8 @@ def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequenc
     """
     q = [float(v) for v in hand_orientation]
     n, unit = scaled_norm(q) if all(math.isfinite(v) for v in q) else (math.nan, None)
-    if not math.isfinite(n) or n < 1e-9:
-        raise ValueError("hand_orientation must be a finite, non-zero quaternion (x, y, z, w)")
+    if not n >= MIN_NORM:
+        raise ValueError("hand_orientation: must be a finite, non-zero quaternion (x, y, z, w)")
     qx, qy, qz, qw = (float(v) for v in unit)
     # palm axes in the wall frame (columns of the rotation matrix)
     px = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw))
@@ -142,8 +147,11 @@ def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequenc
     pz = (2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy))
     e = [float(v) for v in force_direction]
     if not all(math.isfinite(v) for v in e):
-        raise ValueError("force_direction must be 3 finite numbers")
+        raise ValueError("force_direction: must be 3 finite numbers")
     en, unit = scaled_norm(e)
+    if 0.0 < en < MIN_NORM:
+        raise ValueError(f"force_direction: has norm {en:.3g}: too short to give a direction "
+                         "(use all zero for the default -y_palm)")
     ex, ey, ez = (-py[0], -py[1], -py[2]) if en == 0.0 else (float(v) for v in unit)
     direction = "up" if ey > 0.0 else "down"
     a = math.degrees(math.asin(max(-1.0, min(1.0, ez))))

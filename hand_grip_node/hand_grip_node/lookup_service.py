@@ -108,7 +108,7 @@ class LookupHandler:
             result = self.atlas.lookup((q.x, q.y, q.z, q.w), (e.x, e.y, e.z), handle=preset,
                                        gravity=bool(request.gravity))
         except ValueError as exc:
-            return self._refuse(response, f"invalid request: {exc}")
+            return self._refuse(response, str(exc))     # starts with the field's name
         response.success, response.message = bool(result.success), result.message
         response.max_force = float(result.max_force)
         response.grip = self._grip(result.grip)

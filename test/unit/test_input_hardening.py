@@ -56,13 +56,18 @@ def test_scaled_norm_extremes():
     assert scaled_norm([3e200, 4e200])[0] == pytest.approx(5e200)
     assert scaled_norm([3e-200, 4e-200])[0] == pytest.approx(5e-200)
     norm, unit = scaled_norm([1.5e308, 1.5e308])
-    assert norm == math.inf and unit.tolist() == pytest.approx([2 ** -0.5] * 2)
+    assert norm == math.inf and unit == pytest.approx((2 ** -0.5,) * 2)
 
 
 def test_atlas_pose_coordinates_scale_too():
     huge = pose_coordinates((0.0, 0.0, 0.0, 1e200), (0.0, 1e200, 0.0))
     unit = pose_coordinates((0.0, 0.0, 0.0, 1.0), (0.0, 1.0, 0.0))
     assert huge == unit and huge["direction"] == "up"
+    for tiny in ((1e-300, 1e-300, 1e-300), (1e-170, 0.0, 0.0)):
+        with pytest.raises(ValueError, match="^force_direction: has norm .* too short"):
+            pose_coordinates((0.0, 0.0, 0.0, 1.0), tiny)
+    with pytest.raises(ValueError, match="^hand_orientation: "):
+        pose_coordinates((1e-170, 0.0, 0.0, 0.0), (0.0, 1.0, 0.0))
 
 
 def test_echo_escapes_and_truncates():
