@@ -97,13 +97,13 @@ class LookupHandler:
         return response
 
     def __call__(self, request, response):
-        if self.atlas is None:
-            return self._refuse(response, self.error)
         q, e = request.hand_orientation, request.force_direction
         preset = request.handle_preset.strip()
         if len(preset) > ECHO_LIMIT or not preset.isprintable():
             return self._refuse(response, f"handle_preset: {echo(preset)} is not a preset name "
                                           f"(printable, at most {ECHO_LIMIT} characters)")
+        if self.atlas is None:
+            return self._refuse(response, self.error)
         try:
             result = self.atlas.lookup((q.x, q.y, q.z, q.w), (e.x, e.y, e.z), handle=preset,
                                        gravity=bool(request.gravity))

@@ -102,3 +102,12 @@ def test_wire_bytes_have_the_true_cdr_length():
     assert data[21:24] == bytes(3)    # padding after the empty frame_id: zero, as on the wire
     empty = GripEvaluation()
     assert deserialize_message(wire_bytes(empty), GripEvaluation) == empty
+
+
+def test_lookup_refuses_a_hostile_preset_naming_the_field():
+    from hand_grip_msgs.srv import LookupMaxForce
+    from hand_grip_node.lookup_service import LookupHandler
+    request = LookupMaxForce.Request(handle_preset="jug\n[ERROR] forged\x1b[31m" + "x" * 5000)
+    response = LookupHandler(None, "no atlas")(request, LookupMaxForce.Response())
+    assert not response.success and response.message.startswith("handle_preset: 'jug\\n")
+    assert response.message.isprintable() and len(response.message) < 200
