@@ -419,7 +419,8 @@ class HandGripNode(Node):
             coefficients = m.synergy_coefficients(req.synergy_coefficients, limits)
             angles = [float(a) for a in self._synergies.angles(coefficients)]
         return simcore.EvaluationRequest(
-            hand_orientation=orientation, force_direction=m.force_direction(req.force_direction, limits),
+            hand_orientation=orientation,
+            force_direction=m.force_direction(req.force_direction, limits),
             palm_position_init=m.position(req.palm_position_init, limits),
             finger_angles_target=angles, gravity=bool(req.gravity or self.p("gravity")),
             handle=self.request_handle(req.handle))
@@ -503,7 +504,8 @@ class HandGripNode(Node):
         except m.InvalidInput as exc:
             return self.abort(goal_handle, str(exc))
         settings = arguments["settings"]
-        goal_id = uuid.UUID(bytes=bytes(goal_handle.goal_id.uuid)).hex   # whole: names cannot collide
+        # the whole UUID: two goals' bag names cannot collide
+        goal_id = uuid.UUID(bytes=bytes(goal_handle.goal_id.uuid)).hex
         bag = self.open_bag(_utc_name("goal", goal_id))
         bag_path = str(bag.path) if bag is not None else ""
         self.get_logger().info(f"find_max_force {goal_id}: {settings.max_evaluations} evaluations, "

@@ -139,8 +139,8 @@ def kinematic_tree(description) -> tuple[list, list]:
         name = str(attr(b, "name"))
         frame_pos, frame_rot = link_frame.get(name, poses[name])
         body_pos, body_rot = poses[name]
-        links.append(UrdfLink(name, b, (frame_rot.T @ (body_pos - frame_pos), frame_rot.T @ body_rot),
-                              (frame_pos, frame_rot)))
+        body_in_link = (frame_rot.T @ (body_pos - frame_pos), frame_rot.T @ body_rot)
+        links.append(UrdfLink(name, b, body_in_link, (frame_pos, frame_rot)))
     joints = []
     for child, chain in chains.items():
         parent = body_name(attr(chain[0], "parent"))

@@ -25,8 +25,9 @@ NON_FINITE = [math.nan, math.inf, -math.inf]
 def _hostile_text(rng: random.Random) -> str:
     # no NUL: a ROS string ends at it on the wire, so "\r\x00..." arrives as "\r"; and never
     # whitespace only: the node strips the name, and "" is the default handle (a valid request)
-    pieces = ["jug\n[ERROR] [1700000000.0] [hand_grip]: forged", "\x1b[31mred\x1b[0m", "\r\t\x07",
-              "x" * rng.choice([65, 1000, 100_000]), "edge_20\x1b", "\u2028", "ünïcödé", "../../etc"]
+    pieces = ["jug\n[ERROR] [1700000000.0] [hand_grip]: forged", "\x1b[31mred\x1b[0m",
+              "\r\t\x07", "x" * rng.choice([65, 1000, 100_000]), "edge_20\x1b", "\u2028",
+              "ünïcödé", "../../etc"]
     text = "".join(rng.sample(pieces, rng.randint(1, 3)))
     return text if text.strip() else text + "?"
 

@@ -3,6 +3,7 @@ import shutil
 
 import pytest
 import yaml
+from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
 from hand_grip_msgs.msg import GripEvaluation
@@ -55,6 +56,10 @@ def test_recover_keeps_what_a_linear_scan_reads(tmp_path):
     assert after.finished and not after.error
     assert [e.id for e in after.decoded(TOPIC)] == linear
     assert _rosbags_ids(torn) == linear
+    with open(find_mcap(torn), "rb") as f:     # mcap's seeking reader: summary and footer
+        reader = make_reader(f)
+        assert reader.get_summary().statistics.message_count == len(linear)
+        assert sum(1 for _ in reader.iter_messages()) == len(linear)
     meta = yaml.safe_load((torn / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["message_count"] == len(linear) and meta["custom_data"] is None
     assert meta["topics_with_message_count"][0]["message_count"] == len(linear)

@@ -41,7 +41,8 @@ def test_each_joint_transform_is_its_urdf_origin_turned_by_the_joint_angle(grip)
     description, result = grip
     _, joints = kinematic_tree(description)
     angles = dict(zip(JOINT_NAMES, result.finger_angles))
-    by_child = {tf.child_frame_id: tf.transform for tf in grip_transforms(result, description, 0).transforms}
+    by_child = {tf.child_frame_id: tf.transform
+                for tf in grip_transforms(result, description, 0).transforms}
     for joint in joints:
         t = by_child[joint.child]
         position = np.array([t.translation.x, t.translation.y, t.translation.z])
@@ -56,7 +57,8 @@ def test_each_joint_transform_is_its_urdf_origin_turned_by_the_joint_angle(grip)
 def test_no_body_poses_no_transforms(grip):
     description, _ = grip
     from types import SimpleNamespace
-    assert grip_transforms(SimpleNamespace(body_poses={}, finger_angles=[]), description, 0).transforms == []
+    empty = SimpleNamespace(body_poses={}, finger_angles=[])
+    assert grip_transforms(empty, description, 0).transforms == []
 
 
 def test_vendored_tf2_msgs_has_upstreams_type_hash():
