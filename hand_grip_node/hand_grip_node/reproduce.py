@@ -225,6 +225,9 @@ def _row(o: Outcome) -> dict:
         "objective": round(r.best_objective, 4), "evaluations": r.evaluations,
         "failed_evaluations": r.failed_evaluations, "generations": r.generations,
         "wall_time_s": round(r.wall_time, 3), "stop": r.stop_reason,
+        # the answer's own uncertainty (issue 11): runs that reached it within the tolerance
+        "restarts": len(r.restarts), "restarts_agreeing": r.restarts_agreeing,
+        "restart_forces": " ".join(f"{run.max_force:.2f}" for run in r.restarts),
     }
     if req is not None:
         for k, v in zip("xyz", req.palm_position_init):
