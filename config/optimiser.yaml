@@ -78,6 +78,10 @@ search:
   # half_crimp, three_finger_drag with verification gave F_max spreads of 4.5 % / 4.5 % where one
   # raw run gave 27 % (issue); half_crimp won 6 of 6, full_crimp 0, three_finger_drag 0 (0-88 N),
   # so the later runs start from half_crimp (runs 1 and 2 are independent by their seeds).
+  # Bench (python hand_grip_node/bench/bench_search.py --only <first 8 inputs> --budget-inputs 2;
+  # main's physics, 8 gravity-off inputs x 3 seeds): F_max spread median 18.1 %, worst 19.5 %
+  # (bars 3 % / 8 %: NOT met), 1 of 3 runs agreeing (median); see the issue-11 note in the
+  # commit log and what is left in README "Algorithm 2".
   restarts: 3
   restart_postures: [half_crimp, half_crimp]
   # pycma's IPOP factor: run r has population_size * population_growth**r. Estimate: 1 (equal
@@ -98,6 +102,10 @@ search:
   verify_top: 6
   replica_palm_m: 1.0e-5
   replica_angle_rad: 1.0e-4
+  # Progress (FindMaxForce feedback) after every generation and, while one runs, at least every
+  # progress_interval_s. Estimate: 0.5 s, half the issue's 1 s bar (a generation of 10 takes
+  # ~0.3 s on the 2 free cores, measured ~1-3 s under a load average of 5).
+  progress_interval_s: 0.5
   # A run "reached the answer" when its best verified F_max is within this of the answer's.
   # Estimate: 3 %, issue 11's bar for the seed-to-seed spread.
   agreement_tolerance: 0.03

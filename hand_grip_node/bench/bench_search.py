@@ -14,6 +14,8 @@ Prints one JSON line per figure:
                                      carries the load average and the CPU seconds per search)
   search_restarts_agreeing_median    median of how many restarts reached the answer (within the
                                      stated tolerance), of the default searches
+  search_feedback_gap_s_median       the longest time between two progress reports of a search
+                                     (FindMaxForce feedback), median over the searches (bar 1 s)
 
 and the same spread/wall figures with the suffix ``_single`` for the paper-faithful search that
 was the default before issue 11 (one CMA-ES run of 200 evaluations, ``SINGLE``), in the same run.
@@ -77,10 +79,13 @@ def one_search(entry, seed, overrides, records, reuse=None):
     quat, force = case_pose(direction, angle, twist)
     settings = SearchSettings.from_config(seed=seed, **overrides)
     cpu0 = time.process_time()
-    res = find_max_force(quat, force, gravity=gravity, settings=settings)
+    ticks = [time.monotonic()]           # start, then every progress report (FindMaxForce feedback)
+    res = find_max_force(quat, force, gravity=gravity, settings=settings,
+                         on_generation=lambda progress: ticks.append(time.monotonic()))
     rec = {"input": label, "seed": seed, "settings": overrides, "config_hash": config_hash(), "max_force": res.max_force,
            "success": res.success, "objective": res.best_objective, "evaluations": res.evaluations,
            "wall_s": res.wall_time, "cpu_s": time.process_time() - cpu0,
+           "feedback_gap_s": float(np.max(np.diff(ticks))) if len(ticks) > 1 else math.nan,
            "restarts": len(res.restarts), "restarts_agreeing": res.restarts_agreeing,
            "restart_forces": [run.max_force for run in res.restarts],
            "fingertips": int(res.best_result.fingertips_in_contact) if res.success else 0}
@@ -124,6 +129,11 @@ def spread_figures(results, suffix, **extra):
          worst_input=worst, forces=[round(r["max_force"], 1) for r in results[worst]], **extra)
     emit("search_wall_s_median" + suffix, float(np.median(walls)), "s", target=20.0,
          cpu_s_median=round(float(np.median(cpus)), 2), **extra)
+    gaps = [r.get("feedback_gap_s", math.nan) for recs in results.values() for r in recs]
+    gaps = [g for g in gaps if math.isfinite(g)]
+    if gaps:                  # the longest time without a progress report, median over searches
+        emit("search_feedback_gap_s_median" + suffix, float(np.median(gaps)), "s", target=1.0,
+             worst=round(max(gaps), 3), **extra)
 
 
 def main(argv=None) -> int:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Callable, Mapping, Sequence
 
@@ -68,6 +68,7 @@ class SearchSettings:
     verify_top: int = 0                      # best candidates of each run that are verified
     replica_palm_m: float = 1e-5             # replica start jitter: palm (m) ...
     replica_angle_rad: float = 1e-4          # ... and finger targets (rad), standard deviations
+    progress_interval_s: float = 0.5         # progress reported at least this often in a batch
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "SearchSettings":
@@ -107,6 +108,8 @@ class SearchSettings:
                 raise ValueError(f"{name} must be a positive number")
         if int(self.restarts) < 1:
             raise ValueError("restarts must be >= 1")
+        if not (math.isfinite(self.progress_interval_s) and self.progress_interval_s > 0):
+            raise ValueError("progress_interval_s must be a positive number")
         if int(self.replicas) < 1:
             raise ValueError("replicas must be >= 1")
         if not (math.isfinite(self.population_growth) and self.population_growth >= 1.0):
@@ -359,6 +362,7 @@ class _Search:
         self.evaluations = self.failed = self.generations = 0
         self.canceled = False
         self.raw_best_force = 0.0     # largest F_max of any single evaluation (progress only)
+        self.tick = None              # progress report while a batch runs (set per run)
         # candidates verified per run: verify_top, but at most half of a run's share of the
         # budget (a small test budget searches raw); the same for every run of the search
         share = settings.max_evaluations // settings.restarts
@@ -412,22 +416,34 @@ class _Search:
         return float(self.best_result.max_force) if ok else 0.0
 
     def evaluate_batch(self, requests, pool, in_processes, stop):
-        """[(request, result) or None (not run: stop requested)] of ``requests``, by index."""
+        """[(request, result) or None (not run: stop requested)] of ``requests``, by index.
+
+        While the batch runs, ``self.tick(done)`` reports progress every ``progress_interval_s``
+        (FindMaxForce feedback stays at least that frequent when a generation is slow)."""
         def run_one(request):
             if stop():
                 return None
             return request, self.sim.evaluate(request, self.config)
 
-        if not in_processes:
-            return list(pool.map(run_one, requests))   # results assigned by index
-        futures = []
-        for request in requests:
-            if stop():
-                break
-            futures.append((request, pool.submit(_process_evaluate, request,
-                                                 str(self.config.directory))))
-        outcomes = [(request, fut.result()) for request, fut in futures]
-        return outcomes + [None] * (len(requests) - len(outcomes))
+        if in_processes:
+            submitted = []
+            for request in requests:
+                if stop():
+                    break
+                submitted.append(request)
+            futures = [pool.submit(_process_evaluate, request, str(self.config.directory))
+                       for request in submitted]
+        else:
+            futures = [pool.submit(run_one, request) for request in requests]
+        pending = set(futures)
+        while pending:
+            _, pending = wait(pending, timeout=self.settings.progress_interval_s)
+            if pending and self.tick is not None:
+                self.tick(len(futures) - len(pending))
+        if in_processes:
+            outcomes = [(request, fut.result()) for request, fut in zip(submitted, futures)]
+            return outcomes + [None] * (len(requests) - len(outcomes))
+        return [fut.result() for fut in futures]      # results assigned by index
 
     def verify(self, candidates, pool, in_processes, stop, on_evaluation, progress):
         """[(fitness, request, result)] of each (value, x, request, result) in ``candidates``:
@@ -491,12 +507,14 @@ class _Search:
         run_best = (math.inf, None, None)          # (fitness, request, result) of this run
         stop_reason = "max_evaluations"
 
-        def progress():
+        def progress(running=0):
             if on_generation is not None:
-                on_generation(SearchProgress(self.generations, self.evaluations, s.max_evaluations,
+                on_generation(SearchProgress(self.generations, self.evaluations + running,
+                                             s.max_evaluations,
                                              self.best_force if self.best_result is not None
                                              else self.raw_best_force, self.best_objective,
                                              float(es.sigma), restart=index))
+        self.tick = progress
         while True:
             if budget - reserve - used <= 0:
                 break
@@ -601,7 +619,8 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
 
     ``on_evaluation(request, result, objective)`` is called for every evaluation in a
     deterministic order (restart, generation, then index in the population), from the calling
-    thread; ``on_generation(SearchProgress)`` after every generation; ``should_stop()`` is polled
+    thread; ``on_generation(SearchProgress)`` after every generation (a verification chunk
+    counts as one) and every ``progress_interval_s`` while a batch runs; ``should_stop()`` is polled
     before each evaluation starts and between generations: when it returns True the search ends
     and returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore
     module (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is

@@ -54,7 +54,10 @@ def test_goal_gives_feedback_and_result(finished_goal, node):
     assert answer.status == GoalStatus.STATUS_SUCCEEDED, result.message
     assert result.success and result.max_force > 0
     assert len(feedback) >= 3
-    assert [f.generation for _, f in feedback] == list(range(1, len(feedback) + 1))
+    # one feedback per generation (and one per progress_interval_s inside a slow one, which
+    # repeats the number of the generations completed so far)
+    generations = [f.generation for _, f in feedback]
+    assert generations == sorted(generations) and set(range(1, generations[-1] + 1)) <= set(generations)
     assert feedback[-1][1].evaluations == result.evaluations == 18
     assert result.best.status == GripEvaluation.STATUS_OK
     assert math.isclose(result.best.max_force, result.max_force)
