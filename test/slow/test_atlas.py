@@ -125,14 +125,17 @@ def test_killed_sweep_resumes_with_only_the_missing_cases(tmp_path):
     deadline = time.monotonic() + 90
     try:
         while time.monotonic() < deadline and proc.poll() is None:
-            if parts.is_dir() and len(list(parts.glob("*.parquet"))) >= 2:
+            if parts.is_dir() and len([p for p in parts.glob("*.parquet")
+                                       if not p.name.startswith(".tmp-")]) >= 2:
                 break
             time.sleep(0.05)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)                      # the sweep and its workers
         proc.wait(timeout=30)
     assert proc.returncode != 0, proc.stdout.read()
-    finished = {p.stem: atlas.read_rows(p)[0] for p in parts.glob("*.parquet")}
+    # a part being written when the kill came is a .tmp- file, which the resume ignores too
+    finished = {p.stem: atlas.read_rows(p)[0] for p in parts.glob("*.parquet")
+                if not p.name.startswith(".tmp-")}
     assert 2 <= len(finished) < 6 and not out.exists()
     seen = []
     report = atlas.sweep(spec_path, out, serial=True, simulator=FAKE, progress=False,
