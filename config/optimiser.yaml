@@ -80,8 +80,13 @@ search:
   # so the later runs start from half_crimp (runs 1 and 2 are independent by their seeds).
   # Bench (python hand_grip_node/bench/bench_search.py --only <first 8 inputs> --budget-inputs 2;
   # main's physics, 8 gravity-off inputs x 3 seeds): F_max spread median 18.1 %, worst 19.5 %
-  # (bars 3 % / 8 %: NOT met), 1 of 3 runs agreeing (median); see the issue-11 note in the
-  # commit log and what is left in README "Algorithm 2".
+  # (bars 3 % / 8 %: NOT met), 1 of 3 runs agreeing (median); CPU 40 s per search (median; wall
+  # 50 s under a load average of ~5, i.e. ~20 s on the 2 free cores). Open: the runs still end in
+  # different basins (e.g. 92.5 / 114.8 / 101.3 N for pull down 10 deg / twist 15), and the winning
+  # start posture depends on the pose (full_crimp won pull down 0 deg, half_crimp pull down 10 deg);
+  # Eq. 2's travel term also trades ~1 N of F_max per mm of palm travel, so equal objectives
+  # (-85.7 / -85.4 / -85.5) reported 102.9 / 101.9 / 106.7 N. Not tried for lack of time: larger
+  # populations with verification, starts from the atlas' neighbouring answers.
   restarts: 3
   restart_postures: [half_crimp, half_crimp]
   # pycma's IPOP factor: run r has population_size * population_growth**r. Estimate: 1 (equal
