@@ -66,7 +66,8 @@ SINGLE = {"max_evaluations": 200, "restarts": 1, "replicas": 1, "verify_top": 0,
 
 def emit(name, value, unit, **extra):
     print(json.dumps({"bench": "search", "name": name,
-                      "value": None if value is None or not math.isfinite(value) else round(float(value), 4),
+                      "value": (None if value is None or not math.isfinite(value)
+                                else round(float(value), 4)),
                       "unit": unit, **extra, "load_avg_1min": round(os.getloadavg()[0], 2)}),
           flush=True)
 
@@ -82,7 +83,8 @@ def one_search(entry, seed, overrides, records, reuse=None):
     ticks = [time.monotonic()]           # start, then every progress report (FindMaxForce feedback)
     res = find_max_force(quat, force, gravity=gravity, settings=settings,
                          on_generation=lambda progress: ticks.append(time.monotonic()))
-    rec = {"input": label, "seed": seed, "settings": overrides, "config_hash": config_hash(), "max_force": res.max_force,
+    rec = {"input": label, "seed": seed, "settings": overrides, "config_hash": config_hash(),
+           "max_force": res.max_force,
            "success": res.success, "objective": res.best_objective, "evaluations": res.evaluations,
            "wall_s": res.wall_time, "cpu_s": time.process_time() - cpu0,
            "feedback_gap_s": float(np.max(np.diff(ticks))) if len(ticks) > 1 else math.nan,
@@ -148,7 +150,7 @@ def main(argv=None) -> int:
     p.add_argument("--budget-inputs", type=int, default=None,
                    help="the doubled-budget figure on the first N inputs only (default: all)")
     p.add_argument("--reuse", action="store_true",
-                   help="take searches already in --records (same config hash) instead of rerunning")
+                   help="take searches already in --records (same config hash), not rerun them")
     args = p.parse_args(argv)
     entries = BENCH_SET[:args.inputs]
     if args.only:
@@ -158,7 +160,8 @@ def main(argv=None) -> int:
     seeds = list(range(1, args.seeds + 1))
     records = open(args.records, "a", encoding="utf-8") if args.records else None
     default = SearchSettings.from_config()
-    extra = {"inputs": len(entries), "seeds": len(seeds), "max_evaluations": default.max_evaluations,
+    extra = {"inputs": len(entries), "seeds": len(seeds),
+             "max_evaluations": default.max_evaluations,
              "restarts": default.restarts}
     base = run_variant(entries, seeds, {}, records, reuse)
     spread_figures(base, "", **extra)
@@ -172,7 +175,8 @@ def main(argv=None) -> int:
         mean1 = float(np.mean([r["max_force"] for e in some for r in base[e[0]]]))
         mean2 = float(np.mean([r["max_force"] for recs in double.values() for r in recs]))
         emit("search_budget_gain", abs(mean2 - mean1) / mean1, "fraction", target=0.02,
-             mean_1x=round(mean1, 2), mean_2x=round(mean2, 2), signed=round((mean2 - mean1) / mean1, 4),
+             mean_1x=round(mean1, 2), mean_2x=round(mean2, 2),
+             signed=round((mean2 - mean1) / mean1, 4),
              **dict(extra, inputs=len(some)))
     if not args.no_single:
         single = run_variant(entries, seeds, SINGLE, records, reuse)

@@ -437,7 +437,8 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
                          handle=case.handle_arg, settings=SearchSettings(**settings).validated(),
                          on_evaluation=on_evaluation, config=config, simulator=sim)
     # the run (restart) whose best is the answer
-    restart = next((run.index for run in res.restarts if run.best_objective == res.best_objective), 0)
+    restart = next((run.index for run in res.restarts
+                    if run.best_objective == res.best_objective), 0)
     process_cpu = time.process_time() - t0
     best, req = res.best_result, res.best_request
     row = {k: getattr(case, k) for k in ("index", "case_id", "seed", "handle", "gravity",

@@ -174,7 +174,8 @@ class ProgressBar:
         done = min(int(fb.evaluations), self.total)
         filled = int(self.width * done / self.total)
         line = (f"[{'#' * filled}{'.' * (self.width - filled)}] {done}/{self.total} evaluations, "
-                f"restart {getattr(fb, 'restart', 0)}, generation {fb.generation}, best {fb.best_force:.1f} N, "
+                f"restart {getattr(fb, 'restart', 0)}, generation {fb.generation}, "
+                f"best {fb.best_force:.1f} N, "
                 f"{time.monotonic() - self.t0:.1f} s")
         self.stream.write(("\r" + line) if self.tty else (line + "\n"))
         self.stream.flush()

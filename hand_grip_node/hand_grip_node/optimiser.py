@@ -458,7 +458,8 @@ class _Search:
         verified = []
         for c in range(0, len(candidates), chunk):
             part = candidates[c:c + chunk]
-            requests = [self.request_of(x, jitter=True) for _, x, _, _ in part for _ in range(k - 1)]
+            requests = [self.request_of(x, jitter=True) for _, x, _, _ in part
+                        for _ in range(k - 1)]
             outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
             if any(o is None for o in outcomes):
                 self.canceled = True
@@ -596,7 +597,8 @@ class _Search:
             message = "canceled before any evaluation" if self.canceled else "no evaluation ran"
         else:
             message = (f"{'canceled: ' if self.canceled else ''}no successful evaluation in "
-                       f"{self.evaluations}; best failure: {best.status_name}: {best.status_message}")
+                       f"{self.evaluations}; best failure: {best.status_name}: "
+                       f"{best.status_message}")
         coeffs = tuple(float(v) for v in self.best_x[N_PALM:]) if self.best_x is not None else ()
         return SearchResult(
             success=success, message=message, max_force=force,
