@@ -13,6 +13,7 @@
   <exec_depend>libode-dev</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
 
   <export>
     <build_type>cmake</build_type>

@@ -1,7 +1,7 @@
 """simcore: the ODE hand-to-handle simulation (Algorithm 1 of Orzechowski et al. 2020).
 
 Public API (see simcore/README.md): load_config, config_dir, EvaluationRequest, evaluate, hold,
-hand_description, reference_request, JOINT_NAMES, BODY_NAMES, STATUS_NAMES.
+hand_description, reference_request, certify, JOINT_NAMES, BODY_NAMES, STATUS_NAMES.
 """
 from ._bench_inputs import benchmark_requests
 from ._api import (
@@ -21,13 +21,16 @@ from ._api import (
     reference_placement,
     reference_request,
 )
+from .certificate import Certificate, certify, with_static_force
 
 __all__ = [
     "BODY_NAMES",
     "JOINT_NAMES",
     "STATUS_NAMES",
+    "Certificate",
     "Contact",
     "benchmark_requests",
+    "certify",
     "EvaluationRequest",
     "EvaluationResult",
     "HoldResult",
@@ -39,4 +42,5 @@ __all__ = [
     "load_config",
     "reference_placement",
     "reference_request",
+    "with_static_force",
 ]

@@ -271,8 +271,9 @@ def _vec(name: str, v: Any, n: int) -> np.ndarray:
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    x, y, z, w = q
-    u = np.array([x, y, z])
+    """v rotated by the unit quaternion q = (x, y, z, w); both broadcast over leading axes."""
+    q = np.asarray(q, dtype=float)
+    u, w = q[..., :3], q[..., 3:]
     return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
 
 
@@ -385,6 +386,8 @@ class EvaluationResult:
     wall_time: float                # wall s of the whole evaluation
     internal_contacts: int          # finger-finger contacts frozen into the fixed grip
     ode_messages: List[str]
+    gravity: bool = False           # the request's gravity (the hand's weight acts along -y_wall)
+    certificate: Any = None         # simcore.certificate.Certificate at F_max (None unless OK)
 
     @property
     def ok(self) -> bool:
@@ -402,7 +405,7 @@ def _poses(names: Sequence[str], poses) -> Dict[str, Pose]:
     return {n: (np.array(p.position), np.array(p.orientation)) for n, p in zip(names, poses)}
 
 
-def _to_result(o, e: np.ndarray) -> EvaluationResult:
+def _to_result(o, e: np.ndarray, gravity: bool) -> EvaluationResult:
     contacts = [Contact(c.body, bool(c.fingertip), np.array(c.position), np.array(c.normal),
                         np.array(c.force), c.other) for c in o.contacts]
     return EvaluationResult(
@@ -416,7 +419,17 @@ def _to_result(o, e: np.ndarray) -> EvaluationResult:
         torque_limits=np.array(o.torque_limits),
         trajectory=[(float(f.time), _poses(BODY_NAMES, f.poses)) for f in o.trajectory],
         force_direction=e, limit_reason=o.fail_reason, step_time=float(o.step_time),
-        collide_time=float(o.collide_time), wall_time=float(o.wall_time), internal_contacts=int(o.internal_contacts), ode_messages=list(o.ode_messages))
+        collide_time=float(o.collide_time), wall_time=float(o.wall_time), internal_contacts=int(o.internal_contacts), ode_messages=list(o.ode_messages),
+        gravity=bool(gravity))
+
+
+def _certified(res: EvaluationResult, cfg: SimConfig) -> EvaluationResult:
+    """Attach the physics certificate to an OK result (there is no F_max to certify otherwise)."""
+    from .certificate import certify  # noqa: PLC0415 - certificate imports this module
+
+    if res.ok:
+        res.certificate = certify(res, cfg)
+    return res
 
 
 def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> EvaluationResult:
@@ -424,7 +437,7 @@ def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> Evaluat
     cfg = cfg or load_config()
     inp = _to_input(req, cfg)
     out = _simcore.evaluate(cfg.model, cfg.settings, inp)
-    return _to_result(out, np.array(inp.force_direction))
+    return _certified(_to_result(out, np.array(inp.force_direction), inp.gravity), cfg)
 
 
 def hold(req: EvaluationRequest, cfg: Optional[SimConfig], force: float) -> HoldResult:
@@ -436,7 +449,7 @@ def hold(req: EvaluationRequest, cfg: Optional[SimConfig], force: float) -> Hold
         raise ValueError("force: must be a finite number >= 0")
     inp = _to_input(req, cfg, fixed_force=f)
     out = _simcore.evaluate(cfg.model, cfg.settings, inp)
-    res = _to_result(out, np.array(inp.force_direction))
+    res = _certified(_to_result(out, np.array(inp.force_direction), inp.gravity), cfg)
     return HoldResult(held=bool(out.held) and res.status == 0, reason=out.fail_reason, result=res)
 
 
