@@ -382,7 +382,7 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
     res = linprog(objective, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs")
     forces = np.full((m, 3), math.nan)
     if res.status == 0:
-        force, status = float(res.x[-1]), "optimal"
+        force, status = max(0.0, float(res.x[-1])), "optimal"   # HiGHS may return -0.0 or -1e-12
         forces = np.einsum("ck,ckj->cj", res.x[:3 * m].reshape(m, 3), basis)
     elif res.status == 2:
         force, status = 0.0, "infeasible"
