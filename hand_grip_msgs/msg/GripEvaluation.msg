@@ -31,3 +31,23 @@ uint8 fingertips_in_contact
 float64 objective                           # Eq. 2 value (NaN when not computed)
 uint32 steps                                # ODE steps in both stages
 float64 cpu_time                            # [s] CPU time of the evaluation
+Contact[] internal_contacts                 # finger-finger contacts of the fixed grip, at F_max: frozen at the end of
+                                            # stage 1 and kept as constant internal loads in stage 2; force acts on
+                                            # body from other (other gets -force); with contacts, the body poses and
+                                            # the weights they give every joint torque
+
+# Physics certificate at F_max (issue 10; simcore/README.md "Physics certificate"), computed from outside
+# the simulator. NaN when status != OK (no F_max) or when it was not computed (lookup answers from an atlas).
+float64 force_residual                      # |sum of contact forces + F_max e_force + weight| / max(F_max, weight)
+float64 friction_ratio_pyramid              # max over contacts of max(|f.t1|, |f.t2|) / (mu n); t1, t2 = ODE's
+                                            # dPlaneSpace(normal), n = f.normal (inf: friction without a normal force)
+float64 friction_ratio_cone                 # max over contacts of |f - n normal| / (mu n)
+float64 torque_ratio                        # max over the 16 joint axes of |tau| / limit, tau recomputed from the
+                                            # contacts, internal contacts and weights of the bodies distal of the joint
+float64 joint_off_axis                      # [rad] max angle between a hinge axis carried by its parent and by its
+                                            # child body (thumb CMC: its two axes' deviation from perpendicular)
+float64 joint_separation                    # [m] max distance between a joint anchor carried by parent and child
+float64 static_force                        # [N] F_static: the largest force the same contacts can hold (mu
+                                            # pyramid, the 16 torque limits, force balance with the weight; a
+                                            # linear program); inf: no joint limits it; 0: they hold no pull at all
+float64 static_ratio                        # F_max / F_static

@@ -23,7 +23,8 @@ Case parametrisation (wall frame as in DESIGN.md; angles in degrees in the spec 
   the spec), ``gravity`` and ``strength`` (the joint-torque factor of a climber profile;
   ``config`` = the ``strength:`` of ``config/joints.yaml``).
 
-Results go to one Parquet file, one row per case, with provenance (config hash, package
+Results go to one Parquet file, one row per case (with the best grip's physics certificate,
+F_static included: simcore/README.md "Physics certificate"), with provenance (config hash, package
 versions, the spec) in the file metadata. Finished cases are first written one file each into
 ``<out>.parts/`` (atomically, by the client, so a remote cluster needs no shared disk); an
 interrupted sweep loses nothing finished and a rerun computes only the missing cases, then
@@ -409,6 +410,18 @@ def _vec(values, n=None) -> list:
     return out if n is None or len(out) == n else (out + [math.nan] * n)[:n]
 
 
+def _certificate_columns(sim, best, config) -> dict:
+    """The published physics-certificate figures of a case's best grip, F_static included (NaN
+    without a certificate: a failed case, or a stand-in simulator)."""
+    from simcore.certificate import PUBLISHED_FIELDS  # noqa: PLC0415
+
+    fill = getattr(sim, "with_static_force", None)
+    certificate = (fill(best, config) if fill is not None and getattr(best, "certificate", None) is not None
+                   else None)
+    return {name: float(getattr(certificate, name)) if certificate is not None else math.nan
+            for name in PUBLISHED_FIELDS}
+
+
 def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir=None) -> dict:
     """Algorithm 2 for one case; returns its table row. Runs on a Dask worker (or in-process)."""
     from .optimiser import SearchSettings, find_max_force  # noqa: PLC0415
@@ -467,6 +480,7 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "steps": int(getattr(best, "steps", 0) or 0),
         "palm_travel": float(getattr(best, "palm_travel", math.nan)),
         "limit_reason": str(getattr(best, "limit_reason", "") or ""),
+        **_certificate_columns(sim, best, config),
         "evaluations": int(evaluations), "failed_evaluations": int(failed),
         "generations": int(generations), "stop_reason": str(res.stop_reason),
         "restart": int(restart),
@@ -481,6 +495,7 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
 # ----------------------------------------------------------------------------- storage
 def schema():
     import pyarrow as pa  # noqa: PLC0415
+    from simcore.certificate import PUBLISHED_FIELDS  # noqa: PLC0415
 
     f64, lst = pa.float64(), pa.list_(pa.float64())
     contact = pa.struct([("body", pa.string()), ("other", pa.string()), ("fingertip", pa.bool_()),
@@ -496,7 +511,9 @@ def schema():
              ("finger_angles_target", lst), ("palm_position", lst), ("finger_angles", lst),
              ("synergy_coefficients", lst), ("fingertips_in_contact", pa.int64()),
              ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("palm_travel", f64),
-             ("limit_reason", pa.string()), ("evaluations", pa.int64()),
+             ("limit_reason", pa.string())]
+    cols += [(k, f64) for k in PUBLISHED_FIELDS]      # the best grip's physics certificate
+    cols += [("evaluations", pa.int64()),
              ("failed_evaluations", pa.int64()), ("generations", pa.int64()),
              ("stop_reason", pa.string()), ("restart", pa.int64()), ("cpu_time", f64), ("wall_time", f64),
              ("config_hash", pa.string()), ("worker", pa.string())]

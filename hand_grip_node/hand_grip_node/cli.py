@@ -127,6 +127,7 @@ def _call_service(ros, req, timeout: float) -> int:
     from hand_grip_msgs.srv import EvaluateGrip
 
     from .messages import to_plain
+    from .render import force_label
     client = ros.node.create_client(EvaluateGrip, SERVICE)
     if not client.wait_for_service(timeout_sec=timeout):
         raise TimeoutError(f"service {SERVICE} not available (is hand-grip-node running on this "
@@ -144,6 +145,8 @@ def _call_service(ros, req, timeout: float) -> int:
                 raise
     data = to_plain(response)
     data["latency_s"] = round(time.monotonic() - t0, 4)
+    if response.evaluation.status == 0:
+        data["summary"] = force_label(response.evaluation.max_force, response.evaluation.static_force)
     _print_yaml(data)
     return 0 if response.success else 1
 
@@ -227,12 +230,14 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
 
 def grip_summary(result) -> dict:
     """Max force, grip and bag of a FindMaxForce result, as plain data."""
+    from .render import force_label
     from .synergies import JOINT_NAMES
     best = result.best
     return {
         "success": bool(result.success),
         "message": result.message,
         "max_force_N": round(float(result.max_force), 3),
+        "summary": force_label(best.max_force, best.static_force) if result.success else result.message,
         "evaluations": int(result.evaluations),
         "failed_evaluations": int(result.failed_evaluations),
         "grip": {

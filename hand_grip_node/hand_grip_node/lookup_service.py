@@ -30,18 +30,18 @@ def _three(values) -> list:
     return (list(values or ()) + [math.nan] * 3)[:3]
 
 
+def _number(value) -> float:
+    return math.nan if value is None else float(value)
+
+
 def grip_msg(row: Mapping | None):
     """GripEvaluation of an atlas row (the best evaluation of that case's search)."""
     from hand_grip_msgs.msg import GripEvaluation, HandleGeometry  # noqa: PLC0415
 
-    from .messages import evaluation_msg  # noqa: PLC0415 - ROS messages only when serving
+    from .messages import CERTIFICATE_FIELDS, evaluation_msg, rejected_evaluation  # noqa: PLC0415 - ROS messages only when serving
 
     if row is None:
-        msg = GripEvaluation()
-        msg.status = GripEvaluation.STATUS_INVALID_INPUT
-        msg.status_message = "no atlas case"
-        msg.objective = math.nan
-        return msg
+        return rejected_evaluation("no atlas case", 0, 0)
     # a row holds a search's best request and result: the evaluation message of both
     request = SimpleNamespace(
         hand_orientation=row["hand_orientation"], force_direction=_three(row["force_direction"]),
@@ -55,14 +55,17 @@ def grip_msg(row: Mapping | None):
         finger_angles=row["finger_angles"],
         contacts=[SimpleNamespace(body=c["body"], fingertip=c["fingertip"],
                                   position=_three(c["position"]), normal=_three(c["normal"]),
-                                  force=_three(c["force"])) for c in row.get("contacts") or []],
+                                  force=_three(c["force"]), other=c.get("other") or "")
+                  for c in row.get("contacts") or []],
         fingertips_in_contact=row["fingertips_in_contact"], steps=row["steps"],
-        cpu_time=row["cpu_time"])
+        cpu_time=row["cpu_time"],
+        # the atlas's certificate columns (an atlas written before them: NaN)
+        certificate=SimpleNamespace(**{k: _number(row.get(k)) for k in CERTIFICATE_FIELDS}))
     handle = HandleGeometry(preset=str(row["handle"]), width=float(row["handle_width"]),
                             height=float(row["handle_height"]), depth=float(row["handle_depth"]),
                             inclination=float(row["handle_inclination"]))
     return evaluation_msg(request, result, int(row.get("case_index", 0)), 0, handle,
-                          float(row["objective"]))
+                          float(row["objective"]), static_force=False)
 
 
 class LookupHandler:

@@ -1,8 +1,10 @@
 """MarkerArray of one evaluated grip, in frame ``wall``.
 
-Order: a DELETEALL (so the previous grip disappears), the wall patch, the handle, the palm box,
-each phalanx capsule (a cylinder and two spheres) in its final pose, then per contact a sphere
-(fingertip contacts larger and red) and an arrow of the contact force scaled by its magnitude.
+Order: a DELETEALL (so the previous grip disappears), the wall patch, the handle, a text label
+above the handle (F_max beside F_static, the certificate's static force; or the failure), the palm
+box, each phalanx capsule (a cylinder and two spheres) in its final pose, then per contact a
+sphere (fingertip contacts larger and red) and an arrow of the contact force scaled by its
+magnitude.
 Body markers carry the body name in ``text`` (RViz ignores it for shapes), so a recorded
 MarkerArray gives back the final body poses (:func:`poses_from_markers`, used by the report).
 """
@@ -19,6 +21,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from .messages import attr, body_poses, stamp_msg
 from .optimiser import quaternion_matrix
+from .render import force_label, static_force_of
 from .urdf import body_shape
 
 FRAME = "wall"
@@ -28,6 +31,7 @@ PALM = ColorRGBA(r=0.85, g=0.66, b=0.52, a=0.9)
 SKIN = ColorRGBA(r=0.93, g=0.76, b=0.62, a=0.9)
 CONTACT = ColorRGBA(r=1.0, g=0.65, b=0.0, a=1.0)
 FINGERTIP = ColorRGBA(r=0.9, g=0.05, b=0.05, a=1.0)
+LABEL = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
 
 
 @dataclass(frozen=True)
@@ -35,6 +39,7 @@ class MarkerSettings:
     force_scale: float = 0.001      # m per N
     wall_size: float = 0.5          # m
     contact_diameter: float = 0.006  # m
+    text_height: float = 0.01       # m, letter height of the label (RViz TEXT_VIEW_FACING scale.z)
 
 
 def _pose(position, quaternion=(0.0, 0.0, 0.0, 1.0)) -> Pose:
@@ -82,6 +87,12 @@ def grip_markers(result, description, handle: dict, stamp_ns: int,
     centre = (0.0, -0.5 * depth * math.sin(a), 0.5 * depth * math.cos(a))  # R_x(a) (0, 0, d/2)
     out.add("handle", Marker.CUBE, _pose(centre, (math.sin(a / 2), 0.0, 0.0, math.cos(a / 2))),
             (handle["width"], handle["height"], depth), HANDLE)
+    ok = int(attr(result, "status", default=0)) == 0
+    label = (force_label(float(attr(result, "max_force", default=0.0)), static_force_of(result)) if ok
+             else str(attr(result, "status_name", default="failed")))
+    above = (0.0, 0.5 * float(handle["height"]) + 2 * settings.text_height, depth)
+    out.add("label", Marker.TEXT_VIEW_FACING, _pose(above), (0.0, 0.0, settings.text_height),
+            LABEL if ok else FINGERTIP).text = label
 
     bodies = list(attr(description, "bodies"))
     names = [str(attr(b, "name")) for b in bodies]

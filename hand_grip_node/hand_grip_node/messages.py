@@ -15,6 +15,7 @@ from builtin_interfaces.msg import Time
 from geometry_msgs.msg import Point, Quaternion, Vector3
 from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry, SearchOutcome, SearchProgress
 from sensor_msgs.msg import JointState
+from simcore.certificate import PUBLISHED_FIELDS as CERTIFICATE_FIELDS   # GripEvaluation's names
 
 from .optimiser import handle_geometry, simulator_config
 from .synergies import JOINT_NAMES
@@ -178,9 +179,33 @@ def _quat(values) -> Quaternion:
     return Quaternion(x=x, y=y, z=z, w=w)
 
 
+def _contact_msg(body, fingertip, position, normal, force, other) -> Contact:
+    return Contact(body=str(body), fingertip=bool(fingertip), position=_vec(position, Point),
+                   normal=_vec(normal, Vector3), force=_vec(force, Vector3), other=str(other))
+
+
+def _is_fingertip(body: str) -> bool:
+    return str(body).endswith("_3")   # simcore's body names: <finger>_<1..3>, 3 = distal phalanx
+
+
+def _certificate(result, config, static_force: bool):
+    """The result's physics certificate (with F_static when asked and not computed yet), or None
+    (not OK, or a result that carries none)."""
+    certificate = attr(result, "certificate")
+    if certificate is None or not static_force or not math.isnan(float(certificate.static_force)):
+        return certificate
+    import simcore  # noqa: PLC0415 - only results of the real simulator need the LP
+
+    return simcore.with_static_force(result, config if config is not None else simulator_config())
+
+
 def evaluation_msg(request, result, eval_id: int, stamp_ns: int, handle_geometry: HandleGeometry,
-                   objective: float = math.nan) -> GripEvaluation:
-    """GripEvaluation from a simcore.EvaluationRequest and its simcore result."""
+                   objective: float = math.nan, config=None,
+                   static_force: bool = True) -> GripEvaluation:
+    """GripEvaluation from a simcore.EvaluationRequest and its simcore result. ``static_force``:
+    solve the certificate's F_static LP if the result does not have it yet (~4 ms, so simcore
+    leaves it to the grips that are published; ``config``: the simulator config of the result,
+    None = the default folder's)."""
     msg = GripEvaluation()
     msg.stamp = stamp_msg(stamp_ns)
     msg.id = int(eval_id)
@@ -195,13 +220,18 @@ def evaluation_msg(request, result, eval_id: int, stamp_ns: int, handle_geometry
     msg.max_force = float(result.max_force)
     msg.palm_position = _vec(result.palm_position, Point)
     msg.finger_angles = [float(a) for a in result.finger_angles]
-    msg.contacts = [Contact(body=str(c.body), fingertip=bool(c.fingertip),
-                            position=_vec(c.position, Point), normal=_vec(c.normal, Vector3),
-                            force=_vec(c.force, Vector3)) for c in result.contacts]
+    msg.contacts = [_contact_msg(c.body, c.fingertip, c.position, c.normal, c.force,
+                                 attr(c, "other", default="")) for c in result.contacts]
+    msg.internal_contacts = [_contact_msg(c.body1, _is_fingertip(c.body1), c.position, c.normal,
+                                          c.force, c.body2)
+                             for c in attr(result, "internal_loads", default=None) or ()]
     msg.fingertips_in_contact = int(result.fingertips_in_contact)
     msg.objective = float(objective) if objective is not None else math.nan
     msg.steps = int(result.steps)
     msg.cpu_time = float(result.cpu_time)
+    certificate = _certificate(result, config, static_force)
+    for name in CERTIFICATE_FIELDS:
+        setattr(msg, name, float(getattr(certificate, name)) if certificate is not None else math.nan)
     return msg
 
 
@@ -214,6 +244,8 @@ def rejected_evaluation(why: str, eval_id: int, stamp_ns: int) -> GripEvaluation
     msg.status_message = why
     msg.max_force = 0.0
     msg.objective = math.nan
+    for name in CERTIFICATE_FIELDS:
+        setattr(msg, name, math.nan)
     return msg
 
 

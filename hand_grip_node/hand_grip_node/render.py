@@ -26,6 +26,27 @@ def _get(obj, name, default=None):
     return getattr(obj, name, default)
 
 
+def static_force_of(result_like) -> float:
+    """F_static of a simcore result (its certificate) or of a GripEvaluation-like object (its
+    ``static_force``); NaN when there is none."""
+    certificate = _get(result_like, "certificate", None)
+    source = certificate if certificate is not None else result_like
+    return float(_get(source, "static_force", math.nan))
+
+
+def force_label(max_force: float, static_force: float) -> str:
+    """'F_max 48.3 N, F_static 181.9 N (F_max/F_static 0.27)': the simulated maximum force beside
+    the largest force the same contacts could hold (the physics certificate's LP)."""
+    text = f"F_max {float(max_force):.1f} N"
+    if math.isinf(static_force):
+        return text + ", F_static unbounded"
+    if static_force > 0:
+        return text + f", F_static {static_force:.1f} N (F_max/F_static {max_force / static_force:.2f})"
+    if static_force == 0:
+        return text + ", F_static 0 N (the contacts hold no pull)"
+    return text   # NaN: not computed
+
+
 def body_shapes(config=None) -> dict:
     """{body name: shape dict} of the hand model (simcore's ``hand_description``)."""
     import simcore  # noqa: PLC0415
@@ -169,7 +190,8 @@ def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = N
         force = _get(result_like, "max_force", None)
         tips_n = _get(result_like, "fingertips_in_contact", None)
         if force is not None:
-            title = f"F_max = {float(force):.1f} N" + (f", {int(tips_n)} fingertips" if tips_n is not None else "")
+            title = (force_label(float(force), static_force_of(result_like))
+                     + (f", {int(tips_n)} fingertips" if tips_n is not None else ""))
     if title:
         ax.set_title(title, fontsize=10)
     if fig is not None:

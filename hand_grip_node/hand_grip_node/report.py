@@ -2,6 +2,7 @@
 best grip rendered from its recorded markers."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -22,7 +23,7 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .render import render_grip
+    from .render import force_label, render_grip
 
     contents = read_bag(bag)
     evaluations = contents.decoded(EVALUATIONS)
@@ -51,6 +52,12 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     fig = plt.figure(figsize=(13, 5.5))
     ax = fig.add_subplot(1, 2, 1)
     ax.plot(index, forces, "o", ms=4, color="tab:blue", label="F_max of the evaluation")
+    # the certificate's F_static (the largest force the same contacts could hold), where computed
+    statics = [e.static_force if e.status == 0 and math.isfinite(e.static_force) else math.nan
+               for e in evaluations]
+    if any(math.isfinite(v) for v in statics):
+        ax.plot(index, statics, "^", ms=4, mfc="none", color="tab:purple",
+                label="F_static of its contacts (LP)")
     failed = [i for i, e in zip(index, evaluations) if e.status != 0]
     if failed:
         ax.plot(failed, [0.0] * len(failed), "x", color="tab:red",
@@ -70,11 +77,12 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
             contacts=[SimpleNamespace(body=c.body, fingertip=c.fingertip,
                                       position=_vector(c.position), normal=_vector(c.normal),
                                       force=_vector(c.force)) for c in best.contacts],
-            max_force=best.max_force, fingertips_in_contact=best.fingertips_in_contact)
+            max_force=best.max_force, static_force=best.static_force,
+            fingertips_in_contact=best.fingertips_in_contact)
         handle = {"width": best.handle.width, "height": best.handle.height,
                   "depth": best.handle.depth, "inclination": best.handle.inclination}
         render_grip(ax3, grip, handle=handle,
-                    title=f"{chosen}: F_max {best.max_force:.1f} N, "
+                    title=f"{chosen}: {force_label(best.max_force, best.static_force)},\n"
                           f"{best.fingertips_in_contact} fingertips (evaluation {best.id})")
     else:
         ax3.set_title("no successful evaluation (or no markers recorded)")

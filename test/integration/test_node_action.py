@@ -59,6 +59,9 @@ def test_goal_gives_feedback_and_result(finished_goal, node):
     assert result.best.status == GripEvaluation.STATUS_OK
     assert math.isclose(result.best.max_force, result.max_force)
     assert len(result.best.finger_angles) == 16
+    # the goal's best is a published grip: its certificate has F_static
+    assert result.best.static_force > 0
+    assert result.best.static_ratio == pytest.approx(result.best.max_force / result.best.static_force)
     assert Path(result.bag_path).parent == node.bag_dir.resolve()
 
 

@@ -43,6 +43,12 @@ def test_round_trip_is_physically_sane(h, client, node):
     assert ev.handle.width > 0 and ev.handle.preset
     for c in ev.contacts:  # forces of the environment on the hand, normals unit length
         assert abs(math.hypot(c.normal.x, c.normal.y, c.normal.z) - 1.0) < 1e-3
+        assert c.other in ("handle", "wall")
+    # the physics certificate, F_static included (a service answer is a published grip)
+    assert 0.0 <= ev.force_residual < 0.01 and ev.friction_ratio_pyramid >= 0.0
+    assert 0.0 < ev.torque_ratio and ev.joint_off_axis >= 0.0 and ev.joint_separation >= 0.0
+    assert math.isfinite(ev.static_force) and ev.static_force > 0
+    assert ev.static_ratio == pytest.approx(ev.max_force / ev.static_force)
 
 
 def _bad(h, mutate):
@@ -135,6 +141,7 @@ def test_cli_evaluate_prints_yaml(node):
     assert run.returncode == 0, run.stderr[-2000:]
     answer = yaml.safe_load(run.stdout)
     assert answer["success"] and answer["evaluation"]["max_force"] > 0
+    assert answer["evaluation"]["static_force"] > 0 and "F_static" in answer["summary"]
     bad = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "evaluate", "--orientation",
                           "0", "0", "0", "0", "--timeout", "30"], capture_output=True, text=True,
                          timeout=90)

@@ -45,6 +45,9 @@ def test_published_grip_topics(h, ros, node):
     namespaces = {m.ns for m in markers[1:]}
     assert {"wall", "handle", "palm", "phalanxes", "contact_forces", "fingertip_contacts"} <= namespaces
     assert sum(1 for m in markers if m.ns == "phalanxes") == 15
+    label = [m for m in markers if m.ns == "label"]
+    assert len(label) == 1 and label[0].type == Marker.TEXT_VIEW_FACING
+    assert label[0].text.startswith("F_max") and "F_static" in label[0].text
     arrows = [m for m in markers if m.ns == "contact_forces"]
     assert arrows and all(a.type == Marker.ARROW and len(a.points) == 2 for a in arrows)
     tips = [m for m in markers if m.ns == "fingertip_contacts"]

@@ -11,13 +11,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-simcore = pytest.importorskip("simcore")
-from simcore import certificate as cert  # noqa: E402
-
-
-@pytest.fixture(scope="module")
-def cfg():
-    return simcore.load_config()
+import simcore
+from simcore import certificate as cert
 
 
 @pytest.fixture(scope="module")
@@ -26,8 +21,8 @@ def bars(cfg):
 
 
 @pytest.fixture(scope="module")
-def reference(cfg):
-    r = simcore.evaluate(simcore.reference_request(cfg), cfg)
+def reference(reference_evaluation):
+    r = reference_evaluation[1]
     assert r.ok and len(r.contacts) >= 4
     return r
 

@@ -9,9 +9,8 @@ import math
 import numpy as np
 import pytest
 
-simcore = pytest.importorskip("simcore")
-
-from hand_grip_node.optimiser import SearchSettings, find_max_force  # noqa: E402
+import simcore
+from hand_grip_node.optimiser import SearchSettings, find_max_force
 
 # (benchmark label, gravity, seed)
 INPUTS = (
@@ -26,11 +25,6 @@ POPULATION = 8
 BUDGET = 1 + 3 * POPULATION          # the placement probe, then three generations
 FIELDS = ("friction_ratio_pyramid", "force_residual", "torque_ratio", "torque_mismatch",
           "joint_off_axis", "joint_separation", "static_ratio")
-
-
-@pytest.fixture(scope="module")
-def cfg():
-    return simcore.load_config()
 
 
 @pytest.fixture(scope="module")

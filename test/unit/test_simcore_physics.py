@@ -9,14 +9,8 @@ import simcore
 
 
 @pytest.fixture(scope="module")
-def cfg():
-    return simcore.load_config()
-
-
-@pytest.fixture(scope="module")
-def ref(cfg):
-    req = simcore.reference_request(cfg)
-    return req, simcore.evaluate(req, cfg)
+def ref(reference_evaluation):   # conftest.py: cfg and the reference evaluation
+    return reference_evaluation
 
 
 @pytest.fixture(scope="module")

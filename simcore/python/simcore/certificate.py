@@ -39,6 +39,9 @@ from ._api import _rotate
 
 SQRT1_2 = math.sqrt(0.5)   # ODE's M_SQRT1_2 in dPlaneSpace
 NOT_COMPUTED = "not computed"   # static_status when the LP did not run
+# the scalar figures a published grip carries (GripEvaluation fields, atlas columns)
+PUBLISHED_FIELDS = ("force_residual", "friction_ratio_pyramid", "friction_ratio_cone", "torque_ratio",
+                    "joint_off_axis", "joint_separation", "static_force", "static_ratio")
 
 
 # --------------------------------------------------------------------------------------------
