@@ -6,7 +6,9 @@ Prints one JSON line per figure:
 Figures: cpu_ms_median / cpu_ms_p90 and steps_median per mode, ode_step_share per mode,
 speed_ratio_ramp_over_fast (median of per-input ratios and of medians), max_fmax_disagreement,
 ok_count, and the pass/fail of the issue's bars (median <= 60 ms fast, ratio >= 10, disagreement <= 3 %);
-then max_fmax_disagreement_variant for the same inputs at strength 2.0 and 4.0 and with gravity (beyond the bar).
+then max_fmax_disagreement_variant for the same inputs at strength 2.0 and 4.0 and with gravity (beyond the bar);
+then certificate_<field>: the worst physics-certificate figure of the fast results (simcore.certificate, F_static
+included), e.g. joint_off_axis in degrees and joint_separation in mm (issue 10).
 
 Usage: python simcore/bench/bench_simcore.py [--repeat N]
 """
@@ -85,6 +87,8 @@ def main(argv=None) -> int:
             "ratio_ge_10": med_ramp / med_fast >= 10.0,
             "disagreement_le_3pct": worst[0] <= 0.03}
     emit("issue_bars", all(bars.values()), "pass", **bars, bench_wall_s=round(time.perf_counter() - t_wall, 1))
+    for figure in _certificate_figures(simcore, cfg, rows):
+        emit(**figure)
     # beyond the issue's bar (default config): the same inputs at other strengths and with gravity, to
     # show how far the fast search's agreement with the ramp carries (F_max of stick-slip grips can
     # depend on the loading path; simcore/README.md, Known limitations)
@@ -97,6 +101,31 @@ def main(argv=None) -> int:
              worst_input=worst[1], inputs_over_3pct=sum(1 for d, _ in dis if d > 0.03), inputs=len(variant),
              both_failed=sum(1 for row in variant if row["fast"].status != 0 and row["fast"].status == row["ramp"].status))
     return 0
+
+
+# certificate field -> (unit, scale to that unit)
+CERTIFICATE_FIGURES = {"friction_ratio_pyramid": ("mu n", 1.0), "friction_ratio_cone": ("mu n", 1.0),
+                       "force_residual": ("fraction of max(F, weight)", 1.0), "torque_ratio": ("limit", 1.0),
+                       "torque_mismatch": ("limit", 1.0), "joint_off_axis": ("deg", 57.29577951308232),
+                       "joint_separation": ("mm", 1e3), "static_ratio": ("F_max / F_static", 1.0)}
+
+
+def _certificate_figures(simcore, cfg, rows) -> list:
+    """The worst value of each certificate field over the OK fast results, with its input and the
+    number of inputs that miss config/certificate.yaml's acceptance bars."""
+    bars = simcore.certificate.settings(cfg).acceptance
+    certified = [(row["label"], simcore.with_static_force(row["fast"], cfg)) for row in rows if row["fast"].ok]
+    if not certified:
+        return []
+    out = []
+    for field, (unit, scale) in CERTIFICATE_FIGURES.items():
+        value, label = max((getattr(c, field), label) for label, c in certified)
+        out.append(dict(figure=f"certificate_{field}", value=round(value * scale, 6), unit=unit, worst_input=label,
+                        inputs=len(certified)))
+    failing = [label for label, c in certified if bars.violations(c)]
+    out.append(dict(figure="certificate_inputs_failing", value=len(failing), unit="inputs", inputs=len(certified),
+                    examples=failing[:3]))
+    return out
 
 
 def _both_modes(simcore, cfg, req, **changes) -> dict:

@@ -26,3 +26,7 @@ def test_bench_prints_json_figures():
     # asserted in test_simcore_fast_vs_ramp.py, speed only in `make bench` (DEVELOPERS: no timed tests).
     for name in ("cpu_ms_median_fast", "speed_ratio_ramp_over_fast", "max_fmax_disagreement"):
         assert figures[name]["value"] > 0.0, name
+    # the physics certificate's worst figures (issue 10): reported here, asserted in test_search_certificate.py
+    for name in ("friction_ratio_pyramid", "force_residual", "torque_ratio", "joint_off_axis", "joint_separation",
+                 "static_ratio", "inputs_failing"):
+        assert figures[f"certificate_{name}"]["inputs"] == figures["ok_count"]["value"], name
