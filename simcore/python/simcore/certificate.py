@@ -30,7 +30,7 @@ import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, List, Optional, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import yaml
@@ -276,7 +276,7 @@ def torque_map(result, cfg, frames: JointFrames, model: Optional[_Model] = None)
     G = _moment_rows(frames, np.array([index[c.body] for c in contacts], dtype=int),
                      np.array([np.asarray(c.position, float) for c in contacts]).reshape(-1, 3))
     tau0 = np.zeros(len(model.axis_names))
-    loads = internal_loads(result)
+    loads = result.internal_loads
     if loads:
         points = np.array([np.asarray(l.position, float) for l in loads])
         force = np.array([np.asarray(l.force, float) for l in loads])
@@ -290,11 +290,6 @@ def torque_map(result, cfg, frames: JointFrames, model: Optional[_Model] = None)
         rows = _moment_rows(frames, np.arange(len(model.names)), _poses(result, model)[0])
         tau0 += np.einsum("icj,cj->i", rows, weight)
     return TorqueMap(G=G, tau0=tau0)
-
-
-def internal_loads(result) -> Sequence[Any]:
-    # TODO(issue 10): result.internal_loads once simcore exposes them (the lead's C++ change)
-    return getattr(result, "internal_loads", None) or ()
 
 
 def hand_weight(result, cfg, model: Optional[_Model] = None) -> np.ndarray:
