@@ -12,9 +12,10 @@ numerics:
   friction_force_floor: 1.0e-6   # N
   # F_static (the linear program, scipy.optimize.linprog HiGHS) in simcore.evaluate's certificate
   # (true), or only for published grips (false: GripEvaluation messages, certificate.with_static_force).
-  # Measured on this 2-core machine (reference jug, 5 contacts): 4.2 ms CPU per LP, of which
-  # linprog's own floor is 2.4 ms (a one-variable LP), against 15 ms per evaluation and the issue's
-  # ~2 ms bar; the rest of the certificate costs 0.7 ms. So: false.
+  # Measured on this 2-core machine (shared, loaded): 4.2 ms CPU per LP on the reference jug
+  # (5 contacts), median 4.7 ms over the 20 benchmark results (5-8 contacts); linprog's own floor
+  # is 2.4-2.6 ms (a one-variable LP). That is above the issue's ~2 ms bar whatever an evaluation
+  # costs (15-40 ms); the rest of the certificate costs 0.7-1.2 ms. So: false.
   static_force_every_evaluation: false
 
 acceptance:
