@@ -19,7 +19,7 @@ INPUTS = (
     ("big_jug/pitch0/pull_down/tilt20", False, 3),
     ("incut_20/pitch0/pull_up/tilt0", False, 4),
     ("sloper_20/pitch0/pull_down/tilt0", True, 5),
-    ("sloper_20/pitch0/pull_up/tilt20", True, 6),
+    ("sloper_20/pitch0/pull_up/tilt0", True, 6),
 )
 POPULATION = 8
 BUDGET = 1 + 3 * POPULATION          # the placement probe, then three generations
