@@ -8,8 +8,9 @@
   (no queue: the client decides whether to resend).  Goals with bad fields are accepted and
   aborted the same way with the field named in ``message`` (a rejection in the goal callback
   could not tell the client why).
-* publishes ``/hand_grip/evaluations`` (every GripEvaluation), ``/joint_states`` and
-  ``/hand_grip/markers`` (the latest grip), ``/robot_description`` (URDF, transient local).
+* publishes ``/hand_grip/evaluations`` (every GripEvaluation), ``/joint_states``, ``/tf``
+  (wall -> palm -> every URDF link) and ``/hand_grip/markers`` (the latest grip),
+  ``/robot_description`` (URDF, transient local).
 * serves ``/hand_grip/lookup_max_force`` from the grip atlas (issue 6, parameter atlas_path).
 * records one rosbag2/MCAP bag per goal and one per node run for service calls, in ``bag_dir``.
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 import collections
 import math
 import os
+import signal
 import threading
 import time
 import uuid
@@ -40,6 +42,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from hand_grip_msgs.action import FindMaxForce
@@ -52,7 +55,9 @@ from .objective import Objective
 from .optimiser import SearchSettings, find_max_force, simulator_config
 from .recorder import BagWriter, Qos
 from .synergies import PostureSynergies, resolve_config_dir
-from .urdf import generate_urdf
+from .transforms import grip_transforms
+from .text import echo, printable
+from .urdf import generate_urdf, kinematic_tree
 
 NODE_NAME = "hand_grip"
 SERVICE = "/hand_grip/evaluate_grip"
@@ -61,6 +66,7 @@ TOPIC_EVALUATIONS = "/hand_grip/evaluations"
 TOPIC_MARKERS = "/hand_grip/markers"
 TOPIC_JOINT_STATES = "/joint_states"
 TOPIC_ROBOT_DESCRIPTION = "/robot_description"
+TOPIC_TF = "/tf"
 # recorded only (the action's own feedback/result topics carry the same data live)
 TOPIC_PROGRESS = "/hand_grip/find_max_force/progress"
 TOPIC_OUTCOME = "/hand_grip/find_max_force/outcome"
@@ -69,11 +75,13 @@ CONFIG_FILE = "hand_grip_node.yaml"
 QOS_LATCHED = Qos(depth=1, transient_local=True)
 QOS_EVENTS = Qos(depth=100)
 QOS_STATE = Qos(depth=10)
+QOS_TF = Qos(depth=100)   # tf2's own /tf QoS (reliable, volatile, keep last 100)
 RECORDED_TOPICS = {
     TOPIC_ROBOT_DESCRIPTION: (String, QOS_LATCHED),
     TOPIC_EVALUATIONS: (GripEvaluation, QOS_EVENTS),
     TOPIC_JOINT_STATES: (JointState, QOS_STATE),
     TOPIC_MARKERS: (MarkerArray, QOS_STATE),
+    TOPIC_TF: (TFMessage, QOS_TF),
     TOPIC_PROGRESS: (SearchProgress, QOS_EVENTS),
     TOPIC_OUTCOME: (SearchOutcome, QOS_LATCHED),
 }
@@ -102,6 +110,8 @@ PARAMETERS = {
     "limits.handle_size_max": ("largest handle width/height/depth [m]", (0.0, 10.0)),
     "limits.handle_inclination_max": ("largest |handle inclination| [rad]", (0.0, math.pi)),
     "limits.synergy_coefficient_limit": ("largest |synergy coefficient|", (0.0, 1e6)),
+    "limits.direction_norm_min": ("shortest non-zero force_direction (shorter ones give no "
+                                  "direction and are refused)", (0.0, 1.0)),
     "recording.enabled": ("record bags (one per goal, one per run for service calls)", None),
     "recording.bag_dir": ("folder for bags, relative to the working directory", None),
     "recording.flush_period": ("seconds between chunk flushes (what a SIGKILL can lose)",
@@ -112,7 +122,18 @@ PARAMETERS = {
     "markers.force_scale": ("contact force arrow length [m per N]", (0.0, 1.0)),
     "markers.wall_size": ("side of the drawn wall patch [m]", (0.0, 10.0)),
     "markers.contact_diameter": ("diameter of contact spheres [m]", (0.0, 1.0)),
+    "shutdown.timeout": ("seconds a running goal and its result response get after SIGINT or "
+                         "SIGTERM before the node stops anyway", (0.0, 600.0)),
 }
+# Read-only after start (issue 12): anyone on the ROS domain can call SetParameters, so what
+# decides where files go, what the caps and input limits are and how many workers and threads
+# run cannot change at runtime (a SetParameters is refused with rclpy's reason "Trying to set
+# a read-only parameter"). The rest (default handle, gravity, the default search budget within
+# the caps, markers) stays dynamic: each request reads it afresh.
+READ_ONLY = frozenset(
+    [name for name in PARAMETERS if name.startswith(("limits.", "recording.", "shutdown."))]
+    + ["search.workers", "search.max_evaluations_cap", "search.population_size_cap",
+       "service.workers", "simulation.serialize", "executor_threads", "atlas_path"])
 
 
 def load_defaults() -> dict:
@@ -140,8 +161,8 @@ def _flatten(data: dict, prefix: str = "") -> dict:
     return out
 
 
-def _descriptor(description: str, limits) -> ParameterDescriptor:
-    d = ParameterDescriptor(description=description)
+def _descriptor(description: str, limits, read_only: bool) -> ParameterDescriptor:
+    d = ParameterDescriptor(description=description, read_only=read_only)
     if limits is not None:
         lo, hi = limits
         if isinstance(lo, int) and isinstance(hi, int):
@@ -206,15 +227,20 @@ class HandGripNode(Node):
         super().__init__(NODE_NAME)
         defaults = load_defaults()
         for name, (description, limits) in PARAMETERS.items():
-            self.declare_parameter(name, defaults[name], _descriptor(description, limits))
+            self.declare_parameter(name, defaults[name],
+                                   _descriptor(description, limits, name in READ_ONLY))
 
         self._sim = Simulator(self.p("simulation.serialize"))
         self._sim_config = simulator_config()
         self._description = simcore.hand_description(self._sim_config)
         self._urdf = generate_urdf(self._description)
+        self._tree = kinematic_tree(self._description)
         self._synergies = PostureSynergies.from_config()
         self._objective = Objective.from_config()
         self._presets, self._default_preset = m.load_handle_presets(self._sim_config)
+        self.add_on_set_parameters_callback(self.on_set_parameters)
+        self._stopping = threading.Event()   # set by SIGINT/SIGTERM (main): goals end, then exit
+        self._stop_reason = ""
 
         self._ids = iter(range(1, 2 ** 63))
         self._id_lock = threading.Lock()
@@ -230,6 +256,7 @@ class HandGripNode(Node):
                                                       QOS_EVENTS.rclpy())
         self._pub_joints = self.create_publisher(JointState, TOPIC_JOINT_STATES, QOS_STATE.rclpy())
         self._pub_markers = self.create_publisher(MarkerArray, TOPIC_MARKERS, QOS_STATE.rclpy())
+        self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, QOS_TF.rclpy())
         self._pub_description.publish(String(data=self._urdf))
 
         group = ReentrantCallbackGroup()
@@ -254,6 +281,17 @@ class HandGripNode(Node):
     def p(self, name: str):
         return self.get_parameter(name).value
 
+    def on_set_parameters(self, params):
+        """Checks of the dynamic parameters beyond their ranges (read-only ones never get
+        here: rclpy refuses them first)."""
+        from rcl_interfaces.msg import SetParametersResult
+        for param in params:
+            if param.name == "default_handle" and param.value and param.value not in self._presets:
+                return SetParametersResult(successful=False, reason=(
+                    f"default_handle: unknown preset {echo(param.value)}; known: "
+                    f"{', '.join(sorted(self._presets))} ('' = config/handles.yaml's default)"))
+        return SetParametersResult(successful=True)
+
     def limits(self) -> m.Limits:
         return m.Limits(
             quaternion_norm_tolerance=self.p("limits.quaternion_norm_tolerance"),
@@ -262,6 +300,7 @@ class HandGripNode(Node):
             handle_size_max=self.p("limits.handle_size_max"),
             handle_inclination_max=self.p("limits.handle_inclination_max"),
             synergy_coefficient_limit=self.p("limits.synergy_coefficient_limit"),
+            direction_norm_min=self.p("limits.direction_norm_min"),
             synergy_count=self._synergies.n_components,
             max_evaluations_cap=self.p("search.max_evaluations_cap"),
             population_size_cap=self.p("search.population_size_cap"))
@@ -303,14 +342,17 @@ class HandGripNode(Node):
 
     # ------------------------------------------------------------ one evaluation out
     def publish_evaluation(self, request, result, objective: float, bag) -> GripEvaluation:
-        """Publish (and record) an evaluation: GripEvaluation, JointState, MarkerArray."""
+        """Publish (and record) an evaluation: GripEvaluation, JointState, TF, MarkerArray."""
         stamp = self.now_ns()
         handle_arg = request.handle
         evaluation = m.evaluation_msg(request, result, self.next_id(), stamp,
                                       m.handle_msg(handle_arg, self._presets), objective)
         joints = m.joint_state(evaluation.finger_angles or evaluation.finger_angles_target, stamp)
+        transforms = grip_transforms(result, self._description, stamp, self._tree)
         self._pub_evaluations.publish(evaluation)
         self._pub_joints.publish(joints)
+        if transforms.transforms:
+            self._pub_tf.publish(transforms)
         markers = None
         if self.p("markers.enabled"):
             geometry = self._presets.get(handle_arg) if isinstance(handle_arg, str) else handle_arg
@@ -322,6 +364,8 @@ class HandGripNode(Node):
             t = time.time_ns()
             bag.write(TOPIC_EVALUATIONS, evaluation, t)
             bag.write(TOPIC_JOINT_STATES, joints, t)
+            if transforms.transforms:
+                bag.write(TOPIC_TF, transforms, t)
             if markers is not None:
                 bag.write(TOPIC_MARKERS, markers, t)
         return evaluation
@@ -357,7 +401,7 @@ class HandGripNode(Node):
         return response
 
     def refuse(self, response, why: str):
-        self.get_logger().warning(f"evaluate_grip refused: {why}")
+        self.get_logger().warning(f"evaluate_grip refused: {printable(why)}")
         response.success = False
         response.message = why
         response.evaluation = m.rejected_evaluation(why, self.next_id(), self.now_ns())
@@ -375,7 +419,8 @@ class HandGripNode(Node):
             coefficients = m.synergy_coefficients(req.synergy_coefficients, limits)
             angles = [float(a) for a in self._synergies.angles(coefficients)]
         return simcore.EvaluationRequest(
-            hand_orientation=orientation, force_direction=m.force_direction(req.force_direction),
+            hand_orientation=orientation,
+            force_direction=m.force_direction(req.force_direction, limits),
             palm_position_init=m.position(req.palm_position_init, limits),
             finger_angles_target=angles, gravity=bool(req.gravity or self.p("gravity")),
             handle=self.request_handle(req.handle))
@@ -389,7 +434,27 @@ class HandGripNode(Node):
         self.get_logger().info("find_max_force: cancel requested")
         return CancelResponse.ACCEPT
 
+    # ------------------------------------------------------------ shutdown (issue 12)
+    def begin_shutdown(self, reason: str) -> None:
+        """Stop taking work: a running goal stops before its next evaluation and ends ABORTED
+        with a message saying the node is shutting down; new goals are aborted the same way."""
+        self._stop_reason = reason
+        self._stopping.set()
+        self.get_logger().info(f"{reason}: shutting down (a running goal ends first)")
+
+    def goal_running(self) -> bool:
+        return self._goal_lock.locked()
+
+    def shutting_down_message(self, outcome=None) -> str:
+        text = f"shutting down: the node received {self._stop_reason}"
+        if outcome is None:
+            return text + "; goal not started (resend to a running node)"
+        return (f"{text}; the search stopped after {outcome.evaluations} evaluations "
+                f"({outcome.message})")
+
     def on_execute(self, goal_handle):
+        if self._stopping.is_set():
+            return self.abort(goal_handle, self.shutting_down_message())
         if not self._goal_lock.acquire(blocking=False):
             return self.abort(goal_handle, "busy: another FindMaxForce goal is running; this node "
                                            "runs one goal at a time (resend when it has finished)")
@@ -402,7 +467,7 @@ class HandGripNode(Node):
             self._goal_lock.release()
 
     def abort(self, goal_handle, why: str, result=None):
-        self.get_logger().warning(f"find_max_force aborted: {why}")
+        self.get_logger().warning(f"find_max_force aborted: {printable(why)}")
         result = result or FindMaxForce.Result()
         result.success = False
         result.message = why
@@ -416,17 +481,20 @@ class HandGripNode(Node):
             max_evaluations=m.count(goal.max_evaluations or self.p("search.max_evaluations"),
                                     limits.max_evaluations_cap, "max_evaluations") or None,
             population_size=m.count(goal.population_size or self.p("search.population_size"),
-                                    limits.population_size_cap, "population_size") or None,
+                                    limits.population_size_cap, "population_size",
+                                    minimum=2) or None,   # CMA-ES needs two samples
             workers=self.p("search.workers") or None, seed=int(goal.seed))
         try:
             settings = SearchSettings.from_config(**overrides)
-        except ValueError as exc:
-            raise m.InvalidInput("goal", str(exc)) from exc
+        except ValueError as exc:   # the optimiser's own checks start with the setting's name
+            named = str(exc).split(" ", 1)[0]
+            raise m.InvalidInput(named if named in type(goal).get_fields_and_field_types()
+                                 else "goal", str(exc)) from exc
         if settings.max_evaluations > limits.max_evaluations_cap:
             raise m.InvalidInput("max_evaluations", f"the default {settings.max_evaluations} "
                                                     "exceeds the cap")
         return dict(hand_orientation=m.quaternion(goal.hand_orientation, limits),
-                    force_direction=m.force_direction(goal.force_direction),
+                    force_direction=m.force_direction(goal.force_direction, limits),
                     gravity=bool(goal.gravity or self.p("gravity")),
                     handle=self.request_handle(goal.handle), settings=settings)
 
@@ -436,7 +504,8 @@ class HandGripNode(Node):
         except m.InvalidInput as exc:
             return self.abort(goal_handle, str(exc))
         settings = arguments["settings"]
-        goal_id = uuid.UUID(bytes=bytes(goal_handle.goal_id.uuid)).hex[:8]
+        # the whole UUID: two goals' bag names cannot collide
+        goal_id = uuid.UUID(bytes=bytes(goal_handle.goal_id.uuid)).hex
         bag = self.open_bag(_utc_name("goal", goal_id))
         bag_path = str(bag.path) if bag is not None else ""
         self.get_logger().info(f"find_max_force {goal_id}: {settings.max_evaluations} evaluations, "
@@ -460,7 +529,8 @@ class HandGripNode(Node):
                 best.update(objective=objective, msg=evaluation)
 
         def should_stop():
-            return goal_handle.is_cancel_requested or not goal_handle.is_active or not rclpy.ok()
+            return (goal_handle.is_cancel_requested or not goal_handle.is_active
+                    or self._stopping.is_set() or not rclpy.ok())
 
         try:
             outcome = find_max_force(on_generation=on_generation, on_evaluation=on_evaluation,
@@ -474,11 +544,15 @@ class HandGripNode(Node):
                 result.best = best["msg"]
             if outcome.canceled and goal_handle.is_cancel_requested:
                 goal_handle.canceled()
+            elif outcome.canceled and self._stopping.is_set():
+                result.success = False
+                result.message = self.shutting_down_message(outcome)
+                goal_handle.abort()
             elif outcome.success:
                 goal_handle.succeed()
             else:
                 goal_handle.abort()
-            self.get_logger().info(f"find_max_force {goal_id}: {outcome.message}")
+            self.get_logger().info(f"find_max_force {goal_id}: {result.message}")
             if bag is not None:
                 bag.write(TOPIC_OUTCOME, m.outcome_msg(result, self.now_ns()))
             return result
@@ -492,15 +566,43 @@ class HandGripNode(Node):
                 self._service_bag.close()
 
 
+def _spin_while(executor, condition, timeout: float) -> None:
+    deadline = time.monotonic() + timeout
+    while condition() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+
+
+def _pending(executor) -> bool:
+    """True while the executor has unfinished tasks (e.g. a result response still to send).
+    rclpy keeps them in Executor._tasks; without that attribute, assume none."""
+    return any(not task.done() for task, *_ in list(getattr(executor, "_tasks", [])))
+
+
 def main(args=None):
-    rclpy.init(args=args)
+    """Run the node until SIGINT or SIGTERM; then let a running goal end ABORTED ("shutting
+    down: ...") and its result reach the client, close the bags and exit 0 (issue 12).
+
+    rclpy's own signal handler would shut the context down at once, under the running goal
+    (InvalidHandle, "Failed to send result response"), so the node installs its own."""
+    from rclpy.signals import SignalHandlerOptions
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    received = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, _frame: received.append(signal.Signals(signum).name))
     node = None
     try:
         node = HandGripNode()
         executor = MultiThreadedExecutor(num_threads=node.p("executor_threads"))
         executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
+        while not received and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        if received:
+            node.begin_shutdown(received[0])
+            timeout = node.p("shutdown.timeout")
+            _spin_while(executor, node.goal_running, timeout)
+            _spin_while(executor, lambda: _pending(executor), timeout)
+        executor.shutdown(timeout_sec=1.0)
+    except ExternalShutdownException:
         pass
     finally:
         if node is not None:

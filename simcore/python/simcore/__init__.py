@@ -21,6 +21,7 @@ from ._api import (
     load_config,
     reference_placement,
     reference_request,
+    time_step_variant,
 )
 from .certificate import Certificate, certify, with_static_force
 
@@ -44,5 +45,9 @@ __all__ = [
     "load_config",
     "reference_placement",
     "reference_request",
+<<<<<<< HEAD
     "with_static_force",
+=======
+    "time_step_variant",
+>>>>>>> main
 ]
