@@ -39,7 +39,8 @@ def grip_msg(row: Mapping | None):
     """GripEvaluation of an atlas row (the best evaluation of that case's search)."""
     from hand_grip_msgs.msg import GripEvaluation, HandleGeometry  # noqa: PLC0415
 
-    from .messages import CERTIFICATE_FIELDS, evaluation_msg, rejected_evaluation  # noqa: PLC0415 - ROS messages only when serving
+    # ROS messages only when serving
+    from .messages import CERTIFICATE_FIELDS, evaluation_msg, rejected_evaluation  # noqa: PLC0415
 
     if row is None:
         return rejected_evaluation("no atlas case", 0, 0)

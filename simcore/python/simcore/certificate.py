@@ -96,16 +96,18 @@ def _settings_of(path: str, torque_tolerance: float) -> CertificateSettings:
             joint_off_axis=math.radians(float(acc["joint_off_axis_deg"])),
             joint_separation=float(acc["joint_separation"]), static_ratio=float(acc["static_ratio"]),
             torque_mismatch=float(acc["torque_mismatch"]))
-        return CertificateSettings(friction_force_floor=float(num["friction_force_floor"]),
-                                   static_force_every_evaluation=bool(num["static_force_every_evaluation"]),
-                                   acceptance=acceptance)
+        return CertificateSettings(
+            friction_force_floor=float(num["friction_force_floor"]),
+            static_force_every_evaluation=bool(num["static_force_every_evaluation"]),
+            acceptance=acceptance)
     except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"{p}: bad or missing certificate setting ({exc!r})") from None
 
 
 def settings(cfg) -> CertificateSettings:
     """The certificate settings of a simcore config (its folder's certificate.yaml; cached)."""
-    return _settings_of(str(Path(cfg.directory) / "certificate.yaml"), float(cfg.settings.torque_tolerance))
+    return _settings_of(str(Path(cfg.directory) / "certificate.yaml"),
+                        float(cfg.settings.torque_tolerance))
 
 
 # --------------------------------------------------------------------------------------------
@@ -122,12 +124,13 @@ class Certificate:
     torque_mismatch: float
     joint_off_axis: float               # rad
     joint_separation: float             # m
-    static_force: float                 # N; inf: unbounded LP; 0.0: infeasible; NaN: not computed / failed
+    static_force: float                 # N; inf: unbounded LP; 0.0: infeasible; NaN: not computed
     static_ratio: float                 # F_max / F_static
-    static_status: str                  # "optimal", "infeasible", "unbounded", "not computed", or HiGHS' message
+    static_status: str                  # "optimal", "infeasible", "unbounded", "not computed", or
+                                        # HiGHS' message (a solver failure: static_force NaN)
     static_time: float                  # s spent on the LP (0.0 when not computed)
     torques: np.ndarray                 # (16,) recomputed joint torques, N m
-    off_axis: np.ndarray                # (16,) per axis, rad (both thumb_cmc axes carry the universal's value)
+    off_axis: np.ndarray                # (16,) per axis, rad (both thumb_cmc axes: the universal's)
     separation: np.ndarray              # (16,) per axis, m
     friction_pyramid: np.ndarray        # (contacts,) per contact
     friction_cone: np.ndarray           # (contacts,)
