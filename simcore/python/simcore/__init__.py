@@ -45,9 +45,6 @@ __all__ = [
     "load_config",
     "reference_placement",
     "reference_request",
-<<<<<<< HEAD
-    "with_static_force",
-=======
     "time_step_variant",
->>>>>>> main
+    "with_static_force",
 ]
