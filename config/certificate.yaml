@@ -4,12 +4,8 @@
 # Not part of a case's result: the atlas config hash skips this file.
 
 numerics:
-  # A contact's friction component (pyramid: |f.t1|, |f.t2|; cone: |f_t|) at or below this force
-  # is not judged (ratio 0): ODE's LCP leaves round-off friction on unloaded contacts. Above it, a
-  # contact with normal force n <= 0 has ratio inf. Estimate: 1e-6 N is 1e-8 of the paper's mean
-  # F_max (108.8 N) and moves no joint torque measurably (1e-6 N x 0.1 m = 1e-7 N m against limits
-  # >= 0.38 N m), while any friction that matters to F_max is >= 1e-3 N.
-  friction_force_floor: 1.0e-6   # N
+  # A contact's friction component at or below simulation.yaml's coulomb_abs_tolerance is not
+  # judged (ratio 0); above it, a contact with normal force n <= 0 has ratio inf.
   # F_static (the linear program, scipy.optimize.linprog HiGHS) in simcore.evaluate's certificate
   # (true), or only for published grips (false: GripEvaluation messages, certificate.with_static_force).
   # Measured on this 2-core machine (shared, loaded): 4.2 ms CPU per LP on the reference jug

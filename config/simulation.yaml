@@ -15,7 +15,9 @@ quickstep_iterations: 8    # [est] QuickStep SOR iterations. Must stay <= 8: ODE
 # Coulomb: each contact's pyramid (ODE's dPlaneSpace tangents) is mu x its normal force, and a step is
 # re-solved from the same state with the normal forces it produced until they agree (simcore/README.md).
 coulomb_tolerance: 0.005   # [est] relative: friction <= mu n (1 + 0.005) is Coulomb (the certificate's bar is 2 %)
-coulomb_abs_tolerance: 1.0e-4  # [est] N: below this a friction excess is solver round-off (1e-6 of a 100 N grip)
+coulomb_abs_tolerance: 1.0e-6  # [est] N: a friction component below this is round-off (ODE's LCP leaves it on unloaded
+                           # contacts): 1e-8 of the paper's mean F_max, 1e-7 N m on a joint against limits >= 0.38 N m;
+                           # the certificate judges friction above it (config/certificate.yaml)
 coulomb_max_solves: 10     # [est] LCP solves per step at most (measured: see simcore/README.md)
 coulomb_scale_recovery: 0.01  # [est] per step a contact's friction-coefficient correction relaxes by 1 % towards mu
                            # (back to mu within ~0.1 s once a sliding contact sticks)

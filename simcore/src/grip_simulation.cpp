@@ -855,6 +855,11 @@ GripSimulation::RigidState GripSimulation::save() const {
   const dReal* q = dBodyGetQuaternion(grip_.body);
   s.quat = {q[0], q[1], q[2], q[3]};
   s.friction_scale = friction_scale_;
+  s.data = data_;
+  s.feedback.assign(feedback_.begin(), feedback_.begin() + data_.contact_geom.size());
+  s.torques = torques_;
+  s.support = support_;
+  s.holding = holding_;
   return s;
 }
 
@@ -865,6 +870,11 @@ void GripSimulation::restore(const RigidState& s) {
   dQuaternion q{s.quat[0], s.quat[1], s.quat[2], s.quat[3]};
   dBodySetQuaternion(grip_.body, q);
   friction_scale_ = s.friction_scale;
+  data_ = s.data;
+  std::copy(s.feedback.begin(), s.feedback.end(), feedback_.begin());
+  torques_ = s.torques;
+  support_ = s.support;
+  holding_ = s.holding;
 }
 
 // Net force on the fixed hand (contacts, support force, holding force, weight) over the load it
@@ -905,7 +915,9 @@ GripSimulation::Probe GripSimulation::check_equilibrium(Violations& count, Check
 // Apply support force F (and the current holding force) for a number of steps.
 GripSimulation::Probe GripSimulation::hold(double force, int steps, Check check) {
   Violations tc;
-  for (int k = 0; k < steps; ++k) {
+  // a window ends on a step within every limit: a violation still pending at its end is followed
+  // until it clears or persists for torque_violation_steps
+  for (int k = 0; k < steps || tc.torque > 0 || tc.residual > 0; ++k) {
     for (int a = 0; a < 3; ++a) support_[a] = force * in_.force_direction[a];
     dBodyAddForce(grip_.body, support_[0] + holding_[0], support_[1] + holding_[1], support_[2] + holding_[2]);
     collide();
@@ -1211,9 +1223,8 @@ Status GripSimulation::load_search(EvaluationOutput& out) {
     if (judge(0.5 * (f_held_ + f_lost)) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
     if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }
-  // re-create the contacts and torques of the last equilibrium for the result
+  // the result is the judged state of the last equilibrium, with its contact solution
   restore(held_);
-  hold(f_held_, 1);
   capture(out, f_held_);
   out.fail_reason = limit_reason;
   out.progress = 1.0;

@@ -119,6 +119,11 @@ class GripSimulation {
     Vec3 pos, vel, avel;
     Quat quat;  // ODE order w,x,y,z
     std::vector<std::pair<uint64_t, double>> friction_scale;  // contacts whose coefficient is scaled
+    // the contact solution of the step that ended in this state (what a result reports of it)
+    StepData data;
+    std::vector<dJointFeedback> feedback;
+    std::vector<double> torques;
+    Vec3 support{0, 0, 0}, holding{0, 0, 0};
   };
   enum class Probe { Held, Torque, Slip, NoContact, Unbalanced, Unstable };
   // consecutive judged steps that broke a limit

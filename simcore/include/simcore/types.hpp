@@ -76,7 +76,7 @@ struct SimSettings {
   int max_contacts_per_pair = 3;
   int quickstep_iterations = 8;
   double coulomb_tolerance = 0.005;     // relative: friction <= mu n (1 + this) counts as Coulomb
-  double coulomb_abs_tolerance = 1e-4;  // N
+  double coulomb_abs_tolerance = 1e-6;  // N
   int coulomb_max_solves = 10;          // LCP solves per stage-2 step at most
   double coulomb_scale_recovery = 0.01; // per step: a friction-coefficient scale recovers towards 1
   double quickstep_sor = 1.3;

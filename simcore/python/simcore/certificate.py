@@ -76,13 +76,13 @@ class Acceptance:
 class CertificateSettings:
     """``numerics:`` and ``acceptance:`` of config/certificate.yaml."""
 
-    friction_force_floor: float            # N
+    friction_force_floor: float            # N: simulation.yaml coulomb_abs_tolerance, the simulator's own
     static_force_every_evaluation: bool
     acceptance: Acceptance
 
 
 @functools.lru_cache(maxsize=16)
-def _settings_of(path: str, torque_tolerance: float) -> CertificateSettings:
+def _settings_of(path: str, torque_tolerance: float, friction_floor: float) -> CertificateSettings:
     p = Path(path)
     if not p.is_file():
         raise FileNotFoundError(f"{p}: the physics certificate's settings are missing")
@@ -97,7 +97,7 @@ def _settings_of(path: str, torque_tolerance: float) -> CertificateSettings:
             joint_separation=float(acc["joint_separation"]), static_ratio=float(acc["static_ratio"]),
             torque_mismatch=float(acc["torque_mismatch"]))
         return CertificateSettings(
-            friction_force_floor=float(num["friction_force_floor"]),
+            friction_force_floor=float(friction_floor),
             static_force_every_evaluation=bool(num["static_force_every_evaluation"]),
             acceptance=acceptance)
     except (KeyError, TypeError, ValueError) as exc:
@@ -107,7 +107,7 @@ def _settings_of(path: str, torque_tolerance: float) -> CertificateSettings:
 def settings(cfg) -> CertificateSettings:
     """The certificate settings of a simcore config (its folder's certificate.yaml; cached)."""
     return _settings_of(str(Path(cfg.directory) / "certificate.yaml"),
-                        float(cfg.settings.torque_tolerance))
+                        float(cfg.settings.torque_tolerance), float(cfg.settings.coulomb_abs_tolerance))
 
 
 # --------------------------------------------------------------------------------------------
