@@ -341,12 +341,16 @@ class HandGripNode(Node):
                         self.limits())
 
     # ------------------------------------------------------------ one evaluation out
-    def publish_evaluation(self, request, result, objective: float, bag) -> GripEvaluation:
-        """Publish (and record) an evaluation: GripEvaluation, JointState, TF, MarkerArray."""
+    def publish_evaluation(self, request, result, objective: float, bag,
+                           static_force: bool = True) -> GripEvaluation:
+        """Publish (and record) an evaluation: GripEvaluation, JointState, TF, MarkerArray.
+        ``static_force``: solve the certificate's F_static LP (~4 ms) for it; a goal's stream leaves
+        it out (NaN) and its best grip gets it in the result."""
         stamp = self.now_ns()
         handle_arg = request.handle
         evaluation = m.evaluation_msg(request, result, self.next_id(), stamp,
-                                      m.handle_msg(handle_arg, self._presets), objective)
+                                      m.handle_msg(handle_arg, self._presets), objective,
+                                      config=self._sim_config, static_force=static_force)
         joints = m.joint_state(evaluation.finger_angles or evaluation.finger_angles_target, stamp)
         transforms = grip_transforms(result, self._description, stamp, self._tree)
         self._pub_evaluations.publish(evaluation)
@@ -524,9 +528,9 @@ class HandGripNode(Node):
         best = {}
 
         def on_evaluation(request, result, objective):
-            evaluation = self.publish_evaluation(request, result, objective, bag)
+            evaluation = self.publish_evaluation(request, result, objective, bag, static_force=False)
             if objective < best.get("objective", math.inf):  # the optimiser's rule for its best
-                best.update(objective=objective, msg=evaluation)
+                best.update(objective=objective, msg=evaluation, request=request, result=result)
 
         def should_stop():
             return (goal_handle.is_cancel_requested or not goal_handle.is_active
@@ -540,8 +544,11 @@ class HandGripNode(Node):
                 success=bool(outcome.success and not outcome.canceled), message=outcome.message,
                 max_force=float(outcome.max_force), evaluations=int(outcome.evaluations),
                 failed_evaluations=int(outcome.failed_evaluations), bag_path=bag_path)
-            if "msg" in best:
-                result.best = best["msg"]
+            if "msg" in best:   # the published message of the best grip, with its F_static
+                result.best = m.evaluation_msg(best["request"], best["result"], best["msg"].id, 0,
+                                               best["msg"].handle, best["objective"],
+                                               config=self._sim_config)
+                result.best.stamp = best["msg"].stamp
             if outcome.canceled and goal_handle.is_cancel_requested:
                 goal_handle.canceled()
             elif outcome.canceled and self._stopping.is_set():
