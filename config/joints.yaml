@@ -13,16 +13,13 @@
 # PIP limits 0..100 deg: the straight start pose (0) is the lower stop.
 
 # One global factor on every max_torque (a climber profile). The literature values below are for
-# the average population in isolated-finger tasks; with them (strength 1.0) the reference jug grip
-# holds only F_max ~ 19 N, 5.7x below the paper's mean 108.8 N (Table 2), and the paper itself notes
-# its forces are too small for a climber. strength 2.83 is the CMA-ES calibration of issue 4, the
-# one global factor the issue allows: `hand-grip reproduce --gravity off --strength S` (57 seeded
-# inputs, default search settings) gave mean F_max 122.1 / 114.0 / 102.9 N at S = 3.12 / 2.88 /
-# 2.78 (F_max is torque-limited and grows with S; the search adds +-3 N of noise to that trend);
-# S = 2.83: mean 111.5 N (paper 108.8 N), std 34.6 N (26.6), 0 failures. With the final stage 2
-# (release_steps 300, fast_step 3 N; simulation.yaml): mean 110.3 N, std 25.1 N, 0 failures.
-# For scale, climbers reach 1.23x the fingertip force of non-climbers [Q03].
-strength: 2.83
+# the average population in isolated-finger tasks, and the paper itself notes its forces are too
+# small for a climber. strength 3.9: the calibration (the one global factor the issues allow) on the
+# physically admissible model of issue 10 (Coulomb friction, joints projected at the merge):
+# `hand-grip reproduce --gravity off --strength S` (57 seeded inputs, default search) gave mean
+# F_max 77.7 N at S = 2.83 and 102.9 N at S = 3.9 (paper 108.8 N; bar +-10 %); docs in
+# simcore/README.md. For scale, climbers reach 1.23x the fingertip force of non-climbers [Q03].
+strength: 3.9
 
 joints:
   # --- index: [PB80] MCP 1.0, PIP 0.6; DIP [est] = PIP * (PIP/MCP) = 0.36 (same distal ratio)
