@@ -20,6 +20,10 @@
 # F_max 77.7 N at S = 2.83 and 102.9 N at S = 3.9 (paper 108.8 N; bar +-10 %); docs in
 # simcore/README.md. For scale, climbers reach 1.23x the fingertip force of non-climbers [Q03].
 strength: 3.9
+# The fixed simulator benchmark (simcore.benchmark_requests, make bench, the fast-vs-ramp tests) runs
+# at its own strength so that a recalibration does not move it: 2.83, the first calibration's value
+# (its inputs were chosen there; at 3.9 the two incut_20 pull-down inputs slip at the release).
+benchmark_strength: 2.83
 
 joints:
   # --- index: [PB80] MCP 1.0, PIP 0.6; DIP [est] = PIP * (PIP/MCP) = 0.36 (same distal ratio)

@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     # beyond the bar (default config): the same inputs at other strengths and with gravity, to
     # show how far the fast search's agreement with the ramp carries (F_max of stick-slip grips can
     # depend on the loading path; simcore/README.md, Known limitations)
-    for strength, gravity in ((2.0, False), (4.0, False), (cfg.strength, True)):
+    for strength, gravity in ((2.0, False), (4.0, False), (float(cfg.joints["benchmark_strength"]), True)):
         variant = [dict(label=label, **_both_modes(simcore, cfg, req, strength=strength, gravity=gravity))
                    for label, req in inputs]
         dis = _disagreements(variant)

@@ -58,4 +58,6 @@ def test_certificate_holds_on_every_search_evaluation(cfg, requests, label, grav
     assert not failures, (f"{label}: {len(failures)} violations in {len(grips)} grips "
                           f"(best F_max {outcome.max_force:.1f} N); worst: {summary}; "
                           f"first: {failures[:5]}")
-    assert np.isfinite([c.static_force for c in certificates]).all()
+    # the LP solved for every grip (NaN = solver failure); inf is an answer: a contact that needs no
+    # joint (the palm) can carry the pull within its friction cone, however large
+    assert not np.isnan([c.static_force for c in certificates]).any()

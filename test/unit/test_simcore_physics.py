@@ -180,7 +180,7 @@ def test_joint_torques_are_the_static_moments_of_the_contacts(ref, cfg):
 # Thumb targets (cmc_flex, cmc_abd, mcp, ip) flexing the thumb onto the fingers. Which of them end
 # stage 1 with finger-finger contacts is sensitive to the exact run (simcore/README.md, Known
 # limitations: a 1 % change of strength flips some), so the physics is asserted on every variant
-# that does, and at least one must.
+# that does, and at least one must (at the benchmark's fixed strength, where the variants were chosen).
 _THUMB_LOCK_TARGETS = [(0.0, 1.0, 0.5, 1.0), (0.0, 0.78, 0.5, 1.0), (0.3, 0.78, 0.6, 1.2),
                        (0.5, 0.6, 0.8, 1.3), (0.2, 0.7, 0.9, 1.3), (0.4, 0.78, 0.9, 1.0)]
 
@@ -190,7 +190,7 @@ def test_thumb_lock_variants_keep_internal_loads_balanced(cfg):
     internal loads; they cancel in the force balance and the torques stay within their limits."""
     locked = []
     for thumb in _THUMB_LOCK_TARGETS:
-        req = simcore.reference_request(cfg)
+        req = simcore.reference_request(cfg, strength=float(cfg.joints["benchmark_strength"]))
         req.finger_angles_target = list(req.finger_angles_target[:12]) + list(thumb)
         r = simcore.evaluate(req, cfg)
         if r.status != 0 or r.internal_contacts == 0:

@@ -25,7 +25,8 @@ def _qmul(a, b):
 
 
 def benchmark_requests(cfg: Optional[SimConfig] = None) -> List[Tuple[str, EvaluationRequest]]:
-    """(label, request) pairs: 5 handle/pitch cases x (pull down, pull up) x 2 force tilts = 20 inputs.
+    """(label, request) pairs: 5 handle/pitch cases x (pull down, pull up) x 2 force tilts = 20 inputs,
+    at joints.yaml's ``benchmark_strength`` (fixed, so a recalibration does not move the benchmark).
 
     Pull down is the reference grip (fingers over the top face, e_force = (0, -cos b, sin b)).
     Pull up is the same grip rotated by pi about the wall normal through the handle centre
@@ -40,7 +41,7 @@ def benchmark_requests(cfg: Optional[SimConfig] = None) -> List[Tuple[str, Evalu
         for pull in ("down", "up"):
             for tilt in BENCH_TILTS_DEG:
                 b = math.radians(tilt)
-                req = reference_request(cfg, handle=name)
+                req = reference_request(cfg, handle=name, strength=float(cfg.joints["benchmark_strength"]))
                 req.hand_orientation = tuple(_qmul(qp, tuple(req.hand_orientation)))
                 r0 = reference_placement(hg, cfg)
                 if pull == "down":
