@@ -9,7 +9,9 @@ ok_count, and the pass/fail of the bars (median <= 20 ms fast, ratio >= 10, disa
 then max_fmax_disagreement_variant for the same inputs at strength 2.0 and 4.0 and with gravity;
 then the physics of the fast results: joint_off_axis_max / joint_separation_max (the fixed grip, and
 the multibody before its projection), force_residual_max, stage2_solves_per_step_median (Coulomb
-re-solves), and fmax_timestep_sensitivity (F_max at h vs h/2, simcore.time_step_variant).
+re-solves), and fmax_timestep_sensitivity (F_max at h vs h/2, simcore.time_step_variant);
+then certificate_<field>: the worst figure of the independent physics certificate of the fast
+results (simcore.certificate, F_static included; off-axis in degrees, separation in mm).
 
 Usage: python simcore/bench/bench_simcore.py [--repeat N]
 """
@@ -92,7 +94,7 @@ def main(argv=None) -> int:
     # beyond the issue's bar (default config): the same inputs at other strengths and with gravity, to
     # show how far the fast search's agreement with the ramp carries (F_max of stick-slip grips can
     # depend on the loading path; simcore/README.md, Known limitations)
-    for strength, gravity in ((2.0, False), (4.0, False), (cfg.strength, True)):
+    for strength, gravity in ((2.0, False), (4.0, False), (float(cfg.joints["benchmark_strength"]), True)):
         variant = [dict(label=label, **_both_modes(simcore, cfg, req, strength=strength, gravity=gravity))
                    for label, req in inputs]
         dis = _disagreements(variant)
@@ -125,7 +127,35 @@ def main(argv=None) -> int:
     emit("fmax_timestep_sensitivity", round(100 * worst[0], 2), "% (worst |F(h) - F(h/2)| / max)",
          median=round(100 * statistics.median(d for d, _ in dev), 2), worst_input=worst[1],
          inputs_over_3pct=sum(1 for d, _ in dev if d > 0.03), inputs=len(dev), h=cfg.settings.time_step)
+    for figure in _certificate_figures(simcore, cfg, rows):
+        emit(**figure)
     return 0
+
+
+# certificate field -> (unit, conversion from the certificate's SI value)
+CERTIFICATE_FIGURES = {"friction_ratio_pyramid": ("mu n", float), "friction_ratio_cone": ("mu n", float),
+                       "force_residual": ("fraction of max(F, weight)", float), "torque_ratio": ("limit", float),
+                       "torque_mismatch": ("limit", float), "joint_off_axis": ("deg", math.degrees),
+                       "joint_separation": ("mm", lambda metres: 1e3 * metres),
+                       "static_ratio": ("F_max / F_static", float)}
+
+
+def _certificate_figures(simcore, cfg, rows) -> list:
+    """The worst value of each certificate field over the OK fast results, with its input and the
+    number of inputs that miss config/certificate.yaml's acceptance bars."""
+    bars = simcore.certificate.settings(cfg).acceptance
+    certified = [(row["label"], simcore.with_static_force(row["fast"], cfg)) for row in rows if row["fast"].ok]
+    if not certified:
+        return []
+    out = []
+    for field, (unit, convert) in CERTIFICATE_FIGURES.items():
+        value, label = max((getattr(c, field), label) for label, c in certified)
+        out.append(dict(figure=f"certificate_{field}", value=round(convert(value), 6), unit=unit, worst_input=label,
+                        inputs=len(certified)))
+    failing = [label for label, c in certified if bars.violations(c)]
+    out.append(dict(figure="certificate_inputs_failing", value=len(failing), unit="inputs", inputs=len(certified),
+                    examples=failing[:3]))
+    return out
 
 
 def _both_modes(simcore, cfg, req, **changes) -> dict:

@@ -300,8 +300,9 @@ def _vec(name: str, v: Any, n: int) -> np.ndarray:
 
 
 def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    x, y, z, w = q
-    u = np.array([x, y, z])
+    """v rotated by the unit quaternion q = (x, y, z, w); both broadcast over leading axes."""
+    q = np.asarray(q, dtype=float)
+    u, w = q[..., :3], q[..., 3:]
     return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
 
 
@@ -434,6 +435,8 @@ class EvaluationResult:
     force_residual: float = 0.0     # net force on the hand at F_max / its load (simulator's own check)
     stage2_solves: int = 0          # LCP solves in stage 2 (steps re-solved until friction is Coulomb)
     coulomb_unconverged: int = 0    # stage-2 steps whose friction missed Coulomb in coulomb_max_solves
+    gravity: bool = False           # the request's gravity (the hand's weight acts along -y_wall)
+    certificate: Any = None         # simcore.certificate.Certificate at F_max (None unless OK)
 
     @property
     def internal_contacts(self) -> int:
@@ -456,7 +459,7 @@ def _poses(names: Sequence[str], poses) -> Dict[str, Pose]:
     return {n: (np.array(p.position), np.array(p.orientation)) for n, p in zip(names, poses)}
 
 
-def _to_result(o, e: np.ndarray) -> EvaluationResult:
+def _to_result(o, e: np.ndarray, gravity: bool) -> EvaluationResult:
     contacts = [Contact(c.body, bool(c.fingertip), np.array(c.position), np.array(c.normal),
                         np.array(c.force), c.other) for c in o.contacts]
     return EvaluationResult(
@@ -477,7 +480,17 @@ def _to_result(o, e: np.ndarray) -> EvaluationResult:
         stage1_joint_off_axis=float(o.stage1_joint_off_axis),
         stage1_joint_separation=float(o.stage1_joint_separation),
         joint_off_axis=float(o.joint_off_axis), joint_separation=float(o.joint_separation),
-        force_residual=float(o.force_residual), stage2_solves=int(o.stage2_solves), coulomb_unconverged=int(o.coulomb_unconverged))
+        force_residual=float(o.force_residual), stage2_solves=int(o.stage2_solves), coulomb_unconverged=int(o.coulomb_unconverged),
+        gravity=bool(gravity))
+
+
+def _certified(res: EvaluationResult, cfg: SimConfig) -> EvaluationResult:
+    """Attach the physics certificate to an OK result (there is no F_max to certify otherwise)."""
+    from .certificate import certify  # noqa: PLC0415 - certificate imports this module
+
+    if res.ok:
+        res.certificate = certify(res, cfg)
+    return res
 
 
 def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> EvaluationResult:
@@ -485,7 +498,7 @@ def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> Evaluat
     cfg = cfg or load_config()
     inp = _to_input(req, cfg)
     out = _simcore.evaluate(cfg.model, cfg.settings, inp)
-    return _to_result(out, np.array(inp.force_direction))
+    return _certified(_to_result(out, np.array(inp.force_direction), inp.gravity), cfg)
 
 
 def hold(req: EvaluationRequest, cfg: Optional[SimConfig], force: float) -> HoldResult:
@@ -497,7 +510,7 @@ def hold(req: EvaluationRequest, cfg: Optional[SimConfig], force: float) -> Hold
         raise ValueError("force: must be a finite number >= 0")
     inp = _to_input(req, cfg, fixed_force=f)
     out = _simcore.evaluate(cfg.model, cfg.settings, inp)
-    res = _to_result(out, np.array(inp.force_direction))
+    res = _certified(_to_result(out, np.array(inp.force_direction), inp.gravity), cfg)
     return HoldResult(held=bool(out.held) and res.status == 0, reason=out.fail_reason, result=res)
 
 
