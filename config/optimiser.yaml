@@ -81,7 +81,12 @@ search:
   # Bench (python hand_grip_node/bench/bench_search.py --only <first 8 inputs> --budget-inputs 2;
   # main's physics, 8 gravity-off inputs x 3 seeds): F_max spread median 18.1 %, worst 19.5 %
   # (bars 3 % / 8 %: NOT met), 1 of 3 runs agreeing (median); CPU 40 s per search (median; wall
-  # 50 s under a load average of ~5, i.e. ~20 s on the 2 free cores). Open: the runs still end in
+  # 50 s under a load average of ~5, i.e. ~20 s on the 2 free cores). Doubling the budget (2
+  # inputs x 3 seeds) raised the mean by 5.8 % (121.3 -> 128.3 N; bar 2 %). The single 200-run on
+  # the same physics: down 0 deg 106.0 / 133.3 / 127.0 N (20.5 %; this search 17.7 %). On main at
+  # 258c980 (strength 3.9): pull down 10 deg / twist 15: 131.3 / 116.6 / 134.9 N (13.6 %), CPU 50 s,
+  # longest feedback gap median 0.78 s (worst 5.0 s: the first search's config load and probe).
+  # Open: the runs still end in
   # different basins (e.g. 92.5 / 114.8 / 101.3 N for pull down 10 deg / twist 15), and the winning
   # start posture depends on the pose (full_crimp won pull down 0 deg, half_crimp pull down 10 deg);
   # Eq. 2's travel term also trades ~1 N of F_max per mm of palm travel, so equal objectives
