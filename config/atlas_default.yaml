@@ -38,13 +38,13 @@ axes:
   pull_radial_deg: [0.0]
 
 # Independent CMA-ES runs per case: the search's own restarts (config/optimiser.yaml `search:`,
-# 3), so a lookup answers what FindMaxForce would; a `restarts: N` key here overrides them. Every
+# 1 by default), so a lookup answers what FindMaxForce would; a `restarts: N` key here overrides them. Every
 # row says how many of them reached its answer (restarts_agreeing, within agreement_tolerance)
 # and their spread (restart_spread), and lists each run's best (restart_forces).
 
 # Algorithm 2 settings per case: keys of config/optimiser.yaml's `search:` section override it;
-# none here, so every case runs the node's default search (800 evaluations in 3 restarts with
-# verification, population 10, stage2 fast). Each case runs on one thread; the sweep runs cases in
-# parallel instead. Estimate from bench_search.py's CPU seconds (~40-55 s per search): 42 cases
-# ~15-20 min on 2 free cores (bench/bench_atlas.py measures cases per minute).
+# none here, so every case runs the node's default search (one run of 200 evaluations,
+# population 10, stage2 fast). Each case runs on one thread; the sweep runs cases in parallel
+# instead. Measured: 42 cases in 4.6 min on 2 shared cores (bench/bench_atlas.py measures cases
+# per minute).
 search: {}

@@ -32,13 +32,13 @@ search:
   # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
   population_size: 10
   # Evaluation budget of one search, all restarts, probes and verification replicas included.
-  # Issue 11: a single run of 200 (the paper's Algorithm 2 as first built) answered with its seed
-  # (spread 27 % median over 6 poses, 1000 evaluations no better); see restarts below. Estimate:
-  # 800 = 3 runs of ~270, what fits the 20 s bar on the 2 cores when they are free (measured:
-  # ~22 ms CPU per evaluation plus ~10 ms of Python, i.e. ~60 evaluations/s on 2 threads; under the
-  # other engineers' load 800-900 took 60-85 s wall). `python hand_grip_node/bench/bench_search.py`
-  # prints search_wall_s_median and the CPU seconds per search.
-  max_evaluations: 800
+  # 200: the single CMA-ES run the strength (joints.yaml) and the shipped atlas were calibrated and
+  # computed with. Issue 11's restart search below (800 = 3 runs of ~270 with verification) is
+  # measured but not yet the default: it does not meet the issue's spread bars either, and making it
+  # the default needs the calibration and atlas redone on it (~1 h of both cores). Measured, the
+  # single run of 200: one search 10-30 s wall with 2 threads under today's load (1.8-2.8 s on the
+  # old physics on a quiet machine), `hand-grip reproduce` (2 x 57 searches) 24 min under load.
+  max_evaluations: 200
   seed: 1                   # default seed of one search (results depend only on the seed)
   workers: 0                # evaluations of a generation run in parallel; 0 = os.cpu_count()
   # threads: simcore releases the GIL (the contract); processes: spawned workers that load the
@@ -92,7 +92,9 @@ search:
   # Eq. 2's travel term also trades ~1 N of F_max per mm of palm travel, so equal objectives
   # (-85.7 / -85.4 / -85.5) reported 102.9 / 101.9 / 106.7 N. Not tried for lack of time: larger
   # populations with verification, starts from the atlas' neighbouring answers.
-  restarts: 3
+  # Default 1 (the single run, see max_evaluations); the measured restart search is restarts: 3,
+  # restart_postures [half_crimp, half_crimp], replicas: 5, max_evaluations: 800.
+  restarts: 1
   restart_postures: [half_crimp, half_crimp]
   # pycma's IPOP factor: run r has population_size * population_growth**r. Estimate: 1 (equal
   # populations): with ~270 evaluations per run a doubled population leaves too few generations.
@@ -108,7 +110,8 @@ search:
   # 57-90 N; a median of 3 inside CMA-ES (every candidate 3x) found only 30.5 N in 900
   # evaluations (too few candidates). Estimates: 5 replicas (a median that survives two outliers),
   # 6 candidates per run (24 evaluations, 9 % of a run), jitter far below anything a hand controls.
-  replicas: 5
+  # Default 1 (no verification, with restarts: 1 the single run); the measured search uses 5.
+  replicas: 1
   verify_top: 6
   replica_palm_m: 1.0e-5
   replica_angle_rad: 1.0e-4
