@@ -3,7 +3,6 @@
 
 #include <ode/ode.h>
 
-#include <map>
 #include <memory>
 #include <vector>
 
