@@ -592,8 +592,13 @@ double GripSimulation::friction_scale(uint64_t key) const {
 // Scales persist across steps (a sliding contact keeps its correction) and recover towards 1 by
 // coulomb_scale_recovery per step where they are not needed, so no contact stays weaker than mu n.
 void GripSimulation::solve_coulomb() {
-  const RigidState s0 = save();
-  const Vec3 force = v3(dBodyGetForce(grip_.body)), torque = v3(dBodyGetTorque(grip_.body));
+  // what a re-solve starts from: the body's state and applied load (the contacts are re-created by
+  // collide(), the scales are carried explicitly)
+  dBodyID b = grip_.body;
+  const Vec3 pos = v3(dBodyGetPosition(b)), vel = v3(dBodyGetLinearVel(b)), avel = v3(dBodyGetAngularVel(b));
+  const dReal* q0 = dBodyGetQuaternion(b);
+  const dQuaternion quat{q0[0], q0[1], q0[2], q0[3]};
+  const Vec3 force = v3(dBodyGetForce(b)), torque = v3(dBodyGetTorque(b));
   for (int solve = 1;; ++solve) {
     dWorldStep(scene_.world.get(), sim_.time_step);
     ++solves_;
@@ -621,11 +626,12 @@ void GripSimulation::solve_coulomb() {
       ++coulomb_unconverged_;
       return;
     }
-    auto corrected = std::move(friction_scale_);
-    restore(s0);
-    friction_scale_ = std::move(corrected);
-    dBodyAddForce(grip_.body, force[0], force[1], force[2]);
-    dBodyAddTorque(grip_.body, torque[0], torque[1], torque[2]);
+    dBodySetPosition(b, pos[0], pos[1], pos[2]);
+    dBodySetLinearVel(b, vel[0], vel[1], vel[2]);
+    dBodySetAngularVel(b, avel[0], avel[1], avel[2]);
+    dBodySetQuaternion(b, quat);
+    dBodyAddForce(b, force[0], force[1], force[2]);
+    dBodyAddTorque(b, torque[0], torque[1], torque[2]);
     collide();
   }
 }
