@@ -26,14 +26,20 @@ void to_ode(const Quat& q, dQuaternion out) {
 }
 Quat from_ode(const dReal* q) { return {q[1], q[2], q[3], q[0]}; }
 
+Vec3 v3(const dReal* p) { return {p[0], p[1], p[2]}; }
+
+Vec3 mat_vec(const dMatrix3 R, const Vec3& v) {
+  dVector3 in{v[0], v[1], v[2], 0}, out;
+  dMultiply0_331(out, R, in);
+  return v3(out);
+}
+
 Vec3 rotate(const Quat& q, const Vec3& v) {
   dQuaternion oq;
   to_ode(q, oq);
   dMatrix3 R;
   dRfromQ(R, oq);
-  dVector3 in{v[0], v[1], v[2], 0}, out;
-  dMultiply0_331(out, R, in);
-  return {out[0], out[1], out[2]};
+  return mat_vec(R, v);
 }
 
 Quat qmul(const Quat& a, const Quat& b) {
@@ -44,7 +50,6 @@ Quat qmul(const Quat& a, const Quat& b) {
   return from_ode(oc);
 }
 
-Vec3 v3(const dReal* p) { return {p[0], p[1], p[2]}; }
 Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3 cross(const Vec3& a, const Vec3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
@@ -86,11 +91,6 @@ void rotation_between(const Vec3& a, const Vec3& b, dMatrix3 R) {
     return;
   }
   dRFromAxisAndAngle(R, c[0], c[1], c[2], angle);
-}
-Vec3 mat_vec(const dMatrix3 R, const Vec3& v) {
-  dVector3 in{v[0], v[1], v[2], 0}, out;
-  dMultiply0_331(out, R, in);
-  return v3(out);
 }
 
 bool finite3(const dReal* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
@@ -883,6 +883,13 @@ void GripSimulation::restore(const RigidState& s) {
   holding_ = s.holding;
 }
 
+// The fixed hand's weight (N) when gravity is on.
+double GripSimulation::weight() const {
+  dMass m;
+  dBodyGetMass(grip_.body, &m);
+  return m.mass * sim_.gravity;
+}
+
 // Net force on the fixed hand (contacts, support force, holding force, weight) over the load it
 // carries (the larger of |support force| and the weight): 0 in a static equilibrium. The held
 // orientation takes the moments (the arm), so forces are all that must balance.
@@ -890,10 +897,8 @@ double GripSimulation::force_residual() const {
   Vec3 net = add(support_, holding_);
   double load = norm(support_);
   if (in_.gravity) {
-    dMass m;
-    dBodyGetMass(grip_.body, &m);
-    net[1] -= m.mass * sim_.gravity;
-    load = std::max(load, m.mass * sim_.gravity);
+    net[1] -= weight();
+    load = std::max(load, weight());
   }
   for (size_t c = 0; c < data_.contact_geom.size(); ++c) net = add(net, v3(feedback_[c].f1));
   return load > 0 ? norm(net) / load : norm(net);
@@ -1118,11 +1123,7 @@ Status GripSimulation::release(EvaluationOutput& out) {
   // the smallest support force: start_force, plus the hand's weight component against e_force when
   // gravity is on (otherwise a pull-up hand would just drop once the holding force is gone)
   double f = sim_.start_force;
-  if (in_.gravity) {
-    dMass m;
-    dBodyGetMass(grip_.body, &m);
-    f += std::max(0.0, m.mass * sim_.gravity * in_.force_direction[1]);
-  }
+  if (in_.gravity) f += std::max(0.0, weight() * in_.force_direction[1]);
   const int rs = std::max(1, sim_.release_steps);
   int k = 1;            // next release step
   double s_held = 1.0;  // holding fraction of the last held level

@@ -152,6 +152,7 @@ class GripSimulation {
   // release of the holding force) = all but the torque limits; Contact (the creep windows of a settle)
   // = contact, travel and divergence only, speed and torques are judged in its final window
   enum class Check { Equilibrium, NoTorque, Contact };
+  double weight() const;
   double force_residual() const;
   Probe check_equilibrium(Violations& count, Check check = Check::Equilibrium);
   Probe hold(double force, int steps, Check check = Check::Equilibrium);
