@@ -8,8 +8,11 @@ erp: 9.74e-4               # [paper] w_ERP
 cfm: 3.19e-4               # [paper] w_CFM (m/N/s); k = erp/(h cfm) = 3.05 kN/m, d = (1-erp)/cfm = 3.13 kN s/m (Eq. 1)
 mu: 1.0                    # [paper] friction coefficient, pyramid approximation (dContactApprox1)
 max_contacts_per_pair: 3   # [est] enough for capsule-box (<= 2 per segment) and box-box faces; more costs time only
-quickstep_iterations: 8    # [est] QuickStep SOR iterations. Must stay <= 8: ODE 0.16 reorders rows randomly from
-                           # iteration 8 on with a process-global seed, which breaks bit-for-bit determinism across threads.
+                           # (at most 16, the collision buffer)
+max_contacts_per_step: 1024  # [est] contact joints per step: 16 bodies x 2 others x 3 = 96 hand-environment plus
+                           # finger-finger pairs, ~10x headroom; a step over it makes the evaluation UNSTABLE
+quickstep_iterations: 8    # [est] QuickStep SOR iterations; at most 8 (simcore rejects more: ODE 0.16 reorders rows
+                           # from iteration 8 on with a process-global seed, breaking determinism across threads)
 # stage 2 steps the fixed grip (one rigid body, ~10 contacts) with ODE's exact LCP (Dantzig, dWorldStep):
 # QuickStep's unconverged friction rows let the fixed hand creep sideways by mm over seconds. Friction is
 # Coulomb: each contact's pyramid (ODE's dPlaneSpace tangents) is mu x its normal force, and a step is

@@ -26,26 +26,17 @@ PYBIND11_MODULE(_simcore, m) {
   py::class_<HandleGeometry>(m, "HandleGeometry")
       .def(py::init<>()) RW(HandleGeometry, width) RW(HandleGeometry, height) RW(HandleGeometry, depth)
           RW(HandleGeometry, inclination);
-  py::class_<SimSettings>(m, "SimSettings")
-      .def(py::init<>()) RW(SimSettings, time_step) RW(SimSettings, erp) RW(SimSettings, cfm) RW(SimSettings, mu)
-          RW(SimSettings, max_contacts_per_pair) RW(SimSettings, quickstep_iterations) RW(SimSettings, coulomb_tolerance) RW(SimSettings, coulomb_abs_tolerance) RW(SimSettings, coulomb_max_solves) RW(SimSettings, coulomb_scale_recovery)
-              RW(SimSettings, quickstep_sor) RW(SimSettings, world_erp) RW(SimSettings, world_cfm)
-                  RW(SimSettings, gravity) RW(SimSettings, orientation_lock_max_torque) RW(SimSettings, orientation_lock_rate) RW(SimSettings, palm_kp)
-                      RW(SimSettings, palm_ki) RW(SimSettings, palm_kd) RW(SimSettings, palm_max_force)
-                          RW(SimSettings, finger_kp) RW(SimSettings, finger_ki) RW(SimSettings, finger_kd)
-                              RW(SimSettings, finger_max_speed) RW(SimSettings, finger_saturation_error) RW(SimSettings, delta_palm_speed)
-                                  RW(SimSettings, delta_finger_speed) RW(SimSettings, stage1_min_steps)
-                                      RW(SimSettings, stage1_settle_steps) RW(SimSettings, stage1_max_steps)
-                                          RW(SimSettings, delta_holding_force) RW(SimSettings, start_force)
-                                              RW(SimSettings, release_steps) RW(SimSettings, release_alternations) RW(SimSettings, torque_tolerance) RW(SimSettings, equilibrium_force_residual)
-                                                  RW(SimSettings, torque_violation_steps)
-                                                      RW(SimSettings, max_palm_travel) RW(SimSettings, runaway_speed) RW(SimSettings, max_initial_penetration) RW(SimSettings, max_joint_separation) RW(SimSettings, runaway_angular_speed)
-                                                          RW(SimSettings, max_force) RW(SimSettings, ramp_force_step)
-                                                              RW(SimSettings, ramp_hold_steps) RW(SimSettings, ramp_settle)
-                                                                  RW(SimSettings, alternation_growth) RW(SimSettings, fast_step) RW(SimSettings, fast_step_fraction)
-                                                                      RW(SimSettings, fast_rel_tolerance)
-                                                                          RW(SimSettings, fast_probe_steps) RW(SimSettings, settle_jumps) RW(SimSettings, settle_window_steps) RW(SimSettings, settle_max_jump)
-                                                                              RW(SimSettings, stage2_max_steps);
+  {
+    py::class_<SimSettings> settings(m, "SimSettings");
+    settings.def(py::init<>());
+    py::list names;
+#define SIMCORE_BIND_SETTING(type, name) \
+  settings.def_readwrite(#name, &SimSettings::name); \
+  names.append(#name);
+    SIMCORE_SIM_SETTINGS(SIMCORE_BIND_SETTING)
+#undef SIMCORE_BIND_SETTING
+    m.attr("SETTING_NAMES") = py::tuple(names);
+  }
   py::class_<EvaluationInput>(m, "EvaluationInput")
       .def(py::init<>()) RW(EvaluationInput, hand_orientation) RW(EvaluationInput, force_direction)
           RW(EvaluationInput, palm_position_init) RW(EvaluationInput, finger_angles_target)
@@ -86,5 +77,6 @@ PYBIND11_MODULE(_simcore, m) {
       },
       py::arg("body"));
   m.def("validate_model", &validate_model, py::arg("model"));
+  m.def("validate_settings", &validate_settings, py::arg("sim"));
   m.def("ode_error_selftest", &ode_error_selftest);
 }

@@ -12,7 +12,6 @@
 namespace simcore {
 namespace {
 
-constexpr int kMaxContactsPerStep = 1024;
 // a contact's friction coefficient is corrected by at most this factor per re-solve (a contact that
 // pulls, friction ratio infinite, loses its friction over a few re-solves instead of at once)
 constexpr double kMaxFrictionCorrection = 4.0;
@@ -127,6 +126,45 @@ MassProperties mass_properties(const BodySpec& body) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) out.inertia[r * 3 + c] = m.I[r * 4 + c];
   return out;
+}
+
+void validate_settings(const SimSettings& sim) {
+  auto reject = [](const char* name, const std::string& why) {
+    throw std::invalid_argument(std::string("simulation.") + name + ": " + why);
+  };
+#define SIMCORE_CHECK_FINITE(type, name) \
+  if (!std::isfinite(static_cast<double>(sim.name))) reject(#name, "not finite");
+  SIMCORE_SIM_SETTINGS(SIMCORE_CHECK_FINITE)
+#undef SIMCORE_CHECK_FINITE
+  // the Eq. 1 contact and the integrator need these strictly positive, the error-reduction
+  // parameters below 1 (ODE's own range)
+  if (!(sim.time_step > 0)) reject("time_step", "must be > 0");
+  if (!(sim.erp > 0 && sim.erp < 1)) reject("erp", "must be in (0, 1)");
+  if (!(sim.cfm > 0)) reject("cfm", "must be > 0");
+  if (!(sim.world_erp > 0 && sim.world_erp <= 1)) reject("world_erp", "must be in (0, 1]");
+  if (sim.mu < 0) reject("mu", "must be >= 0");
+  if (sim.quickstep_iterations < 1 || sim.quickstep_iterations > kMaxQuickStepIterations)
+    reject("quickstep_iterations", "must be 1.." + std::to_string(kMaxQuickStepIterations) +
+                                       ": from iteration 8 on ODE reorders rows with a process-global random seed, "
+                                       "which breaks bit-for-bit determinism between threads");
+  if (sim.max_contacts_per_pair < 1 || sim.max_contacts_per_pair > kMaxContactsPerPair)
+    reject("max_contacts_per_pair", "must be 1.." + std::to_string(kMaxContactsPerPair));
+  // counts of steps, windows and solves: a zero would end a phase before it ran
+  const std::pair<const char*, int> at_least_one[] = {
+      {"max_contacts_per_step", sim.max_contacts_per_step}, {"coulomb_max_solves", sim.coulomb_max_solves},   {"stage1_settle_steps", sim.stage1_settle_steps},
+      {"stage1_max_steps", sim.stage1_max_steps},       {"release_steps", sim.release_steps},
+      {"torque_violation_steps", sim.torque_violation_steps}, {"ramp_hold_steps", sim.ramp_hold_steps},
+      {"fast_probe_steps", sim.fast_probe_steps},       {"settle_window_steps", sim.settle_window_steps},
+      {"stage2_max_steps", sim.stage2_max_steps}};
+  for (const auto& [name, value] : at_least_one)
+    if (value < 1) reject(name, "must be >= 1");
+  const std::pair<const char*, double> not_negative[] = {
+      {"stage1_min_steps", sim.stage1_min_steps}, {"release_alternations", sim.release_alternations},
+      {"settle_jumps", sim.settle_jumps},         {"coulomb_tolerance", sim.coulomb_tolerance},
+      {"coulomb_abs_tolerance", sim.coulomb_abs_tolerance}, {"torque_tolerance", sim.torque_tolerance},
+      {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump}};
+  for (const auto& [name, value] : not_negative)
+    if (value < 0) reject(name, "must be >= 0");
 }
 
 void validate_model(const HandModelSpec& model) {
@@ -430,9 +468,9 @@ GripSimulation::GripSimulation(const HandModelSpec& model, const SimSettings& si
                                       in.palm_position_init, in.strength, geom_infos_);
   // palm orientation lock: angular motor to the static environment, zero velocity on 3 axes
   lock_orientation(hand_->body(0));
-  feedback_.resize(kMaxContactsPerStep);
-  internal_feedback_.resize(kMaxContactsPerStep);
-  contact_joints_.reserve(kMaxContactsPerStep);
+  feedback_.resize(sim.max_contacts_per_step);
+  internal_feedback_.resize(sim.max_contacts_per_step);
+  contact_joints_.reserve(sim.max_contacts_per_step);
   integ_.assign(model.axes.size(), 0.0);
   limits_.resize(model.axes.size());
   for (size_t i = 0; i < model.axes.size(); ++i) limits_[i] = model.axes[i].max_torque * in.strength;
@@ -524,10 +562,13 @@ void GripSimulation::collide() {
       if (self->grip_.body) return;  // one rigid body in stage 2
     }
     const int maxc = std::max(1, self->sim_.max_contacts_per_pair);
-    dContact contacts[16];
-    int n = dCollide(o1, o2, std::min(maxc, 16), &contacts[0].geom, sizeof(dContact));
+    dContact contacts[kMaxContactsPerPair];
+    int n = dCollide(o1, o2, std::min(maxc, kMaxContactsPerPair), &contacts[0].geom, sizeof(dContact));
     for (int i = 0; i < n; ++i) {
-      if (static_cast<int>(self->contact_joints_.size()) >= kMaxContactsPerStep) return;
+      if (static_cast<int>(self->contact_joints_.size()) >= self->sim_.max_contacts_per_step) {
+        ++self->contacts_dropped_;  // the step is judged UNSTABLE (any_nonfinite_or_runaway)
+        return;
+      }
       dContact& c = contacts[i];
       c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
       c.surface.mu = self->sim_.mu;
@@ -662,6 +703,11 @@ void GripSimulation::record_trajectory() {
 }
 
 bool GripSimulation::any_nonfinite_or_runaway() {
+  if (contacts_dropped_ > 0) {
+    runaway_ = std::to_string(contacts_dropped_) + " contact(s) over max_contacts_per_step (" +
+               std::to_string(sim_.max_contacts_per_step) + ")";
+    return true;
+  }
   auto bad = [&](dBodyID b, int i) {
     const dReal* p = dBodyGetPosition(b);
     const dReal* v = dBodyGetLinearVel(b);
@@ -694,14 +740,8 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
   bool ever_contact = false;
   for (long k = 0; k < sim_.stage1_max_steps; ++k) {
     // finger PID -> motor velocity command, torque capped at limit x strength
-    double max_rate = 0.0;
-    int max_rate_axis = 0;
     for (int i = 0; i < n; ++i) {
       double th = hand_->angle(i), w = hand_->rate(i);
-      if (std::fabs(w) > max_rate) {
-        max_rate = std::fabs(w);
-        max_rate_axis = i;
-      }
       double e = in_.finger_angles_target[i] - th;
       integ_[i] += e * h;
       double v = sim_.finger_kp * e + sim_.finger_ki * integ_[i] - sim_.finger_kd * w;
@@ -777,8 +817,6 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
       win_angles = ang;
       win_palm = rp;
     }
-    (void)max_rate;
-    (void)max_rate_axis;
   }
   if (!ever_contact) {
     out.status_message = "stage 1: the hand never touched the handle";
@@ -1297,7 +1335,7 @@ EvaluationOutput evaluate(const HandModelSpec& model, const SimSettings& sim, co
   validate_model(model);
   if (in.finger_angles_target.size() != model.axes.size())
     throw std::invalid_argument("finger_angles_target: expected " + std::to_string(model.axes.size()) + " values");
-  if (!(sim.time_step > 0)) throw std::invalid_argument("simulation.time_step must be > 0");
+  validate_settings(sim);
   try {
     GripSimulation g(model, sim, in);
     return g.run();

@@ -106,3 +106,62 @@ def test_negative_inertia_in_config_raises(cfg):
     hand["phalanxes"]["index_2"]["I_r"] = -1e-6
     with pytest.raises(ValueError, match="index_2"):
         simcore._api._build_model(hand, cfg.joints)
+
+
+def _config_copy(cfg, tmp_path, edit):
+    """config/*.yaml copied to tmp_path with `edit(name, data)` applied to each file's content."""
+    import yaml
+
+    for f in ("hand_model.yaml", "joints.yaml", "simulation.yaml", "handles.yaml"):
+        data = yaml.safe_load((cfg.directory / f).read_text())
+        edit(f, data)
+        (tmp_path / f).write_text(yaml.safe_dump(data))
+    return tmp_path
+
+
+@pytest.mark.parametrize("missing", ["release_steps", "finger_kp", "max_contacts_per_step"])
+def test_missing_setting_raises_naming_it(cfg, tmp_path, missing):
+    # config/simulation.yaml is the only source of every setting: the C++ type has no defaults
+    d = _config_copy(cfg, tmp_path, lambda f, data: data.pop(missing) if f == "simulation.yaml" else None)
+    with pytest.raises(ValueError, match=missing):
+        simcore.load_config(d)
+
+
+def test_missing_strength_raises(cfg, tmp_path):
+    d = _config_copy(cfg, tmp_path, lambda f, data: data.pop("strength") if f == "joints.yaml" else None)
+    with pytest.raises(ValueError, match="strength"):
+        simcore.load_config(d)
+
+
+def test_every_setting_is_in_simulation_yaml(cfg):
+    assert set(simcore._simcore.SETTING_NAMES) == set(cfg.simulation)
+
+
+@pytest.mark.parametrize("overrides,field", [
+    ({"quickstep_iterations": 9}, "quickstep_iterations"),   # determinism invariant
+    ({"quickstep_iterations": 0}, "quickstep_iterations"),
+    ({"max_contacts_per_pair": 17}, "max_contacts_per_pair"),  # the collision buffer
+    ({"max_contacts_per_step": 0}, "max_contacts_per_step"),
+    ({"erp": 1.0}, "erp"),
+    ({"cfm": 0.0}, "cfm"),
+    ({"release_steps": 0}, "release_steps"),
+    ({"release_steps": 2.5}, "release_steps"),
+    ({"settle_jumps": -1}, "settle_jumps"),
+])
+def test_unusable_setting_raises_naming_it(overrides, field):
+    with pytest.raises(ValueError, match=field):
+        simcore.load_config(overrides=overrides)
+
+
+def test_unset_settings_are_rejected_by_the_simulation(cfg):
+    # the C++ API called without the loader: value-initialised settings cannot run
+    req = simcore._api._to_input(simcore.reference_request(cfg), cfg)
+    with pytest.raises(ValueError, match="time_step"):
+        simcore._simcore.evaluate(cfg.model, simcore._simcore.SimSettings(), req)
+
+
+def test_contacts_over_the_step_cap_make_the_evaluation_unstable():
+    # a dropped contact is never silent: the reference grip has a few contacts per step
+    cfg = simcore.load_config(overrides={"max_contacts_per_step": 2})
+    r = simcore.evaluate(simcore.reference_request(cfg), cfg)
+    assert r.status_name == "UNSTABLE" and "max_contacts_per_step" in r.status_message, r.status_message

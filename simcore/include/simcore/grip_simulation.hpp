@@ -204,6 +204,7 @@ class GripSimulation {
   double step_wall_ = 0.0, collide_wall_ = 0.0;
   std::vector<TrajectoryFrame> trajectory_;
   std::string runaway_;
+  long contacts_dropped_ = 0;  // contacts over max_contacts_per_step so far (the evaluation is UNSTABLE)
 };
 
 EvaluationOutput evaluate(const HandModelSpec& model, const SimSettings& sim, const EvaluationInput& in);

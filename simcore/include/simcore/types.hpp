@@ -1,6 +1,6 @@
 // simcore: plain value types shared by the model, the simulation and the bindings.
-// Every default that matters physically is filled in from config/*.yaml by the
-// Python layer; the C++ side only checks that values are usable.
+// Every value that matters physically comes from config/*.yaml through the Python layer;
+// the C++ side only checks that values are usable.
 #pragma once
 
 #include <array>
@@ -60,77 +60,88 @@ struct HandModelSpec {
 };
 
 struct HandleGeometry {
-  double width = 0.2;   // x, m
-  double height = 0.03; // y, m
-  double depth = 0.03;  // z, m (sticks out of the wall)
-  double inclination = 0.0;  // rad about x through the base centre
+  double width{};   // x, m
+  double height{};  // y, m
+  double depth{};   // z, m (sticks out of the wall)
+  double inclination{};  // rad about x through the base centre
 };
 
-// Numerical and controller settings (config/simulation.yaml).
+// Every simulation setting, once, as (type, name): the struct below and the Python bindings are
+// generated from this list. config/simulation.yaml holds each value with its source; the loader
+// rejects a missing or unknown key, so nothing here is a default (value-initialised to 0).
+#define SIMCORE_SIM_SETTINGS(X) \
+  X(double, time_step) \
+  X(double, erp) \
+  X(double, cfm) \
+  X(double, mu) \
+  X(int, max_contacts_per_pair) \
+  X(int, max_contacts_per_step) \
+  X(int, quickstep_iterations) \
+  X(double, coulomb_tolerance) \
+  X(double, coulomb_abs_tolerance) \
+  X(int, coulomb_max_solves) \
+  X(double, coulomb_scale_recovery) \
+  X(double, quickstep_sor) \
+  X(double, world_erp) \
+  X(double, world_cfm) \
+  X(double, gravity) \
+  X(double, orientation_lock_max_torque) \
+  X(double, orientation_lock_rate) \
+  X(double, palm_kp) \
+  X(double, palm_ki) \
+  X(double, palm_kd) \
+  X(double, palm_max_force) \
+  X(double, finger_kp) \
+  X(double, finger_ki) \
+  X(double, finger_kd) \
+  X(double, finger_max_speed) \
+  X(double, finger_saturation_error) \
+  X(double, delta_palm_speed) \
+  X(double, delta_finger_speed) \
+  X(int, stage1_min_steps) \
+  X(int, stage1_settle_steps) \
+  X(int, stage1_max_steps) \
+  X(double, delta_holding_force) \
+  X(double, start_force) \
+  X(int, release_steps) \
+  X(int, release_alternations) \
+  X(double, torque_tolerance) \
+  X(double, equilibrium_force_residual) \
+  X(int, torque_violation_steps) \
+  X(double, max_palm_travel) \
+  X(double, max_initial_penetration) \
+  X(double, max_joint_separation) \
+  X(double, runaway_speed) \
+  X(double, runaway_angular_speed) \
+  X(double, max_force) \
+  X(double, ramp_force_step) \
+  X(int, ramp_hold_steps) \
+  X(int, ramp_settle) \
+  X(double, alternation_growth) \
+  X(double, fast_step) \
+  X(double, fast_step_fraction) \
+  X(double, fast_rel_tolerance) \
+  X(int, fast_probe_steps) \
+  X(int, settle_jumps) \
+  X(int, settle_window_steps) \
+  X(double, settle_max_jump) \
+  X(int, stage2_max_steps)
+
 struct SimSettings {
-  // contacts and integrator
-  double time_step = 1e-3;
-  double erp = 9.74e-4;
-  double cfm = 3.19e-4;
-  double mu = 1.0;
-  int max_contacts_per_pair = 3;
-  int quickstep_iterations = 8;
-  double coulomb_tolerance = 0.005;     // relative: friction <= mu n (1 + this) counts as Coulomb
-  double coulomb_abs_tolerance = 1e-6;  // N
-  int coulomb_max_solves = 10;          // LCP solves per stage-2 step at most
-  double coulomb_scale_recovery = 0.01; // per step: a friction-coefficient scale recovers towards 1
-  double quickstep_sor = 1.3;
-  double world_erp = 0.2;
-  double world_cfm = 1e-10;
-  double gravity = 9.81;
-  double orientation_lock_max_torque = 1e4;  // N·m, AMotor fmax
-  double orientation_lock_rate = 50.0;       // 1/s, drift correction of the lock
-  // palm holding force (PI(D) on palm position)
-  double palm_kp = 2e4;
-  double palm_ki = 2e5;
-  double palm_kd = 200.0;
-  double palm_max_force = 2000.0;
-  // finger joints: PID on angle -> velocity command of an ODE motor capped at the torque limit
-  double finger_kp = 20.0;
-  double finger_ki = 0.0;
-  double finger_kd = 0.0;
-  double finger_max_speed = 20.0;  // rad/s
-  double finger_saturation_error = 0.5;  // rad: torque cap = limit * min(1, |e| / this)
-  // stage 1 settling
-  double delta_palm_speed = 0.02;    // m/s
-  double delta_finger_speed = 0.2;   // rad/s
-  int stage1_min_steps = 150;
-  int stage1_settle_steps = 30;
-  int stage1_max_steps = 3000;
-  // stage 2
-  double delta_holding_force = 0.1;  // N
-  double start_force = 2.0;          // N
-  int release_steps = 100;
-  int release_alternations = 4;  // Algorithm 1 lines 9-16: release / raise-F rounds after a failed release
-  double torque_tolerance = 0.01;    // relative
-  double equilibrium_force_residual = 0.005;  // relative net force on the hand in a judged equilibrium
-  int torque_violation_steps = 3;
-  double max_palm_travel = 0.05;     // m; beyond this the hand is considered slipped off
-  double max_initial_penetration = 0.01;  // m
-  double max_joint_separation = 0.005;    // m
-  double runaway_speed = 5.0;          // m/s: UNSTABLE
-  double runaway_angular_speed = 500.0; // rad/s: UNSTABLE
-  double max_force = 5000.0;         // N; search cap
-  // ramp mode
-  double ramp_force_step = 0.05;     // N per level
-  int ramp_hold_steps = 10;
-  int ramp_settle = 1;  // 1: every ramp level is settled quasi-statically like a fast probe
-  // fast mode
-  double alternation_growth = 2.0;  // F factor of one release alternation
-  double fast_step = 3.0;            // N: coarse ramp level step of the fast search ...
-  double fast_step_fraction = 0.05;  // ... or this fraction of F when larger
-  double fast_rel_tolerance = 0.004;
-  int fast_probe_steps = 40;
-  int settle_jumps = 3;            // quasi-static extrapolation windows per probe
-  int settle_window_steps = 15;
-  double settle_max_jump = 0.005;  // m
-  int stage2_max_steps = 200000;
+#define SIMCORE_SETTING_FIELD(type, name) type name{};
+  SIMCORE_SIM_SETTINGS(SIMCORE_SETTING_FIELD)
+#undef SIMCORE_SETTING_FIELD
 };
+
+// Limits of the simulation itself (not of the model): a setting outside them is rejected.
+// quickstep_iterations: from iteration 8 on ODE 0.16 reorders the rows with a process-global random
+// seed, which breaks bit-for-bit determinism between threads.
+constexpr int kMaxQuickStepIterations = 8;
+// contacts dCollide may return for one geom pair (the collision callback's buffer)
+constexpr int kMaxContactsPerPair = 16;
+
+// Throws std::invalid_argument naming the first setting that the simulation cannot run with.
+void validate_settings(const SimSettings& sim);
 
 struct EvaluationInput {
   Quat hand_orientation{0, 0, 0, 1};

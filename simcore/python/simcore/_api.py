@@ -213,9 +213,14 @@ def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
 
 
 def _build_settings(sim: Dict[str, Any]):
+    """simulation.yaml -> SimSettings. Every setting must be there (the C++ side has no defaults to
+    fall back on) and nothing else; values the simulation cannot run with raise ValueError."""
     s = _simcore.SimSettings()
+    missing = [k for k in _simcore.SETTING_NAMES if k not in sim]
+    if missing:
+        raise ValueError(f"simulation.yaml: missing setting(s) {', '.join(missing)}")
     for k, v in sim.items():
-        if not hasattr(s, k):
+        if k not in _simcore.SETTING_NAMES:
             raise ValueError(f"simulation.yaml: unknown setting {k!r} (a typo, or the installed simcore module is "
                              "older than config/: reinstall with `make setup` or "
                              "`pip install --no-build-isolation ./simcore`)")
@@ -224,11 +229,10 @@ def _build_settings(sim: Dict[str, Any]):
             val = int(v) if isinstance(cur, int) and not isinstance(cur, bool) else float(v)
         except (TypeError, ValueError):
             raise ValueError(f"simulation.{k}: not a number: {v!r}") from None
-        if not math.isfinite(val):
-            raise ValueError(f"simulation.{k}: not finite")
+        if isinstance(cur, int) and val != v:
+            raise ValueError(f"simulation.{k}: must be an integer, got {v!r}")
         setattr(s, k, val)
-    if not s.time_step > 0:
-        raise ValueError("simulation.time_step must be > 0")
+    _simcore.validate_settings(s)
     return s
 
 
@@ -240,7 +244,9 @@ def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
     data = {f: _read_yaml(d / f) for f in _CONFIG_FILES}
     hand, joints, sim, handles = (data[f] for f in _CONFIG_FILES)
     sim = dict(sim)
-    strength = float(joints.get("strength", 1.0))
+    if "strength" not in joints:
+        raise ValueError("joints.yaml: missing 'strength'")
+    strength = float(joints["strength"])
     for k, v in (overrides or {}).items():
         if k == "strength":
             strength = float(v)
@@ -265,7 +271,7 @@ def time_step_variant(cfg: SimConfig, factor: float) -> SimConfig:
     h, erp, cfm = float(sim["time_step"]), float(sim["erp"]), float(sim["cfm"])
     k, d = erp / (h * cfm), (1.0 - erp) / cfm
     h2 = h / factor
-    overrides: Dict[str, Any] = {"time_step": h2, "cfm": 1.0 / (h2 * k + d), "erp": h2 * k / (h2 * k + d),
+    overrides: Dict[str, Any] = {**sim, "time_step": h2, "cfm": 1.0 / (h2 * k + d), "erp": h2 * k / (h2 * k + d),
                                  "world_erp": float(sim["world_erp"]) / factor, "strength": cfg.strength}
     overrides.update({key: max(1, int(round(int(v) * factor))) for key, v in sim.items() if key.endswith("_steps")})
     return load_config(cfg.directory, overrides=overrides)
