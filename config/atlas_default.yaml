@@ -1,9 +1,9 @@
 # The small default grip atlas (issue 6): Algorithm 2 solved in advance on a grid of hand poses
 # for the default handle, so `lookup_max_force` works out of the box. Generated, never edited:
 #   hand-grip atlas config/atlas_default.yaml --out data/atlas_default.parquet
-#   (equivalently: python -m hand_grip_node.atlas config/atlas_default.yaml)
+#   (equivalently: python -m hand_grip_node.studies.atlas config/atlas_default.yaml)
 # Rerunning after an interruption computes only the missing cases. Angles in degrees; the axes
-# are explained in hand_grip_node/atlas.py. An axis is a list, one value, or {from, to, num}
+# are explained in hand_grip_node/studies/atlas/spec.py. An axis is a list, one value, or {from, to, num}
 # (inclusive, evenly spaced); every combination of the axis values is one case.
 name: default
 output: data/atlas_default.parquet

@@ -48,9 +48,8 @@ hand_grip:
     executor_threads: 12
 
     limits:
-      # |q| of hand_orientation may differ from 1 by this much (then it is normalised); more is
-      # refused. Estimate: float32 round trips and hand-typed 4-decimal quaternions stay < 1e-3.
-      quaternion_norm_tolerance: 0.01
+      # |q| of hand_orientation: not a node limit but simcore's QUATERNION_TOLERANCE (1e-3), so
+      # the node and a direct simcore caller accept the same quaternions (docs/design.md).
       # |coordinate| of palm_position_init [m]. Estimate: the hand is 0.2 m long, the largest
       # handle preset < 0.3 m; 1 m from the handle can never touch it.
       position_limit: 1.0
@@ -58,7 +57,7 @@ hand_grip:
       # boards); 1 m is larger than any climbing-wall volume a hand can grip.
       handle_size_min: 0.002
       handle_size_max: 1.0
-      # |inclination| [rad]: pi/2 turns the top face straight down (DESIGN.md handle convention).
+      # |inclination| [rad]: pi/2 turns the top face straight down (docs/design.md handle convention).
       handle_inclination_max: 1.5707963267948966
       # |synergy coefficient| of EvaluateGrip. Estimate: optimiser.yaml bounds the search at 2.5
       # standard deviations; 100 is only a sanity bound (angles are clipped to the ROM anyway).

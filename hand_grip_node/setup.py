@@ -30,8 +30,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            "hand-grip = hand_grip_node.cli:main",
-            "hand-grip-node = hand_grip_node.node:main",
+            "hand-grip = hand_grip_node.app.cli:main",
+            "hand-grip-node = hand_grip_node.ros.node:main",
         ],
     },
 )

@@ -21,8 +21,10 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from hand_grip_node import atlas
-from hand_grip_node.lookup import GripAtlas, default_atlas_path
+from hand_grip_node.studies.atlas import run as atlas_run
+from hand_grip_node.studies.atlas import spec as atlas_spec
+from hand_grip_node.studies.atlas import sweep as atlas_sweep
+from hand_grip_node.studies.lookup import GripAtlas, default_atlas_path
 
 
 class CpuStandIn:
@@ -74,17 +76,17 @@ def bench_sweep(cases: int, max_evaluations: int, simulator: str, rounds: int = 
             "axes": {"direction": ["down", "up"],
                      "pull_angle_deg": {"from": 0.0, "to": 60.0, "num": angles}},
             "search": {"max_evaluations": max_evaluations, "population_size": 5}}
-    expanded = atlas.load_spec(spec)
-    clusters = {w: atlas.local_cluster(w) for w in (1, 2)}
+    expanded = atlas_spec.load_spec(spec)
+    clusters = {w: atlas_sweep.local_cluster(w) for w in (1, 2)}
     rates = {1: [], 2: []}
     try:
         for cluster in clusters.values():
             with Client(cluster) as client:               # warm up: imports, config, simulator
-                client.run(atlas.warm_up, simulator)
+                client.run(atlas_run.warm_up, simulator)
         for _ in range(rounds):
             for workers, cluster in clusters.items():
                 with tempfile.TemporaryDirectory() as tmp:
-                    report = atlas.sweep(expanded, Path(tmp) / "bench.parquet",
+                    report = atlas_sweep.sweep(expanded, Path(tmp) / "bench.parquet",
                                          scheduler=cluster.scheduler_address,
                                          simulator=simulator, progress=False)
                 if report.errors:
@@ -137,7 +139,7 @@ def bench_lookup(queries: int):
         rows = []
         for i, (d, a, t) in enumerate((d, a, t) for d in ("down", "up")
                                       for a in (0, 15, 30, 45, 60) for t in (-15, 0, 15)):
-            q, e = atlas.case_pose(d, a, t)
+            q, e = atlas_spec.case_pose(d, a, t)
             rows.append({"case_index": i, "handle": "jug", "direction": d, "pull_angle_deg": a,
                          "twist_deg": t, "hand_orientation": q, "force_direction": e,
                          "success": True, "max_force": 100.0 + a})
@@ -146,7 +148,7 @@ def bench_lookup(queries: int):
     lo, hi = info["ranges"]["pull_angle_deg"]
     tlo, thi = info["ranges"]["twist_deg"]
     rng = np.random.default_rng(0)
-    poses = [atlas.case_pose(str(rng.choice(["down", "up"])), rng.uniform(lo, hi),
+    poses = [atlas_spec.case_pose(str(rng.choice(["down", "up"])), rng.uniform(lo, hi),
                              rng.uniform(tlo, thi)) for _ in range(queries)]
     for q, e in poses[:200]:
         grid.lookup(q, e)

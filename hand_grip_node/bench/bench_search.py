@@ -36,8 +36,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hand_grip_node.atlas import case_pose, config_hash
-from hand_grip_node.optimiser import SearchSettings, find_max_force
+from hand_grip_node.studies.atlas.spec import case_pose
+from hand_grip_node.studies.atlas.store import config_hash
+from hand_grip_node.search.optimiser import SearchSettings, find_max_force
 
 #: (label, direction, pull angle deg, twist deg, gravity). Without gravity: 6 poses per direction
 #: covering 0-40 deg and -15..+15 deg; with gravity: 2 per direction.

@@ -26,7 +26,7 @@ SMALL = ["-p", "search.max_evaluations:=16", "-p", "search.population_size:=6",
 
 
 def params_file() -> Path:
-    from hand_grip_node.synergies import resolve_config_dir
+    from hand_grip_node.core.config import resolve_config_dir
     return resolve_config_dir() / "hand_grip_node.yaml"
 
 
@@ -36,7 +36,7 @@ class NodeProcess:
     def __init__(self, bag_dir: Path, extra=(), log_path: Path | None = None):
         self.bag_dir = Path(bag_dir)
         self.log_path = log_path or self.bag_dir.parent / f"node_{time.time_ns()}.log"
-        cmd = [sys.executable, "-m", "hand_grip_node.node", "--ros-args",
+        cmd = [sys.executable, "-m", "hand_grip_node.ros.node", "--ros-args",
                "--params-file", str(params_file()),
                "-p", f"recording.bag_dir:={self.bag_dir}", *SMALL, *extra]
         self._log = open(self.log_path, "w")

@@ -8,7 +8,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import String
 
 from hand_grip_msgs.msg import GripEvaluation
-from hand_grip_node.recorder import BagWriter, Qos
+from hand_grip_node.ros.recorder import BagWriter, Qos
 
 pytestmark = pytest.mark.integration
 
@@ -37,7 +37,7 @@ def test_bag_play_republishes(h, ros, tmp_path):
     sub.create_subscription(String, "/robot_description", descriptions.append, QoSProfile(
         depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE))
     # --delay: wait (up to 20 s) until the subscribers above are discovered
-    proc = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "bag", "play", str(bag),
+    proc = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "bag", "play", str(bag),
                            "--rate", "2", "--delay", "20"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert h.wait_until(lambda: len(evaluations) == 10, 10), len(evaluations)

@@ -13,7 +13,8 @@ import pytest
 
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_msgs.srv import LookupMaxForce
-from hand_grip_node import atlas
+from hand_grip_node.studies.atlas import spec as atlas_spec
+from hand_grip_node.studies.atlas import store as atlas_store
 
 pytestmark = pytest.mark.integration
 SERVICE = "/hand_grip/lookup_max_force"
@@ -27,7 +28,7 @@ def synthetic_atlas(path):
     """A 2 x 3 grid atlas with every column filled, as a sweep would write it."""
     rows = []
     for i, (d, a) in enumerate(itertools.product(("down", "up"), (0.0, 30.0, 60.0))):
-        q, e = atlas.case_pose(d, a, 0.0)
+        q, e = atlas_spec.case_pose(d, a, 0.0)
         rows.append({
             "case_index": i, "case_id": f"case{i}", "seed": i + 1, "handle": "jug",
             "handle_width": 0.2, "handle_height": 0.03, "handle_depth": 0.03,
@@ -45,14 +46,14 @@ def synthetic_atlas(path):
             "steps": 1000, "palm_travel": 0.001, "limit_reason": "torque", "evaluations": 10,
             "failed_evaluations": 0, "generations": 1, "stop_reason": "max_evaluations",
             "cpu_time": 1.0, "wall_time": 1.0, "config_hash": "test", "worker": "test"})
-    return atlas.write_atlas(rows, path, {"default_handle": "jug", "spec": {}})
+    return atlas_store.write_atlas(rows, path, {"default_handle": "jug", "spec": {}})
 
 
 class ServiceProcess:
     def __init__(self, atlas_path, log_path):
         self.log_path = log_path
         self._log = open(log_path, "w")
-        self.proc = subprocess.Popen([sys.executable, "-m", "hand_grip_node.lookup_service",
+        self.proc = subprocess.Popen([sys.executable, "-m", "hand_grip_node.ros.lookup_service",
                                       "--atlas", str(atlas_path)],
                                      stdout=self._log, stderr=subprocess.STDOUT)
 
@@ -83,7 +84,7 @@ def client(ros, service):
 
 
 def request(direction, angle, twist=0.0, handle="", gravity=False, along_palm=False):
-    q, e = atlas.case_pose(direction, angle, twist)
+    q, e = atlas_spec.case_pose(direction, angle, twist)
     req = LookupMaxForce.Request()
     (req.hand_orientation.x, req.hand_orientation.y, req.hand_orientation.z,
      req.hand_orientation.w) = q
@@ -140,7 +141,7 @@ def test_invalid_orientation_is_refused(h, client):
 
 def test_missing_atlas_is_reported_not_fatal(h, ros, tmp_path):
     import rclpy
-    from hand_grip_node.lookup_service import add_lookup_service
+    from hand_grip_node.ros.lookup_service import add_lookup_service
     node = rclpy.create_node("lookup_missing")
     try:
         srv = add_lookup_service(node, tmp_path / "nope.parquet")

@@ -11,7 +11,7 @@ import textwrap
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile
 
-from hand_grip_node.messages import to_plain
+from hand_grip_node.ros.messages import to_plain
 
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_msgs.srv import EvaluateGrip

@@ -10,7 +10,7 @@ from rclpy.action import ActionClient
 
 from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation, SearchOutcome, SearchProgress
-from hand_grip_node.recorder import read_bag
+from hand_grip_node.ros.recorder import read_bag
 
 pytestmark = pytest.mark.integration
 ACTION = "/hand_grip/find_max_force"
@@ -155,7 +155,7 @@ def test_second_goal_is_refused_while_one_runs_and_service_answers(h, action, ro
 
 
 def test_report_png_from_the_goal_bag(finished_goal, tmp_path):
-    from hand_grip_node.report import write_report
+    from hand_grip_node.app.report import write_report
     out = write_report(finished_goal[0].result.bag_path, tmp_path / "report.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 20_000
 
@@ -165,7 +165,7 @@ def test_cli_optimise_and_bag_info(node):
     import sys
 
     import yaml
-    run = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "optimise", "--max-evaluations",
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "optimise", "--max-evaluations",
                           "12", "--population", "6", "--timeout", "60"],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
@@ -173,7 +173,7 @@ def test_cli_optimise_and_bag_info(node):
     assert answer["status"] == "succeeded" and answer["evaluations"] == 12
     assert len(answer["grip"]["finger_angles_deg"]) == 16
     assert "evaluations" in run.stderr   # the progress bar
-    run = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "bag", "info", answer["bag"]],
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "bag", "info", answer["bag"]],
                          capture_output=True, text=True, timeout=60)
     info = yaml.safe_load(run.stdout)
     assert info["finished"] and info["evaluations"] == 12

@@ -13,8 +13,8 @@ from visualization_msgs.msg import MarkerArray
 from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_msgs.srv import EvaluateGrip
-from hand_grip_node.cdr import padding
-from hand_grip_node.recorder import read_bag
+from hand_grip_node.ros.cdr import padding
+from hand_grip_node.ros.recorder import read_bag
 
 pytestmark = pytest.mark.integration
 RAW = {"/joint_states": JointState, "/tf": TFMessage, "/hand_grip/evaluations": GripEvaluation,

@@ -136,13 +136,13 @@ def test_cli_evaluate_prints_yaml(node):
     import sys
 
     import yaml
-    run = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "evaluate", "--timeout", "30"],
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "evaluate", "--timeout", "30"],
                          capture_output=True, text=True, timeout=90)
     assert run.returncode == 0, run.stderr[-2000:]
     answer = yaml.safe_load(run.stdout)
     assert answer["success"] and answer["evaluation"]["max_force"] > 0
     assert answer["evaluation"]["static_force"] > 0 and "F_static" in answer["summary"]
-    bad = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "evaluate", "--orientation",
+    bad = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "evaluate", "--orientation",
                           "0", "0", "0", "0", "--timeout", "30"], capture_output=True, text=True,
                          timeout=90)
     assert bad.returncode == 1

@@ -8,7 +8,7 @@ from rclpy.action import ActionClient
 
 from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation
-from hand_grip_node.recorder import read_bag
+from hand_grip_node.ros.recorder import read_bag
 
 pytestmark = pytest.mark.integration
 

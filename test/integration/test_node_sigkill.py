@@ -8,9 +8,9 @@ from rclpy.action import ActionClient
 
 from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation
-from hand_grip_node.bag import info
-from hand_grip_node.recorder import read_bag
-from hand_grip_node.recover import recover
+from hand_grip_node.ros.bag import info
+from hand_grip_node.ros.recorder import read_bag
+from hand_grip_node.ros.recover import recover
 
 pytestmark = pytest.mark.integration
 

@@ -12,7 +12,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_msgs.srv import EvaluateGrip
-from hand_grip_node.synergies import JOINT_NAMES
+from simcore import JOINT_NAMES
 
 pytestmark = pytest.mark.integration
 

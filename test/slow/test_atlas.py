@@ -18,8 +18,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hand_grip_node import atlas
-from hand_grip_node.lookup import GripAtlas
+from hand_grip_node.studies.atlas import run as atlas_run
+from hand_grip_node.studies.atlas import spec as atlas_spec
+from hand_grip_node.studies.atlas import store as atlas_store
+from hand_grip_node.studies.atlas import sweep as atlas_sweep
+from hand_grip_node.studies.lookup import GripAtlas
 
 pytestmark = pytest.mark.slow
 ROOT = Path(__file__).resolve().parents[2]
@@ -79,33 +82,33 @@ def comparable(rows):
 
 
 def test_spec_cases_and_seeds_depend_on_inputs_only():
-    spec = atlas.load_spec(SPEC6)
+    spec = atlas_spec.load_spec(SPEC6)
     assert len(spec.cases) == 6
     assert {c.direction for c in spec.cases} == {"down", "up"}
     reordered = dict(SPEC6, axes=dict(SPEC6["axes"], direction=["up", "down"]))
-    other = {c.case_id: c.seed for c in atlas.load_spec(reordered).cases}
+    other = {c.case_id: c.seed for c in atlas_spec.load_spec(reordered).cases}
     assert other == {c.case_id: c.seed for c in spec.cases}      # order does not change seeds
     assert len({c.seed for c in spec.cases}) == 6
 
 
 def test_dask_sweep_equals_serial_sweep(tmp_path):
-    serial = atlas.sweep(SPEC6, tmp_path / "serial.parquet", serial=True, simulator=FAKE,
+    serial = atlas_sweep.sweep(SPEC6, tmp_path / "serial.parquet", serial=True, simulator=FAKE,
                          progress=False)
-    dask = atlas.sweep(SPEC6, tmp_path / "dask.parquet", workers=2, simulator=FAKE,
+    dask = atlas_sweep.sweep(SPEC6, tmp_path / "dask.parquet", workers=2, simulator=FAKE,
                        progress=False)
     assert serial.computed == dask.computed == 6 and not serial.errors and not dask.errors
-    a = atlas.read_rows(serial.output)
-    b = atlas.read_rows(dask.output)
+    a = atlas_store.read_rows(serial.output)
+    b = atlas_store.read_rows(dask.output)
     assert comparable(a) == comparable(b)
     assert len({r["worker"] for r in b}) == 2                      # both workers took cases
     assert any(r["success"] for r in a) and any(not r["success"] for r in a)
-    meta = atlas.read_metadata(dask.output)
-    assert meta["config_hash"] == atlas.config_hash()
+    meta = atlas_store.read_metadata(dask.output)
+    assert meta["config_hash"] == atlas_store.config_hash()
     assert meta["spec"] == SPEC6 and meta["cases"] == 6
     assert meta["package_versions"]["dask"] not in ("", "not installed")
-    assert not atlas.parts_dir(dask.output).exists()
+    assert not atlas_store.parts_dir(dask.output).exists()
     before = os.stat(dask.output).st_mtime_ns
-    again = atlas.sweep(SPEC6, tmp_path / "dask.parquet", workers=2, simulator=FAKE,
+    again = atlas_sweep.sweep(SPEC6, tmp_path / "dask.parquet", workers=2, simulator=FAKE,
                         progress=False)
     assert again.computed == 0 and again.skipped == 6              # complete: nothing to do
     assert os.stat(dask.output).st_mtime_ns == before              # and the file is untouched
@@ -116,12 +119,12 @@ def test_killed_sweep_resumes_with_only_the_missing_cases(tmp_path):
     import yaml
     spec_path.write_text(yaml.safe_dump(SPEC6))
     out = tmp_path / "six.parquet"
-    cmd = [sys.executable, "-m", "hand_grip_node.atlas", str(spec_path), "--out", str(out),
+    cmd = [sys.executable, "-m", "hand_grip_node.studies.atlas", str(spec_path), "--out", str(out),
            "--workers", "1", "--simulator", FAKE, "--no-progress"]
     env = dict(os.environ, FAKE_SIM_SLEEP="0.05")                # ~0.6 s per case
     proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    parts = atlas.parts_dir(out)
+    parts = atlas_store.parts_dir(out)
     deadline = time.monotonic() + 90
     try:
         while time.monotonic() < deadline and proc.poll() is None:
@@ -134,25 +137,25 @@ def test_killed_sweep_resumes_with_only_the_missing_cases(tmp_path):
         proc.wait(timeout=30)
     assert proc.returncode != 0, proc.stdout.read()
     # a part being written when the kill came is a .tmp- file, which the resume ignores too
-    finished = {p.stem: atlas.read_rows(p)[0] for p in parts.glob("*.parquet")
+    finished = {p.stem: atlas_store.read_rows(p)[0] for p in parts.glob("*.parquet")
                 if not p.name.startswith(".tmp-")}
     assert 2 <= len(finished) < 6 and not out.exists()
     seen = []
-    report = atlas.sweep(spec_path, out, serial=True, simulator=FAKE, progress=False,
+    report = atlas_sweep.sweep(spec_path, out, serial=True, simulator=FAKE, progress=False,
                          on_case=lambda row: seen.append(row["case_id"]))
     assert report.skipped == len(finished) and report.computed == 6 - len(finished)
     assert not set(seen) & set(finished)                           # only the rest ran
-    rows = {r["case_id"]: r for r in atlas.read_rows(out)}
+    rows = {r["case_id"]: r for r in atlas_store.read_rows(out)}
     assert len(rows) == 6
     for case_id, row in finished.items():                          # finished ones kept as they were
         assert rows[case_id]["wall_time"] == row["wall_time"]
-    fresh = atlas.sweep(SPEC6, tmp_path / "fresh.parquet", serial=True, simulator=FAKE,
+    fresh = atlas_sweep.sweep(SPEC6, tmp_path / "fresh.parquet", serial=True, simulator=FAKE,
                         progress=False)
-    assert comparable(atlas.read_rows(fresh.output)) == comparable(atlas.read_rows(out))
+    assert comparable(atlas_store.read_rows(fresh.output)) == comparable(atlas_store.read_rows(out))
 
 
 def test_sweep_output_feeds_the_lookup(tmp_path):
-    report = atlas.sweep(SPEC6, tmp_path / "a.parquet", serial=True, simulator=FAKE,
+    report = atlas_sweep.sweep(SPEC6, tmp_path / "a.parquet", serial=True, simulator=FAKE,
                          progress=False)
     grid = GripAtlas.load(report.output)
     for row in grid.rows:
@@ -163,9 +166,9 @@ def test_sweep_output_feeds_the_lookup(tmp_path):
 
 
 def test_default_spec_expands():
-    spec = atlas.load_spec(ROOT / "config" / "atlas_default.yaml")
+    spec = atlas_spec.load_spec(ROOT / "config" / "atlas_default.yaml")
     assert 10 <= len(spec.cases) <= 60
-    assert spec.default_handle == atlas._handle_entries("", None)[0][0]
+    assert spec.default_handle == atlas_spec._handle_entries("", None)[0][0]
 
 
 def test_dask_equals_serial_on_real_simcore(tmp_path):
@@ -173,10 +176,10 @@ def test_dask_equals_serial_on_real_simcore(tmp_path):
     if not hasattr(simcore, "evaluate"):
         pytest.skip("simcore is not built")
     spec = dict(SPEC6, search={"max_evaluations": 6, "population_size": 3})
-    serial = atlas.sweep(spec, tmp_path / "s.parquet", serial=True, progress=False)
-    dask = atlas.sweep(spec, tmp_path / "d.parquet", workers=2, progress=False)
+    serial = atlas_sweep.sweep(spec, tmp_path / "s.parquet", serial=True, progress=False)
+    dask = atlas_sweep.sweep(spec, tmp_path / "d.parquet", workers=2, progress=False)
     assert not serial.errors and not dask.errors
-    assert comparable(atlas.read_rows(serial.output)) == comparable(atlas.read_rows(dask.output))
+    assert comparable(atlas_store.read_rows(serial.output)) == comparable(atlas_store.read_rows(dask.output))
 
 
 def test_random_spec_draws_cases_inside_the_ranges():
@@ -184,27 +187,27 @@ def test_random_spec_draws_cases_inside_the_ranges():
             "axes": {"handle": ["jug", "edge_20"], "direction": ["down", "up"],
                      "pull_angle_deg": {"min": 5.0, "max": 50.0},
                      "twist_deg": {"min": -10.0, "max": 10.0}}}
-    a, b = atlas.load_spec(spec), atlas.load_spec(spec)
+    a, b = atlas_spec.load_spec(spec), atlas_spec.load_spec(spec)
     assert [c.case_id for c in a.cases] == [c.case_id for c in b.cases]     # reproducible
     assert len(a.cases) == 9
     assert all(5.0 <= c.pull_angle_deg <= 50.0 and -10.0 <= c.twist_deg <= 10.0 for c in a.cases)
     assert {c.handle for c in a.cases} <= {"jug", "edge_20"}
     with pytest.raises(ValueError, match="samples"):
-        atlas.load_spec({"axes": {"pull_angle_deg": {"min": 0.0, "max": 10.0}}})
+        atlas_spec.load_spec({"axes": {"pull_angle_deg": {"min": 0.0, "max": 10.0}}})
     with pytest.raises(ValueError, match="unknown axes"):
-        atlas.load_spec({"axes": {"pull_angel_deg": [0.0]}})
+        atlas_spec.load_spec({"axes": {"pull_angel_deg": [0.0]}})
 
 
 def test_unloadable_simulator_stops_the_sweep_once(tmp_path):
-    with pytest.raises(atlas.SimulatorUnavailable, match="no_such_simulator"):
-        atlas.sweep(SPEC6, tmp_path / "x.parquet", serial=True, simulator="no_such_simulator",
+    with pytest.raises(atlas_run.SimulatorUnavailable, match="no_such_simulator"):
+        atlas_sweep.sweep(SPEC6, tmp_path / "x.parquet", serial=True, simulator="no_such_simulator",
                     progress=False)
-    assert not atlas.parts_dir(tmp_path / "x.parquet").exists()
+    assert not atlas_store.parts_dir(tmp_path / "x.parquet").exists()
 
 
 def test_strength_axis_reaches_the_search(tmp_path):
-    from hand_grip_node.synergies import load_yaml
-    spec = atlas.load_spec(dict(SPEC6, axes={"handle": ["jug"], "strength": ["config", 1.5]}))
+    from hand_grip_node.core.config import load_yaml
+    spec = atlas_spec.load_spec(dict(SPEC6, axes={"handle": ["jug"], "strength": ["config", 1.5]}))
     assert [c.strength for c in spec.cases] == [float(load_yaml("joints.yaml")["strength"]), 1.5]
     seen = []
 
@@ -213,18 +216,18 @@ def test_strength_axis_reaches_the_search(tmp_path):
             seen.append(request.strength)
             return super().evaluate(request, config)
 
-    atlas._SIMULATORS["spy"] = Spy()
+    atlas_run._SIMULATORS["spy"] = Spy()
     try:
-        row = atlas.run_case(spec.cases[1], spec.search, "spy")
+        row = atlas_run.run_case(spec.cases[1], spec.search, "spy")
     finally:
-        del atlas._SIMULATORS["spy"]
+        del atlas_run._SIMULATORS["spy"]
     assert set(seen) == {1.5} and row["strength"] == 1.5
 
 
 @pytest.fixture
 def config_copy(tmp_path):
     """A copy of the default config folder, to change one file of."""
-    from hand_grip_node.synergies import resolve_config_dir
+    from hand_grip_node.core.config import resolve_config_dir
     folder = tmp_path / "config"
     shutil.copytree(resolve_config_dir(), folder)
     return folder
@@ -242,48 +245,48 @@ def test_cases_run_with_the_config_folder_their_rows_name(tmp_path, config_copy)
             loaded.append(str(config_dir))
             return {"fake": True}
 
-    atlas._SIMULATORS["spy-config"] = Spy()
+    atlas_run._SIMULATORS["spy-config"] = Spy()
     try:
-        report = atlas.sweep(dict(SPEC6, axes={"handle": ["jug"], "pull_angle_deg": [10.0, 20.0]}),
+        report = atlas_sweep.sweep(dict(SPEC6, axes={"handle": ["jug"], "pull_angle_deg": [10.0, 20.0]}),
                              tmp_path / "c.parquet", serial=True, simulator="spy-config",
                              progress=False, config_dir=folder)
     finally:
-        del atlas._SIMULATORS["spy-config"]
+        del atlas_run._SIMULATORS["spy-config"]
     assert loaded == [str(folder.resolve())]                  # that folder, once for all cases
-    rows = atlas.read_rows(report.output)
-    assert {r["config_hash"] for r in rows} == {atlas.config_hash(folder)}
-    assert atlas.config_hash(folder) != atlas.config_hash()
+    rows = atlas_store.read_rows(report.output)
+    assert {r["config_hash"] for r in rows} == {atlas_store.config_hash(folder)}
+    assert atlas_store.config_hash(folder) != atlas_store.config_hash()
 
 
 def test_config_hash_ignores_comments_and_layout(config_copy):
     path = config_copy / "joints.yaml"
     text = path.read_text()
     path.write_text("# a note on the calibration\n" + text.replace("\nstrength: ", "\n\nstrength:    "))
-    assert atlas.config_hash(config_copy) == atlas.config_hash()
+    assert atlas_store.config_hash(config_copy) == atlas_store.config_hash()
     path.write_text(text.replace("\nstrength: ", "\nstrength: 1"))   # 2.83 -> 12.83
-    assert atlas.config_hash(config_copy) != atlas.config_hash()
+    assert atlas_store.config_hash(config_copy) != atlas_store.config_hash()
 
 
 def test_sweep_on_an_existing_scheduler(tmp_path):
     spec = dict(SPEC6, axes=dict(SPEC6["axes"], direction=["down"], pull_angle_deg=[10.0, 20.0]))
-    cluster = atlas.local_cluster(1)
+    cluster = atlas_sweep.local_cluster(1)
     try:
         address = cluster.scheduler_address
         assert address.startswith("tcp://127.0.0.1:")
-        report = atlas.sweep(spec, tmp_path / "s.parquet", scheduler=address, simulator=FAKE,
+        report = atlas_sweep.sweep(spec, tmp_path / "s.parquet", scheduler=address, simulator=FAKE,
                              progress=False)
     finally:
         cluster.close()
     assert report.computed == 2 and not report.errors
-    serial = atlas.sweep(spec, tmp_path / "t.parquet", serial=True, simulator=FAKE, progress=False)
-    assert comparable(atlas.read_rows(report.output)) == comparable(atlas.read_rows(serial.output))
+    serial = atlas_sweep.sweep(spec, tmp_path / "t.parquet", serial=True, simulator=FAKE, progress=False)
+    assert comparable(atlas_store.read_rows(report.output)) == comparable(atlas_store.read_rows(serial.output))
 
 
 def test_restarts_keep_the_best_search(tmp_path):
     one = dict(SPEC6, axes={"handle": ["jug"], "pull_angle_deg": [20.0]})
-    single = atlas.read_rows(atlas.sweep(dict(one, restarts=1), tmp_path / "1.parquet",
+    single = atlas_store.read_rows(atlas_sweep.sweep(dict(one, restarts=1), tmp_path / "1.parquet",
                                          serial=True, simulator=FAKE, progress=False).output)[0]
-    triple = atlas.read_rows(atlas.sweep(dict(one, restarts=3), tmp_path / "3.parquet",
+    triple = atlas_store.read_rows(atlas_sweep.sweep(dict(one, restarts=3), tmp_path / "3.parquet",
                                          serial=True, simulator=FAKE, progress=False).output)[0]
     # the restarts share the case's budget; the row states how many reached its answer
     assert triple["evaluations"] == single["evaluations"] == 12

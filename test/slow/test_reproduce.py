@@ -5,8 +5,8 @@ import json
 
 import pytest
 
-from hand_grip_node import reproduce
-from hand_grip_node.sampling import SamplerSettings, sample_cases
+from hand_grip_node.studies import reproduce
+from hand_grip_node.studies.sampling import SamplerSettings, sample_cases
 
 pytestmark = pytest.mark.slow
 

@@ -13,6 +13,7 @@ import pytest
 
 import simcore
 from simcore import certificate as cert
+from simcore.rotation import multiply, rotate
 
 
 @pytest.fixture(scope="module")
@@ -48,18 +49,11 @@ def rotation(axis, angle):
     return np.r_[axis * math.sin(angle / 2), math.cos(angle / 2)]
 
 
-def qmul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-
-
 def turned(result, body, quat, about):
     """Body poses with ``body`` rotated by ``quat`` about the world point ``about``."""
     poses = dict(result.body_poses)
     p, q = poses[body]
-    poses[body] = (about + simcore._api._rotate(quat, p - about), qmul(quat, q))
+    poses[body] = (about + rotate(quat, p - about), np.array(multiply(quat, q)))
     return poses
 
 

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 import simcore
-from hand_grip_node import messages
-from hand_grip_node.markers import grip_markers
-from hand_grip_node.render import force_label
+from hand_grip_node.ros import messages
+from hand_grip_node.ros.markers import grip_markers
+from hand_grip_node.core.text import force_label
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ COMMANDS = [[], ["evaluate"], ["optimise"], ["bag"], ["bag", "info"], ["bag", "p
 
 @pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "hand-grip")
 def test_help(command):
-    out = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", *command, "--help"],
+    out = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", *command, "--help"],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert "usage: hand-grip" in out.stdout
@@ -23,7 +23,7 @@ def test_help(command):
 
 
 def test_play_options_documented():
-    out = subprocess.run([sys.executable, "-m", "hand_grip_node.cli", "bag", "play", "--help"],
+    out = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "bag", "play", "--help"],
                          capture_output=True, text=True, timeout=60).stdout
     for option in ("--rate", "--loop", "--topics", "--delay"):
         assert option in out

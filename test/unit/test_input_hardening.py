@@ -2,17 +2,20 @@
 import math
 
 import pytest
+from simcore import QUATERNION_TOLERANCE
 from geometry_msgs.msg import Quaternion, Vector3
 from rclpy.serialization import deserialize_message, serialize_message
 
 from hand_grip_msgs.msg import GripEvaluation, HandleGeometry
-from hand_grip_node import messages as m
-from hand_grip_node.atlas import pose_coordinates
-from hand_grip_node.cdr import cdr_length, wire_bytes
-from hand_grip_node.text import ECHO_LIMIT, echo, printable
-from hand_grip_node.vectors import scaled_norm
+from hand_grip_node.ros import messages as m
+from hand_grip_node.ros.node import load_defaults
+from hand_grip_node.studies.atlas.spec import pose_coordinates
+from hand_grip_node.ros.cdr import cdr_length, wire_bytes
+from hand_grip_node.core.text import ECHO_LIMIT, echo, printable
+from hand_grip_node.core.geometry import scaled_norm
+from hand_grip_node.core.handles import handle_presets
 
-LIMITS = m.Limits()
+LIMITS = m.Limits.from_parameters(load_defaults().__getitem__, 7)
 
 
 @pytest.mark.parametrize("components", [(1e-300, 0, 0), (1e-170, 0, 0), (1e-300, 1e-300, 1e-300),
@@ -46,7 +49,7 @@ def test_quaternion_far_from_unit_is_refused_with_its_norm(scale):
 
 
 def test_quaternion_near_unit_is_normalised():
-    q = m.quaternion(Quaternion(x=0.0, y=1.005, z=0.0, w=0.0), LIMITS)
+    q = m.quaternion(Quaternion(x=0.0, y=1.0 + 0.5 * QUATERNION_TOLERANCE, z=0.0, w=0.0), LIMITS)
     assert q == (0.0, 1.0, 0.0, 0.0)
     with pytest.raises(m.InvalidInput, match="^hand_orientation: is the zero quaternion"):
         m.quaternion(Quaternion(x=0.0, y=0.0, z=0.0, w=0.0), LIMITS)
@@ -81,7 +84,7 @@ def test_echo_escapes_and_truncates():
 
 
 def test_unknown_preset_is_echoed_safely():
-    presets, default = m.load_handle_presets()
+    presets, default = handle_presets()
     with pytest.raises(m.InvalidInput) as err:
         m.handle(HandleGeometry(preset="jug\n[ERROR] x" + "y" * 1000), presets, default, LIMITS)
     text = str(err.value)
@@ -106,7 +109,7 @@ def test_wire_bytes_have_the_true_cdr_length():
 
 def test_lookup_refuses_a_hostile_preset_naming_the_field():
     from hand_grip_msgs.srv import LookupMaxForce
-    from hand_grip_node.lookup_service import LookupHandler
+    from hand_grip_node.ros.lookup_service import LookupHandler
     request = LookupMaxForce.Request(handle_preset="jug\n[ERROR] forged\x1b[31m" + "x" * 5000)
     response = LookupHandler(None, "no atlas")(request, LookupMaxForce.Response())
     assert not response.success and response.message.startswith("handle_preset: 'jug\\n")

@@ -7,7 +7,7 @@ import math
 
 import pytest
 
-from hand_grip_node.messages import to_plain
+from hand_grip_node.ros.messages import to_plain
 from rclpy.serialization import deserialize_message, serialize_message
 
 import hand_grip_msgs.action

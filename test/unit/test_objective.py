@@ -4,7 +4,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from hand_grip_node.objective import Objective
+from hand_grip_node.search.objective import Objective
 
 
 def result(force=100.0, fingertips=5, travel=0.0, status=0, progress=1.0):

@@ -14,9 +14,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from hand_grip_node.optimiser import (SearchProgress, SearchSettings, find_max_force,
-                                      initial_palm_position, matrix_quaternion, quaternion_matrix)
-from hand_grip_node.synergies import PostureSynergies
+from hand_grip_node.core.geometry import matrix_quaternion, quaternion_matrix
+from hand_grip_node.search.optimiser import (SearchProgress, SearchSettings, find_max_force,
+                                             initial_palm_position)
+from hand_grip_node.search.synergies import PostureSynergies
 
 HANDLE = {"width": 0.2, "height": 0.03, "depth": 0.03, "inclination": 0.0}
 PULL_DOWN = (0.0, 0.0, 0.0, 1.0)          # palm y up the wall ... rotated below
@@ -225,7 +226,7 @@ def test_restarts_are_independent_of_the_worker_count(fake):
 
 
 def test_agreement_counts_runs_within_the_tolerance():
-    from hand_grip_node.optimiser import agreement
+    from hand_grip_node.search.optimiser import agreement
     assert agreement([100.0, 98.0, 90.0, 0.0], 100.0, 0.03) == (2, pytest.approx(0.02))
     assert agreement([0.0, 0.0], 0.0, 0.03)[0] == 0
 

@@ -14,7 +14,7 @@ from mcap_ros2.decoder import DecoderFactory
 from std_msgs.msg import String
 
 from hand_grip_msgs.msg import Contact, GripEvaluation, SearchProgress
-from hand_grip_node.recorder import (BagWriter, Qos, find_mcap, message_definition, read_bag,
+from hand_grip_node.ros.recorder import (BagWriter, Qos, find_mcap, message_definition, read_bag,
                                      type_hash)
 
 
@@ -143,7 +143,7 @@ def test_file_cut_inside_a_chunk_keeps_the_earlier_chunks(tmp_path):
 WRITER = textwrap.dedent("""
     import sys, time
     from hand_grip_msgs.msg import GripEvaluation
-    from hand_grip_node.recorder import BagWriter
+    from hand_grip_node.ros.recorder import BagWriter
     bag = BagWriter(sys.argv[1], flush_period=0.5)
     bag.add_topic("/e", GripEvaluation)
     i = 0

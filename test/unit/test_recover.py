@@ -7,10 +7,10 @@ from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
 from hand_grip_msgs.msg import GripEvaluation
-from hand_grip_node.bag import info
-from hand_grip_node.cli import main as cli_main
-from hand_grip_node.recorder import BagWriter, Qos, find_mcap, read_bag
-from hand_grip_node.recover import recover
+from hand_grip_node.ros.bag import info
+from hand_grip_node.app.cli import main as cli_main
+from hand_grip_node.ros.recorder import BagWriter, Qos, find_mcap, read_bag
+from hand_grip_node.ros.recover import recover
 
 TOPIC = "/hand_grip/evaluations"
 

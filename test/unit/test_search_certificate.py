@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import simcore
-from hand_grip_node.optimiser import SearchSettings, find_max_force
+from hand_grip_node.search.optimiser import SearchSettings, find_max_force
 
 # (benchmark label, gravity, seed)
 INPUTS = (

@@ -105,19 +105,23 @@ def test_phalanx_capsules_overlap_at_joints(cfg):
             assert dist == pytest.approx(b["length"] / 2, abs=1e-9)  # anchor = centre of an end sphere
 
 
-def test_config_dir_resolution(tmp_path, monkeypatch, cfg):
-    assert (simcore.config_dir() / "simulation.yaml").is_file()
-    monkeypatch.setenv("HAND_GRIP_CONFIG_DIR", str(tmp_path))
-    with pytest.raises(FileNotFoundError):
-        simcore.config_dir()
-    monkeypatch.delenv("HAND_GRIP_CONFIG_DIR")
+def test_load_config_reads_the_folder_it_is_given(tmp_path, monkeypatch, cfg):
+    """simcore finds no folder of its own: the caller names it, or $HAND_GRIP_CONFIG_DIR."""
     assert simcore.load_config(cfg.directory).directory == cfg.directory
+    with pytest.raises(FileNotFoundError, match="not a config folder"):
+        simcore.load_config(tmp_path)
+    monkeypatch.setenv("HAND_GRIP_CONFIG_DIR", str(tmp_path))
+    with pytest.raises(FileNotFoundError, match="not a config folder"):
+        simcore.load_config()
+    monkeypatch.delenv("HAND_GRIP_CONFIG_DIR")
+    with pytest.raises(ValueError, match="name the config folder"):
+        simcore.load_config()
 
 
 def _mirrored_config(tmp_path, hand):
     import shutil
     folder = tmp_path / f"config_{hand}"
-    shutil.copytree(simcore.config_dir(), folder)
+    shutil.copytree(simcore.load_config().directory, folder)
     path = folder / "hand_model.yaml"
     text = path.read_text()
     assert "\nhand: right\n" in text

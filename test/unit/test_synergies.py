@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from hand_grip_node.synergies import JOINT_NAMES, PostureSynergies, load_rom
+from simcore import JOINT_NAMES
+from hand_grip_node.search.synergies import PostureSynergies, load_rom
 
 
 @pytest.fixture(scope="module")
@@ -48,4 +49,4 @@ def test_bad_shapes_raise(synergies):
     with pytest.raises(ValueError):
         synergies.coefficients_of(np.zeros(15))
     with pytest.raises(ValueError):   # identical postures: no 7 independent synergies
-        PostureSynergies(np.ones((8, len(JOINT_NAMES))), [str(i) for i in range(8)])
+        PostureSynergies(np.ones((8, len(JOINT_NAMES))), [str(i) for i in range(8)], 7)

@@ -6,11 +6,12 @@ import pytest
 import simcore
 from tf2_msgs.msg import TFMessage
 
-from hand_grip_node.optimiser import quaternion_matrix
-from hand_grip_node.recorder import type_hash
-from hand_grip_node.synergies import JOINT_NAMES
-from hand_grip_node.transforms import _rotation, grip_transforms
-from hand_grip_node.urdf import kinematic_tree
+from hand_grip_node.core.geometry import quaternion_matrix
+from hand_grip_node.ros.recorder import type_hash
+from simcore import JOINT_NAMES
+from hand_grip_node.core.geometry import axis_matrix
+from hand_grip_node.ros.transforms import grip_transforms
+from hand_grip_node.core.urdf import kinematic_tree
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +51,7 @@ def test_each_joint_transform_is_its_urdf_origin_turned_by_the_joint_angle(grip)
         origin_pos, origin_rot = joint.origin
         # the simulated joints separate by < 1 mm and bend as the URDF says (ODE joint error)
         assert np.linalg.norm(position - origin_pos) < 1e-3, joint.name
-        expected = origin_rot @ _rotation(joint.axis, angles[joint.name])
+        expected = origin_rot @ axis_matrix(joint.axis, angles[joint.name])
         assert np.linalg.norm(rotation - expected) < 0.03, joint.name
 
 

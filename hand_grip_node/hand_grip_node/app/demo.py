@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from .synergies import resolve_config_dir
+from ..core.config import resolve_config_dir
 
 
 def add_arguments(p) -> None:
@@ -33,7 +33,7 @@ def add_arguments(p) -> None:
 
 def node_command(params_file, extra=()) -> list:
     exe = shutil.which("hand-grip-node")
-    cmd = [exe] if exe else [sys.executable, "-m", "hand_grip_node.node"]
+    cmd = [exe] if exe else [sys.executable, "-m", "hand_grip_node.ros.node"]
     return cmd + ["--ros-args", "--params-file", str(params_file), *extra]
 
 
@@ -51,7 +51,7 @@ def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int:
 
 
 def run_demo(args) -> int:
-    from .cli import _fill_common, _print_yaml, _Ros, grip_summary, run_goal
+    from .client import RosSession, fill_common, grip_summary, print_yaml, run_goal
     from hand_grip_msgs.action import FindMaxForce
 
     t_start = time.monotonic()
@@ -69,9 +69,9 @@ def run_demo(args) -> int:
     node = subprocess.Popen(cmd)
     ros = None
     try:
-        ros = _Ros("hand_grip_demo")
+        ros = RosSession("hand_grip_demo")
         goal = FindMaxForce.Goal()
-        _fill_common(goal, _Defaults())
+        fill_common(goal, _Defaults())
         goal.max_evaluations = int(args.max_evaluations)
         goal.seed = int(args.seed)
         print("FindMaxForce goal: default pull-down grip (simcore.reference_request()), "
@@ -85,7 +85,7 @@ def run_demo(args) -> int:
             from .report import write_report
             summary["report"] = str(write_report(result.bag_path))
         summary["wall_time_s"] = round(time.monotonic() - t_start, 2)
-        _print_yaml(summary)
+        print_yaml(summary)
         return 0 if result.success else 1
     except (TimeoutError, RuntimeError) as exc:
         print(f"demo failed: {exc}", file=sys.stderr)

@@ -6,9 +6,9 @@ import math
 from pathlib import Path
 from types import SimpleNamespace
 
-from .bag import EVALUATIONS, OUTCOME
-from .markers import poses_from_markers
-from .recorder import read_bag
+from ..ros.names import TOPIC_EVALUATIONS, TOPIC_OUTCOME
+from ..ros.markers import poses_from_markers
+from ..ros.recorder import read_bag
 
 MARKERS = "/hand_grip/markers"
 
@@ -23,12 +23,13 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .render import force_label, render_grip
+    from ..core.render import render_grip
+    from ..core.text import force_label
 
     contents = read_bag(bag)
-    evaluations = contents.decoded(EVALUATIONS)
+    evaluations = contents.decoded(TOPIC_EVALUATIONS)
     if not evaluations:
-        raise ValueError(f"{bag}: no {EVALUATIONS} messages to report on")
+        raise ValueError(f"{bag}: no {TOPIC_EVALUATIONS} messages to report on")
     # an evaluation and its MarkerArray share their stamp (node.publish_evaluation)
     markers = {}
     for array in contents.decoded(MARKERS):
@@ -39,7 +40,7 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     ok = [e for e in evaluations if e.status == 0]
     # the search's answer (smallest Eq. 2 objective) when the bag has the goal's outcome, else
     # the evaluation with the highest F_max (a service bag)
-    outcomes = [o for o in contents.decoded(OUTCOME) if o.best.id]
+    outcomes = [o for o in contents.decoded(TOPIC_OUTCOME) if o.best.id]
     best = outcomes[-1].best if outcomes else (max(ok, key=lambda e: e.max_force) if ok else None)
     chosen = "search result" if outcomes else "highest F_max"
     index = list(range(1, len(evaluations) + 1))

@@ -17,34 +17,10 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from .optimiser import handle_geometry, quaternion_matrix
-
-
-def _get(obj, name, default=None):
-    if isinstance(obj, Mapping):
-        return obj.get(name, default)
-    return getattr(obj, name, default)
-
-
-def static_force_of(result_like) -> float:
-    """F_static of a simcore result (its certificate) or of a GripEvaluation-like object (its
-    ``static_force``); NaN when there is none."""
-    certificate = _get(result_like, "certificate", None)
-    source = certificate if certificate is not None else result_like
-    return float(_get(source, "static_force", math.nan))
-
-
-def force_label(max_force: float, static_force: float) -> str:
-    """'F_max 48.3 N, F_static 181.9 N (F_max/F_static 0.27)': the simulated maximum force beside
-    the largest force the same contacts could hold (the physics certificate's LP)."""
-    text = f"F_max {float(max_force):.1f} N"
-    if math.isinf(static_force):
-        return text + ", F_static unbounded"
-    if static_force > 0:
-        return text + f", F_static {static_force:.1f} N (F_max/F_static {max_force / static_force:.2f})"
-    if static_force == 0:
-        return text + ", F_static 0 N (the contacts hold no pull)"
-    return text   # NaN: not computed
+from .geometry import quaternion_matrix
+from .handles import handle_geometry
+from .results import attr, static_force_of
+from .text import force_label
 
 
 def body_shapes(config=None) -> dict:
@@ -62,13 +38,13 @@ def body_shapes(config=None) -> dict:
 
 
 def _poses(result_like) -> dict:
-    poses = _get(result_like, "body_poses")
+    poses = attr(result_like, "body_poses")
     if poses is None:
         raise ValueError("render: result has no body_poses")
     out = {}
     for name, pose in dict(poses).items():
-        pos = _get(pose, "position", None)
-        quat = _get(pose, "orientation", None)
+        pos = attr(pose, "position", default=None)
+        quat = attr(pose, "orientation", default=None)
         if pos is None:
             pos, quat = pose
         out[name] = (np.asarray(pos, float), quaternion_matrix(quat))
@@ -167,16 +143,16 @@ def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = N
     wall = [[(lo[0], lo[1], 0.0), (hi[0], lo[1], 0.0), (hi[0], hi[1], 0.0), (lo[0], hi[1], 0.0)]]
     ax.add_collection3d(Poly3DCollection(wall, facecolor="#9aa5b1", alpha=0.25, edgecolor="none", zorder=0))
 
-    contacts = _get(result_like, "contacts", None) or []
+    contacts = attr(result_like, "contacts", default=None) or []
     if contacts:
-        cpos = np.array([np.asarray(_get(c, "position"), float) for c in contacts])
-        tips = np.array([bool(_get(c, "fingertip", False)) for c in contacts])
+        cpos = np.array([np.asarray(attr(c, "position"), float) for c in contacts])
+        tips = np.array([bool(attr(c, "fingertip", default=False)) for c in contacts])
         if np.any(~tips):
             ax.scatter(*cpos[~tips].T, color="#1f77b4", s=18, depthshade=False, label="contact", zorder=4)
         if np.any(tips):
             ax.scatter(*cpos[tips].T, color="#d62728", s=30, depthshade=False, label="fingertip contact", zorder=5)
         if show_forces:
-            forces = np.array([np.asarray(_get(c, "force", (0, 0, 0)), float) for c in contacts])
+            forces = np.array([np.asarray(attr(c, "force", default=(0, 0, 0)), float) for c in contacts])
             scale = 0.03 / max(1e-9, float(np.max(np.linalg.norm(forces, axis=1))))
             ax.quiver(*cpos.T, *(forces * scale).T, color="#2ca02c", linewidth=1.0, zorder=6)
         ax.legend(loc="upper left", fontsize=7)
@@ -187,8 +163,8 @@ def render_grip(ax_or_path, result_like, handle=None, bodies: Mapping | None = N
     ax.set_zlabel("z [m]")
     ax.view_init(elev=view[0], azim=view[1], vertical_axis="y")
     if title is None:
-        force = _get(result_like, "max_force", None)
-        tips_n = _get(result_like, "fingertips_in_contact", None)
+        force = attr(result_like, "max_force", default=None)
+        tips_n = attr(result_like, "fingertips_in_contact", default=None)
         if force is not None:
             title = (force_label(float(force), static_force_of(result_like))
                      + (f", {int(tips_n)} fingertips" if tips_n is not None else ""))

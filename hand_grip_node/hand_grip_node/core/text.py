@@ -7,6 +7,8 @@ net for whole log lines (exception texts).  No ROS in here.
 """
 from __future__ import annotations
 
+import math
+
 # Characters of a request's string (a preset name) echoed into a log line or a reply: longer
 # than any preset name in config/handles.yaml (<= 12), short enough that a 100 kB name cannot
 # flood every log and reply. Longer strings are cut and say how long they were.
@@ -27,3 +29,16 @@ def printable(text) -> str:
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def force_label(max_force: float, static_force: float) -> str:
+    """'F_max 48.3 N, F_static 181.9 N (F_max/F_static 0.27)': the simulated maximum force beside
+    the largest force the same contacts could hold (the physics certificate's LP)."""
+    text = f"F_max {float(max_force):.1f} N"
+    if math.isinf(static_force):
+        return text + ", F_static unbounded"
+    if static_force > 0:
+        return text + f", F_static {static_force:.1f} N (F_max/F_static {max_force / static_force:.2f})"
+    if static_force == 0:
+        return text + ", F_static 0 N (the contacts hold no pull)"
+    return text   # NaN: not computed

@@ -10,23 +10,14 @@ so robot_state_publisher can pose the model from ``/joint_states``.
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .messages import attr, pose_of
-from .optimiser import quaternion_matrix
-
-
-def rpy(m: np.ndarray) -> tuple:
-    """URDF roll-pitch-yaw (fixed x, y, z) of a rotation matrix."""
-    pitch = math.asin(max(-1.0, min(1.0, -m[2, 0])))
-    if abs(m[2, 0]) < 1 - 1e-9:
-        return math.atan2(m[2, 1], m[2, 2]), pitch, math.atan2(m[1, 0], m[0, 0])
-    return math.atan2(-m[1, 2], m[1, 1]), pitch, 0.0
+from .geometry import quaternion_matrix, rpy
+from .results import attr, pose_of
 
 
 def _origin(pos, rot) -> str:

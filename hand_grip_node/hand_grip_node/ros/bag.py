@@ -6,10 +6,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from .names import TOPIC_EVALUATIONS, TOPIC_OUTCOME
 from .recorder import message_class, read_bag
-
-EVALUATIONS = "/hand_grip/evaluations"
-OUTCOME = "/hand_grip/find_max_force/outcome"
 
 
 def info(path) -> dict:
@@ -19,7 +17,7 @@ def info(path) -> dict:
     for msg in contents.messages:
         counts[msg.topic] = counts.get(msg.topic, 0) + 1
     times = [msg.log_time for msg in contents.messages]
-    evaluations = contents.decoded(EVALUATIONS)
+    evaluations = contents.decoded(TOPIC_EVALUATIONS)
     ok = [e for e in evaluations if e.status == 0]
     summary = {
         "bag": str(Path(path)),
@@ -35,7 +33,7 @@ def info(path) -> dict:
         "failed_evaluations": len(evaluations) - len(ok),
         "best_force": max((e.max_force for e in ok), default=0.0),
     }
-    outcomes = contents.decoded(OUTCOME)
+    outcomes = contents.decoded(TOPIC_OUTCOME)
     if outcomes:
         summary["outcome"] = {"success": outcomes[-1].success, "message": outcomes[-1].message,
                               "max_force": outcomes[-1].max_force}

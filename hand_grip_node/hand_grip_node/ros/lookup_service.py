@@ -21,10 +21,9 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Mapping, Sequence
 
-from .lookup import GripAtlas, default_atlas_path
-from .text import ECHO_LIMIT, echo
-
-SERVICE_NAME = "/hand_grip/lookup_max_force"
+from ..core.text import ECHO_LIMIT, echo
+from ..studies.lookup import GripAtlas, default_atlas_path
+from .names import LOOKUP_SERVICE
 
 
 def _three(values) -> list:
@@ -141,7 +140,7 @@ def add_lookup_service(node, atlas_path: str | Path | None = None, callback_grou
                 "lookup_max_force: the atlas was computed with other config files than the "
                 "ones in use now (config hash differs); regenerate it with `hand-grip atlas "
                 "config/atlas_default.yaml` for answers that match this configuration")
-    service = node.create_service(LookupMaxForce, SERVICE_NAME, handler,
+    service = node.create_service(LookupMaxForce, LOOKUP_SERVICE, handler,
                                   callback_group=callback_group)
     service.lookup_handler = handler
     return service

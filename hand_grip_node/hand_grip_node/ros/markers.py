@@ -19,10 +19,11 @@ from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .messages import attr, body_poses, stamp_msg
-from .optimiser import quaternion_matrix
-from .render import force_label, static_force_of
-from .urdf import body_shape
+from ..core.geometry import quaternion_matrix
+from ..core.results import attr, body_poses, static_force_of
+from ..core.text import force_label
+from ..core.urdf import body_shape
+from .messages import stamp_msg
 
 FRAME = "wall"
 WALL = ColorRGBA(r=0.55, g=0.55, b=0.58, a=1.0)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Iterable, Optional, Sequence
+from typing import Iterable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -17,10 +17,12 @@ from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry, SearchOu
 from sensor_msgs.msg import JointState
 from simcore.certificate import PUBLISHED_FIELDS as CERTIFICATE_FIELDS   # GripEvaluation's names
 
-from .optimiser import handle_geometry, simulator_config
-from .synergies import JOINT_NAMES
-from .text import echo
-from .vectors import norm_text, scaled_norm
+from simcore import JOINT_NAMES, QUATERNION_TOLERANCE
+
+from ..core.config import simulator_config
+from ..core.geometry import norm_text, scaled_norm
+from ..core.results import attr
+from ..core.text import echo
 
 
 class InvalidInput(ValueError):
@@ -31,20 +33,41 @@ class InvalidInput(ValueError):
         self.field = field
 
 
+# field of Limits -> the node parameter (config/hand_grip_node.yaml) it comes from
+LIMIT_PARAMETERS = {
+    "position_limit": "limits.position_limit",
+    "handle_size_min": "limits.handle_size_min",
+    "handle_size_max": "limits.handle_size_max",
+    "handle_inclination_max": "limits.handle_inclination_max",
+    "synergy_coefficient_limit": "limits.synergy_coefficient_limit",
+    "direction_norm_min": "limits.direction_norm_min",
+    "max_evaluations_cap": "search.max_evaluations_cap",
+    "population_size_cap": "search.population_size_cap",
+}
+
+
 @dataclass(frozen=True)
 class Limits:
-    """Input limits, from the node parameters (config/hand_grip_node.yaml)."""
+    """Input limits of the node's requests. No value of its own: every field is a node parameter
+    (:data:`LIMIT_PARAMETERS`) but ``synergy_count``, the posture database's. How far |q| may be
+    from 1 is not a node limit but the simulator's (``simcore.QUATERNION_TOLERANCE``), so the
+    node and a direct simcore caller accept the same quaternions."""
 
-    quaternion_norm_tolerance: float = 0.01
-    position_limit: float = 1.0
-    handle_size_min: float = 0.002
-    handle_size_max: float = 1.0
-    handle_inclination_max: float = math.pi / 2
-    synergy_coefficient_limit: float = 100.0
-    direction_norm_min: float = 1e-9
-    synergy_count: int = 7
-    max_evaluations_cap: int = 2000
-    population_size_cap: int = 256
+    position_limit: float
+    handle_size_min: float
+    handle_size_max: float
+    handle_inclination_max: float
+    synergy_coefficient_limit: float
+    direction_norm_min: float
+    synergy_count: int
+    max_evaluations_cap: int
+    population_size_cap: int
+
+    @classmethod
+    def from_parameters(cls, value, synergy_count: int) -> "Limits":
+        """``value(parameter name)`` for every field of :data:`LIMIT_PARAMETERS`."""
+        return cls(synergy_count=int(synergy_count),
+                   **{name: value(parameter) for name, parameter in LIMIT_PARAMETERS.items()})
 
 
 # ---------------------------------------------------------------- small checks
@@ -62,9 +85,9 @@ def quaternion(q: Quaternion, limits: Limits, field: str = "hand_orientation") -
     norm, unit = scaled_norm(_finite((q.x, q.y, q.z, q.w), field))
     if norm == 0.0:
         raise InvalidInput(field, "is the zero quaternion; give a unit quaternion (x, y, z, w)")
-    if not abs(norm - 1.0) <= limits.quaternion_norm_tolerance:
+    if not abs(norm - 1.0) <= QUATERNION_TOLERANCE:
         raise InvalidInput(field, f"has norm {norm_text(norm)}; must be a unit quaternion "
-                                  f"(|norm - 1| <= {limits.quaternion_norm_tolerance:g})")
+                                  f"(|norm - 1| <= {QUATERNION_TOLERANCE:g})")
     return tuple(float(v) for v in unit)
 
 
@@ -112,14 +135,6 @@ def synergy_coefficients(values: Sequence[float], limits: Limits,
     out = np.zeros(limits.synergy_count)
     out[:arr.size] = arr
     return out
-
-
-def load_handle_presets(config=None) -> tuple[dict, str]:
-    """(presets {name: {width, height, depth, inclination}}, default name) of a simcore config
-    (None: the default folder's), in the geometry simcore simulates."""
-    config = config if config is not None else simulator_config()
-    presets = {str(name): handle_geometry(str(name), config) for name in config.handles["presets"]}
-    return presets, str(config.handles["default"])
 
 
 def handle(h: HandleGeometry, presets: dict, default_preset: str, limits: Limits,
@@ -328,32 +343,3 @@ def to_plain(msg):
     if isinstance(msg, bytes):
         return list(msg)
     return msg
-
-
-def attr(obj, *names, default=None):
-    """First of ``names`` present on ``obj`` as an attribute or a mapping key."""
-    for name in names:
-        if isinstance(obj, dict) and name in obj:
-            return obj[name]
-        if not isinstance(obj, dict) and hasattr(obj, name):
-            return getattr(obj, name)
-    return default
-
-
-def pose_of(pose) -> tuple:
-    """((x, y, z), (qx, qy, qz, qw)) from a (position, quaternion) pair or an object/dict with
-    position/orientation."""
-    position = attr(pose, "position", "pos")
-    if position is None:
-        position, orientation = pose[0], pose[1]
-    else:
-        orientation = attr(pose, "orientation", "quaternion", "quat", default=(0, 0, 0, 1))
-    return tuple(float(v) for v in position), tuple(float(v) for v in orientation)
-
-
-def body_poses(result, body_names: Sequence[str]) -> dict:
-    """{body: (position, quaternion)} of a simcore result (a dict, or a list in body order)."""
-    poses = attr(result, "body_poses", default={}) or {}
-    if isinstance(poses, dict):
-        return {str(k): pose_of(v) for k, v in poses.items()}
-    return {name: pose_of(p) for name, p in zip(body_names, poses)}

@@ -49,27 +49,20 @@ from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation, SearchOutcome, SearchProgress
 from hand_grip_msgs.srv import EvaluateGrip
 
+from ..core.config import exact_keys, resolve_config_dir, simulator_config
+from ..core.handles import handle_presets
+from ..core.text import echo, printable
+from ..core.urdf import generate_urdf, kinematic_tree
+from ..search.objective import Objective
+from ..search.optimiser import SearchSettings, find_max_force
+from ..search.synergies import PostureSynergies
 from . import messages as m
 from .markers import MarkerSettings, grip_markers
-from .objective import Objective
-from .optimiser import SearchSettings, find_max_force, simulator_config
+from .names import (ACTION, NODE_NAME, SERVICE, TOPIC_EVALUATIONS, TOPIC_JOINT_STATES, TOPIC_MARKERS,
+                    TOPIC_OUTCOME, TOPIC_PROGRESS, TOPIC_ROBOT_DESCRIPTION, TOPIC_TF)
 from .recorder import BagWriter, Qos
-from .synergies import PostureSynergies, resolve_config_dir
 from .transforms import grip_transforms
-from .text import echo, printable
-from .urdf import generate_urdf, kinematic_tree
 
-NODE_NAME = "hand_grip"
-SERVICE = "/hand_grip/evaluate_grip"
-ACTION = "/hand_grip/find_max_force"
-TOPIC_EVALUATIONS = "/hand_grip/evaluations"
-TOPIC_MARKERS = "/hand_grip/markers"
-TOPIC_JOINT_STATES = "/joint_states"
-TOPIC_ROBOT_DESCRIPTION = "/robot_description"
-TOPIC_TF = "/tf"
-# recorded only (the action's own feedback/result topics carry the same data live)
-TOPIC_PROGRESS = "/hand_grip/find_max_force/progress"
-TOPIC_OUTCOME = "/hand_grip/find_max_force/outcome"
 CONFIG_FILE = "hand_grip_node.yaml"
 
 QOS_LATCHED = Qos(depth=1, transient_local=True)
@@ -104,7 +97,6 @@ PARAMETERS = {
                              "(FIFO); false: goal workers and service calls overlap (read at "
                              "start)", None),
     "executor_threads": ("threads of the MultiThreadedExecutor (read at start)", (2, 256)),
-    "limits.quaternion_norm_tolerance": ("allowed | |q| - 1 | of hand_orientation", (0.0, 0.5)),
     "limits.position_limit": ("largest |coordinate| of palm_position_init [m]", (0.0, 10.0)),
     "limits.handle_size_min": ("smallest handle width/height/depth [m]", (0.0, 1.0)),
     "limits.handle_size_max": ("largest handle width/height/depth [m]", (0.0, 10.0)),
@@ -147,7 +139,7 @@ def load_defaults() -> dict:
     for path in candidates:
         if path.exists():
             data = yaml.safe_load(path.read_text())["hand_grip"]["ros__parameters"]
-            return _flatten(data)
+            return exact_keys(_flatten(data), PARAMETERS, str(path))
     raise FileNotFoundError(f"{CONFIG_FILE} not found in {[str(c) for c in candidates]}")
 
 
@@ -237,7 +229,7 @@ class HandGripNode(Node):
         self._tree = kinematic_tree(self._description)
         self._synergies = PostureSynergies.from_config()
         self._objective = Objective.from_config()
-        self._presets, self._default_preset = m.load_handle_presets(self._sim_config)
+        self._presets, self._default_preset = handle_presets(self._sim_config)
         self.add_on_set_parameters_callback(self.on_set_parameters)
         self._stopping = threading.Event()   # set by SIGINT/SIGTERM (main): goals end, then exit
         self._stop_reason = ""
@@ -293,17 +285,7 @@ class HandGripNode(Node):
         return SetParametersResult(successful=True)
 
     def limits(self) -> m.Limits:
-        return m.Limits(
-            quaternion_norm_tolerance=self.p("limits.quaternion_norm_tolerance"),
-            position_limit=self.p("limits.position_limit"),
-            handle_size_min=self.p("limits.handle_size_min"),
-            handle_size_max=self.p("limits.handle_size_max"),
-            handle_inclination_max=self.p("limits.handle_inclination_max"),
-            synergy_coefficient_limit=self.p("limits.synergy_coefficient_limit"),
-            direction_norm_min=self.p("limits.direction_norm_min"),
-            synergy_count=self._synergies.n_components,
-            max_evaluations_cap=self.p("search.max_evaluations_cap"),
-            population_size_cap=self.p("search.population_size_cap"))
+        return m.Limits.from_parameters(self.p, self._synergies.n_components)
 
     def bag_dir(self) -> Path:
         return Path(self.p("recording.bag_dir")).expanduser().resolve()

@@ -14,19 +14,14 @@ import numpy as np
 from geometry_msgs.msg import Quaternion, Transform, TransformStamped, Vector3
 from tf2_msgs.msg import TFMessage
 
-from .messages import body_poses, stamp_msg
-from .optimiser import matrix_quaternion, quaternion_matrix
-from .synergies import JOINT_NAMES
-from .urdf import kinematic_tree
+from simcore import JOINT_NAMES
+
+from ..core.geometry import axis_matrix, matrix_quaternion, quaternion_matrix
+from ..core.results import body_poses
+from ..core.urdf import kinematic_tree
+from .messages import stamp_msg
 
 WORLD = "wall"
-
-
-def _rotation(axis, angle: float) -> np.ndarray:
-    """Rotation matrix of ``angle`` about the unit ``axis`` (Rodrigues)."""
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
 
 
 def link_poses(result, description, tree=None) -> dict:
@@ -50,7 +45,7 @@ def link_poses(result, description, tree=None) -> dict:
         if joint.child not in poses and joint.parent in poses:
             parent_pos, parent_rot = poses[joint.parent]
             origin_pos, origin_rot = joint.origin
-            rot = parent_rot @ origin_rot @ _rotation(joint.axis, angles.get(joint.name, 0.0))
+            rot = parent_rot @ origin_rot @ axis_matrix(joint.axis, angles.get(joint.name, 0.0))
             poses[joint.child] = (parent_pos + parent_rot @ origin_pos, rot)
     return poses
 

@@ -12,36 +12,41 @@ so CMA-ES can climb out of failing regions. All constants live in ``config/optim
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, fields
 from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .synergies import load_yaml
+from ..core.config import exact_keys, load_yaml, section
 
 STATUS_OK = 0
 
 
 @dataclass(frozen=True)
 class Objective:
-    """Eq. 2 with its constants; call ``value(request_palm_init, result)``."""
+    """Eq. 2 with its constants (all from ``objective:`` of ``config/optimiser.yaml``); call
+    ``value(request_palm_init, result)``."""
 
-    travel_scale: float = 1000.0
-    fingertip_weight: Mapping[int, float] = field(
-        default_factory=lambda: {5: 1.0, 4: 0.9, 3: 0.5, 2: 0.25, 1: 0.1, 0: 0.05})
-    penalty_base: float = 10000.0
-    penalty_travel_scale: float = 1000.0
-    penalty_progress: float = 5000.0
+    travel_scale: float
+    fingertip_weight: Mapping[int, float]
+    penalty_base: float
+    penalty_travel_scale: float
+    penalty_progress: float
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "Objective":
-        data = dict(load_yaml("optimiser.yaml", config_dir).get("objective", {}))
+        """The ``objective:`` section; a missing or unknown key is a ValueError naming it."""
+        names = [f.name for f in fields(cls)]
+        data = exact_keys(section(load_yaml("optimiser.yaml", config_dir), "objective",
+                                  "optimiser.yaml"), names, "optimiser.yaml objective")
+        unknown = set(overrides) - set(names)
+        if unknown:
+            raise ValueError(f"unknown objective settings: {sorted(unknown)}")
         data.update(overrides)
-        weights = {int(k): float(v) for k, v in data.pop("fingertip_weight", {}).items()}
-        kwargs = {k: float(v) for k, v in data.items()}
-        if weights:
-            kwargs["fingertip_weight"] = weights
-        return cls(**kwargs)
+        weights = {int(k): float(v) for k, v in data.pop("fingertip_weight").items()}
+        if not weights:
+            raise ValueError("optimiser.yaml objective: fingertip_weight is empty")
+        return cls(fingertip_weight=weights, **{k: float(v) for k, v in data.items()})
 
     def weight(self, fingertips: int) -> float:
         """w_fingertips for ``fingertips`` in contact (clamped to the table's range)."""

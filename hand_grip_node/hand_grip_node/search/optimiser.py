@@ -24,12 +24,16 @@ import os
 import time
 from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, field, fields, replace
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ..core.config import load_simulator as _load_simulator
+from ..core.config import exact_keys, load_yaml, section, simulator_config
+from ..core.geometry import effective_force_direction, quaternion_matrix
+from ..core.handles import grip_point, handle_geometry, simcore_handle
 from .objective import STATUS_OK, Objective
-from .synergies import PostureSynergies, load_yaml, resolve_config_dir
+from .synergies import PostureSynergies
 
 N_PALM = 3
 
@@ -37,59 +41,61 @@ N_PALM = 3
 # ----------------------------------------------------------------------------- settings
 @dataclass(frozen=True)
 class SearchSettings:
-    """CMA-ES settings; defaults are the ``search:`` section of ``config/optimiser.yaml``."""
+    """CMA-ES settings. No value of its own: :meth:`from_config` reads every field from
+    ``config/optimiser.yaml`` (sections ``search``, ``placement``, ``placement_probe``)."""
 
-    max_evaluations: int = 200
-    population_size: int = 10
-    seed: int = 1
-    workers: int = 0                 # 0 = os.cpu_count()
-    parallel: str = "threads"        # "threads" (simcore releases the GIL) or "processes"
-    stage2: str = "fast"
-    sigma0: float = 0.5
-    palm_step_m: float = 0.01
-    palm_bound_m: float = 0.03
-    coefficient_bound: float = 2.5
-    tolfun: float = 0.1
-    tolx: float = 1e-3
-    tolstagnation_generations: int = 30
-    strength: float | None = None    # None = the strength of config/joints.yaml
-    initial_posture: str | None = "full_crimp"   # CMA-ES start posture (None: the database mean)
-    placement_probe_step_m: float = 0.005    # start penetrating? step the palm out of the wall ...
-    placement_probe_steps: int = 8           # ... at most this many times
-    tolflatfitness: int = 10                 # generations of flat fitness (all failures) tolerated
-    placement_offset_m: tuple[float, float, float] = (0.0, -0.0908, -0.020)
-    restarts: int = 1                        # independent CMA-ES runs, one after the other
-    restart_postures: tuple[str, ...] = ()   # start postures of runs 1.. (cycled; () = initial)
-    population_growth: float = 1.0           # run r has population_size * growth**r (IPOP: 2)
-    agreement_tolerance: float = 0.03        # a run "reached the best" within this (relative)
-    polish_fraction: float = 0.0             # share of the budget for a last run from the best x
-    polish_sigma: float = 0.1                # its sigma0 (normalised units)
-    replicas: int = 1                        # simulations per verified candidate (median)
-    verify_top: int = 0                      # best candidates of each run that are verified
-    replica_palm_m: float = 1e-5             # replica start jitter: palm (m) ...
-    replica_angle_rad: float = 1e-4          # ... and finger targets (rad), standard deviations
-    progress_interval_s: float = 0.5         # progress reported at least this often in a batch
+    max_evaluations: int
+    population_size: int
+    seed: int
+    workers: int                     # 0 = os.cpu_count()
+    parallel: str                    # "threads" (simcore releases the GIL) or "processes"
+    stage2: str
+    sigma0: float
+    palm_step_m: float
+    palm_bound_m: float
+    coefficient_bound: float
+    tolfun: float
+    tolx: float
+    tolstagnation_generations: int
+    initial_posture: str | None      # CMA-ES start posture (None: the database mean)
+    placement_probe_step_m: float    # start penetrating? step the palm out of the wall ...
+    placement_probe_steps: int       # ... at most this many times
+    tolflatfitness: int              # generations of flat fitness (all failures) tolerated
+    placement_offset_m: tuple[float, float, float]
+    restarts: int                    # independent CMA-ES runs, one after the other
+    restart_postures: tuple[str, ...]  # start postures of runs 1.. (cycled; () = initial)
+    population_growth: float         # run r has population_size * growth**r (IPOP: 2)
+    agreement_tolerance: float       # a run "reached the best" within this (relative)
+    polish_fraction: float           # share of the budget for a last run from the best x
+    polish_sigma: float              # its sigma0 (normalised units)
+    replicas: int                    # simulations per verified candidate (median)
+    verify_top: int                  # best candidates of each run that are verified
+    replica_palm_m: float            # replica start jitter: palm (m) ...
+    replica_angle_rad: float         # ... and finger targets (rad), standard deviations
+    progress_interval_s: float       # progress reported at least this often in a batch
+    # not a setting of the search but of the request: None = the simulator config's strength
+    # (config/joints.yaml); a climber profile overrides it
+    strength: float | None = None
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "SearchSettings":
-        """Defaults from ``optimiser.yaml``; keyword overrides win (None values are ignored)."""
+        """Every field from ``optimiser.yaml``; keyword overrides win (None values are ignored).
+        A key missing from the file, or one the settings do not know, is a ValueError."""
         data = load_yaml("optimiser.yaml", config_dir)
-        values: dict[str, Any] = dict(data.get("search", {}))
-        offset = data.get("placement", {}).get("offset_palm_frame_m")
-        if offset is not None:
-            values["placement_offset_m"] = tuple(float(v) for v in offset)
-        probe = data.get("placement_probe", {})
-        if "step_m" in probe:
-            values["placement_probe_step_m"] = float(probe["step_m"])
-        if "max_steps" in probe:
-            values["placement_probe_steps"] = int(probe["max_steps"])
-        values.update({k: v for k, v in overrides.items() if v is not None})
-        if "restart_postures" in values:
-            values["restart_postures"] = tuple(str(v) for v in values["restart_postures"])
-        names = {f.name for f in fields(cls)}
-        unknown = set(values) - names
+        values: dict[str, Any] = exact_keys(section(data, "search", "optimiser.yaml"),
+                                            SEARCH_KEYS, "optimiser.yaml search")
+        placement = exact_keys(section(data, "placement", "optimiser.yaml"),
+                               ("offset_palm_frame_m",), "optimiser.yaml placement")
+        probe = exact_keys(section(data, "placement_probe", "optimiser.yaml"),
+                           ("step_m", "max_steps"), "optimiser.yaml placement_probe")
+        values["placement_offset_m"] = tuple(float(v) for v in placement["offset_palm_frame_m"])
+        values["placement_probe_step_m"] = float(probe["step_m"])
+        values["placement_probe_steps"] = int(probe["max_steps"])
+        unknown = set(overrides) - {f.name for f in fields(cls)}
         if unknown:
             raise ValueError(f"unknown search settings: {sorted(unknown)}")
+        values.update({k: v for k, v in overrides.items() if v is not None})
+        values["restart_postures"] = tuple(str(v) for v in values["restart_postures"])
         return cls(**values).validated()
 
     def validated(self) -> "SearchSettings":
@@ -127,6 +133,12 @@ class SearchSettings:
     @property
     def worker_count(self) -> int:
         return self.workers if self.workers > 0 else (os.cpu_count() or 1)
+
+
+# the fields the ``search:`` section gives (the others come from other sections or requests)
+SEARCH_KEYS = tuple(f.name for f in fields(SearchSettings)
+                    if f.name not in ("placement_offset_m", "placement_probe_step_m",
+                                      "placement_probe_steps", "strength"))
 
 
 @dataclass(frozen=True)
@@ -169,97 +181,7 @@ class SearchResult:
     agreement_tolerance: float = 0.03
 
 
-# ----------------------------------------------------------------------------- geometry
-def quaternion_matrix(q: Sequence[float]) -> np.ndarray:
-    """Rotation matrix of a quaternion (x, y, z, w); normalises it; raises on zero/non-finite."""
-    q = np.asarray(q, dtype=float)
-    if q.shape != (4,) or not np.all(np.isfinite(q)):
-        raise ValueError("hand_orientation must be 4 finite numbers (x, y, z, w)")
-    n = float(np.linalg.norm(q))
-    if n < 1e-9:
-        raise ValueError("hand_orientation is a zero quaternion")
-    x, y, z, w = q / n
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def matrix_quaternion(m: np.ndarray) -> tuple:
-    """Quaternion (x, y, z, w), w >= 0, of a rotation matrix (Shepperd: the largest of 4 terms)."""
-    m = np.asarray(m, dtype=float)
-    terms = [1.0 + m[0, 0] - m[1, 1] - m[2, 2], 1.0 - m[0, 0] + m[1, 1] - m[2, 2],
-             1.0 - m[0, 0] - m[1, 1] + m[2, 2], 1.0 + m[0, 0] + m[1, 1] + m[2, 2]]
-    k = int(np.argmax(terms))
-    half = 0.5 * math.sqrt(terms[k])
-    skew = (m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1])    # 4 w (x, y, z)
-    sym = {(0, 1): m[0, 1] + m[1, 0], (0, 2): m[0, 2] + m[2, 0], (1, 2): m[1, 2] + m[2, 1]}
-    q = [0.0, 0.0, 0.0, 0.0]
-    q[k] = half
-    for j in range(4):
-        if j == k:
-            continue
-        if k == 3:
-            q[j] = skew[j] / (4.0 * half)
-        elif j == 3:
-            q[j] = skew[k] / (4.0 * half)
-        else:
-            q[j] = sym[(min(j, k), max(j, k))] / (4.0 * half)
-    q = np.asarray(q) / np.linalg.norm(q)
-    if q[3] < 0:
-        q = -q
-    return tuple(float(v) for v in q)
-
-
-def effective_force_direction(hand_orientation, force_direction) -> np.ndarray:
-    """e_force as a unit vector; all-zero means -y_palm ("along the palm, pulling")."""
-    e = np.asarray(force_direction, dtype=float)
-    if e.shape != (3,) or not np.all(np.isfinite(e)):
-        raise ValueError("force_direction must be 3 finite numbers")
-    n = float(np.linalg.norm(e))
-    if n == 0.0:
-        return -quaternion_matrix(hand_orientation)[:, 1]
-    return e / n
-
-
-def simcore_handle(handle):
-    """A request's handle as simcore takes it: a mapping of sizes as it is, a preset name, or
-    None for the default preset, which callers also spell "" or "preset" (the CLI default)."""
-    if isinstance(handle, Mapping):
-        return handle
-    return None if handle in (None, "", "preset") else str(handle)
-
-
-def handle_geometry(handle, config=None) -> dict:
-    """{width, height, depth, inclination (rad)} of a request's handle.
-
-    A mapping is taken as it is (request convention: metres, radians); a preset name (or the
-    default, see :func:`simcore_handle`) is looked up by the simcore config's
-    ``handle_geometry``; a stand-in config without one (or None) means the default folder's.
-    """
-    handle = simcore_handle(handle)
-    if isinstance(handle, Mapping):
-        return {"width": float(handle["width"]), "height": float(handle["height"]),
-                "depth": float(handle["depth"]), "inclination": float(handle.get("inclination", 0.0))}
-    if not hasattr(config, "handle_geometry"):
-        config = simulator_config()
-    return dict(config.handle_geometry(handle))
-
-
-def grip_point(handle: Mapping[str, float], pull_up: bool) -> np.ndarray:
-    """Centre of the handle's outer edge that the fingers wrap (wall frame).
-
-    The handle is a cuboid on the wall at the origin (x across its width, y up its height,
-    z out by its depth), rotated about x by ``inclination`` (positive: top face down and away
-    from the wall). The outer top edge for a pull down, the outer bottom edge for a pull up.
-    """
-    y = -0.5 * handle["height"] if pull_up else 0.5 * handle["height"]
-    z = handle["depth"]
-    a = handle["inclination"]
-    return np.array([0.0, y * math.cos(a) - z * math.sin(a), y * math.sin(a) + z * math.cos(a)])
-
-
+# ----------------------------------------------------------------------------- placement
 def initial_palm_position(hand_orientation, force_direction=(0.0, 0.0, 0.0), handle=None,
                           offset=None, config=None) -> np.ndarray:
     """The placement rule: the CMA-ES start for r_init.
@@ -276,25 +198,6 @@ def initial_palm_position(hand_orientation, force_direction=(0.0, 0.0, 0.0), han
 
 
 # ----------------------------------------------------------------------------- search
-_CONFIGS: dict = {}
-
-
-def simulator_config(config_dir=None, simulator=None):
-    """The simulator's config of a config folder, loaded once per process.
-
-    Every case of a sweep or a reproduction needs the same config, and building it re-reads and
-    re-validates the YAML. Keyed by the simulator and the resolved folder path, so a relative
-    and an absolute name of one folder share an entry and another folder gets its own (tests
-    that write a config do so in a folder of their own).
-    """
-    sim = _load_simulator(simulator)
-    root = resolve_config_dir(config_dir).resolve()
-    key = (sim, str(root))
-    if key not in _CONFIGS:
-        _CONFIGS[key] = sim.load_config(root)
-    return _CONFIGS[key]
-
-
 def _process_evaluate(request, config_dir):
     return _load_simulator(None).evaluate(request, simulator_config(config_dir))
 
@@ -310,14 +213,6 @@ def _make_pool(settings, sim, config):
         return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                    initializer=simulator_config, initargs=(str(config.directory),)), True
     return ThreadPoolExecutor(max_workers=workers, thread_name_prefix="grip-eval"), False
-
-
-def _load_simulator(simulator):
-    if simulator is not None:
-        return simulator
-    import simcore  # noqa: PLC0415 - imported lazily so the pure-Python parts work without it
-
-    return simcore
 
 
 @dataclass(frozen=True)

@@ -7,54 +7,23 @@ motion (``config/joints.yaml``). ``sigma_i`` is the standard deviation of the da
 synergy ``v_i``, so the coefficients ``c_i`` are normalised: ``c = 0`` is the mean posture and
 ``|c_i| = 1`` is one standard deviation along a synergy.
 
-Pure numpy + PyYAML; no ROS. simcore supplies the joint names and the config folder.
+Pure numpy + PyYAML; no ROS. simcore supplies the joint names; :mod:`hand_grip_node.core.config`
+finds and reads the config folder.
 """
 
 from __future__ import annotations
 
-import copy
 import math
 import os
-from pathlib import Path
 from typing import Mapping, Sequence
 
 import numpy as np
-import yaml
-
-# The 16 joints in DESIGN.md order: one list for the simulator and everything built on it.
-import simcore
+# The 16 joints in docs/design.md order: one list for the simulator and everything built on it.
 from simcore import JOINT_NAMES
 
+from ..core.config import load_yaml
+
 _FINGER_GROUPS = (("index", 3), ("middle", 3), ("ring", 3), ("little", 3), ("thumb", 4))
-
-
-def resolve_config_dir(config_dir: str | os.PathLike | None = None) -> Path:
-    """The project's ``config/`` folder: the argument, else simcore's (``$HAND_GRIP_CONFIG_DIR``,
-    the checkout, the copy packaged with simcore)."""
-    if config_dir is not None:
-        return Path(config_dir)
-    return Path(simcore.config_dir())
-
-
-_YAML_CACHE: dict = {}
-
-
-def load_yaml(name: str, config_dir: str | os.PathLike | None = None) -> dict:
-    """Load ``name`` (e.g. ``"postures.yaml"``) from the config folder.
-
-    Parsed once per file version (path, size, modification time) and returned as a deep copy:
-    a search reads three of these files, and parsing them took ~1 s of the GIL per search.
-    """
-    path = resolve_config_dir(config_dir) / name
-    stat = path.stat()
-    key = (str(path.resolve()), stat.st_size, stat.st_mtime_ns)
-    if key not in _YAML_CACHE:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-        if not isinstance(data, dict):
-            raise ValueError(f"{path}: expected a mapping at the top level")
-        _YAML_CACHE[key] = data
-    return copy.deepcopy(_YAML_CACHE[key])
 
 
 def _to_rad(value: float, unit: str) -> float:
@@ -66,7 +35,7 @@ def _to_rad(value: float, unit: str) -> float:
 
 
 def load_rom(config_dir: str | os.PathLike | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Joint range of motion (lower, upper) in radians, DESIGN.md order, from ``joints.yaml``.
+    """Joint range of motion (lower, upper) in radians, docs/design.md order, from ``joints.yaml``.
 
     Accepts per-joint entries with ``lower``/``upper``, ``min``/``max`` or ``rom: [lo, hi]``
     (optionally ``*_deg`` keys), and a top-level or per-joint ``angle_unit``/``unit``.
@@ -126,8 +95,8 @@ class PostureSynergies:
     """
 
     def __init__(self, postures: np.ndarray, names: Sequence[str],
-                 lower: np.ndarray | None = None, upper: np.ndarray | None = None,
-                 n_components: int = 7):
+                 n_components: int, lower: np.ndarray | None = None,
+                 upper: np.ndarray | None = None):
         postures = np.asarray(postures, dtype=float)
         if postures.ndim != 2 or postures.shape[1] != len(JOINT_NAMES):
             raise ValueError(f"postures must be (n, {len(JOINT_NAMES)}), got {postures.shape}")
@@ -151,12 +120,12 @@ class PostureSynergies:
     def from_config(cls, config_dir: str | os.PathLike | None = None) -> "PostureSynergies":
         """Build from ``postures.yaml`` and the ROM of ``joints.yaml`` in the config folder."""
         data = load_yaml("postures.yaml", config_dir)
-        unit = str(data.get("angle_unit", "deg"))
+        unit = str(data["angle_unit"])
         entries = data["postures"]
         names = list(entries)
         postures = np.array([_posture_angles(entries[n], unit, n) for n in names])
         lower, upper = load_rom(config_dir)
-        return cls(postures, names, lower, upper, int(data.get("n_components", 7)))
+        return cls(postures, names, int(data["n_components"]), lower, upper)
 
     @property
     def n_components(self) -> int:

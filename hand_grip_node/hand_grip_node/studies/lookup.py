@@ -34,9 +34,9 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from .atlas import (CONTINUOUS_AXES, NOMINAL_SPAN, NOMINAL_SPAN_DEG, pose_coordinates,
-                    read_metadata, read_rows)
-from .synergies import load_yaml, resolve_config_dir
+from ..core.config import load_yaml, resolve_config_dir
+from .atlas.spec import CONTINUOUS_AXES, NOMINAL_SPAN, NOMINAL_SPAN_DEG, pose_coordinates
+from .atlas.store import read_metadata, read_rows
 
 #: Default tolerance of the inside test, in normalised units (1e-4 of 90 deg = 0.009 deg): far
 #: above float32 round-off of a quaternion (~1e-5 deg), far below any atlas spacing.
@@ -247,7 +247,7 @@ class GripAtlas:
 
     def config_matches(self, config_dir=None) -> bool:
         """Whether the atlas was computed with the config files in use now (same config hash)."""
-        from .atlas import config_hash  # noqa: PLC0415
+        from .atlas.store import config_hash  # noqa: PLC0415
 
         return self.metadata.get("config_hash") == config_hash(config_dir)
 

@@ -27,7 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .optimiser import SearchResult, SearchSettings, find_max_force, simulator_config
+from ..core.config import simulator_config
+from ..search.optimiser import SearchResult, SearchSettings, find_max_force
 from .sampling import Case, SamplerSettings, sample_cases
 
 #: Table 2 of the paper (Orzechowski et al. 2020): {gravity: {group: row values}}.
@@ -340,7 +341,7 @@ def write_plots(out: Path, outcomes, handle, config) -> list[str]:
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt  # noqa: PLC0415
 
-    from .render import render_grip  # noqa: PLC0415
+    from ..core.render import render_grip  # noqa: PLC0415
 
     files = []
     fig, ax = plt.subplots(figsize=(6.4, 4.4))

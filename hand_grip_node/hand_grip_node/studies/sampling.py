@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .atlas import case_pose
-from .synergies import load_yaml
+from ..core.config import load_yaml
+from .atlas.spec import case_pose
 
 
 @dataclass(frozen=True)

@@ -1,12 +1,13 @@
 """simcore: the ODE hand-to-handle simulation (Algorithm 1 of Orzechowski et al. 2020).
 
-Public API (see simcore/README.md): load_config, config_dir, EvaluationRequest, evaluate, hold,
+Public API (see simcore/README.md): load_config, EvaluationRequest, evaluate, hold,
 hand_description, reference_request, certify, JOINT_NAMES, BODY_NAMES, STATUS_NAMES.
 """
 from ._bench_inputs import benchmark_requests
 from ._api import (
     BODY_NAMES,
     JOINT_NAMES,
+    QUATERNION_TOLERANCE,
     STATUS_NAMES,
     Contact,
     EvaluationRequest,
@@ -14,7 +15,6 @@ from ._api import (
     InternalLoad,
     HoldResult,
     SimConfig,
-    config_dir,
     evaluate,
     hand_description,
     hold,
@@ -23,11 +23,13 @@ from ._api import (
     reference_request,
     time_step_variant,
 )
+from . import rotation
 from .certificate import Certificate, certify, with_static_force
 
 __all__ = [
     "BODY_NAMES",
     "JOINT_NAMES",
+    "QUATERNION_TOLERANCE",
     "STATUS_NAMES",
     "Certificate",
     "Contact",
@@ -38,13 +40,13 @@ __all__ = [
     "InternalLoad",
     "HoldResult",
     "SimConfig",
-    "config_dir",
     "evaluate",
     "hand_description",
     "hold",
     "load_config",
     "reference_placement",
     "reference_request",
+    "rotation",
     "time_step_variant",
     "with_static_force",
 ]

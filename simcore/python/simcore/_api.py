@@ -10,7 +10,7 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 import numpy as np
 import yaml
 
-from . import _simcore
+from . import _simcore, rotation
 
 JOINT_NAMES: Tuple[str, ...] = (
     "index_mcp", "index_pip", "index_dip",
@@ -33,35 +33,20 @@ _CONFIG_FILES = ("hand_model.yaml", "joints.yaml", "simulation.yaml", "handles.y
 # --------------------------------------------------------------------------------------------
 # configuration
 
-def _candidate_config_dirs(explicit: Optional[Union[str, os.PathLike]]) -> List[Path]:
-    out: List[Path] = []
-    if explicit is not None:
-        return [Path(explicit)]
-    env = os.environ.get("HAND_GRIP_CONFIG_DIR")
-    if env:
-        return [Path(env)]
-    here = Path(__file__).resolve().parent
-    # editable / in-tree: <repo>/simcore/python/simcore/_api.py -> <repo>/config
-    out.append(here.parents[2] / "config")
-    try:
-        from . import _build_info  # written at build time
-
-        out.append(Path(_build_info.SOURCE_CONFIG_DIR))
-    except ImportError:
-        pass
-    out.append(here / "config")  # copy packaged at build time
-    return out
-
-
-def config_dir(config_dir: Optional[Union[str, os.PathLike]] = None) -> Path:
-    """The resolved config directory: argument, $HAND_GRIP_CONFIG_DIR, the repository's config/
-    (source tree of an editable install, or the checkout the package was built from), else the
-    copy packaged at build time."""
-    cands = _candidate_config_dirs(config_dir)
-    for c in cands:
-        if (c / "simulation.yaml").is_file() and (c / "hand_model.yaml").is_file():
-            return c.resolve()
-    raise FileNotFoundError("simcore config directory not found; tried: " + ", ".join(map(str, cands)))
+def config_folder(folder: Optional[Union[str, os.PathLike]]) -> Path:
+    """The folder a caller names, else ``$HAND_GRIP_CONFIG_DIR``. Finding a config folder (the
+    checkout, an installed copy) is the application's job (hand_grip_node.core.config); simcore
+    only reads the folder it is given."""
+    if folder is None:
+        folder = os.environ.get("HAND_GRIP_CONFIG_DIR")
+    if not folder:
+        raise ValueError("simcore.load_config: name the config folder (or set "
+                         "$HAND_GRIP_CONFIG_DIR; hand_grip_node.core.config finds one)")
+    path = Path(folder)
+    missing = [f for f in _CONFIG_FILES if not (path / f).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{path}: not a config folder (missing {', '.join(missing)})")
+    return path.resolve()
 
 
 @dataclass
@@ -103,19 +88,6 @@ def _unit(v: Sequence[float]) -> np.ndarray:
     return a / n
 
 
-def _quat_z_to(d: np.ndarray) -> Tuple[float, float, float, float]:
-    """Quaternion (x,y,z,w) rotating +z onto unit vector d."""
-    z = np.array([0.0, 0.0, 1.0])
-    c = float(np.dot(z, d))
-    if c < -1 + 1e-12:
-        return (1.0, 0.0, 0.0, 0.0)
-    axis = np.cross(z, d)
-    w = 1.0 + c
-    q = np.array([axis[0], axis[1], axis[2], w])
-    q /= np.linalg.norm(q)
-    return tuple(float(x) for x in q)
-
-
 def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
     palm = hand["palm"]
     lay = hand["layout"]
@@ -153,7 +125,7 @@ def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
         fname = FINGERS[finger]
         anchor = base.copy()
         parent = 0
-        q = _quat_z_to(d)
+        q = rotation.z_to(d)
         ji = 0
         for k in (1, 2, 3):
             p = ph[f"{fname}_{k}"]
@@ -234,9 +206,9 @@ def _build_settings(sim: Dict[str, Any]):
 
 def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
                 overrides: Optional[Mapping[str, Any]] = None) -> SimConfig:
-    """Read config/*.yaml. `overrides` may replace simulation.yaml keys (e.g. {"time_step": 0.05})
-    and "strength"."""
-    d = globals()["config_dir"](config_dir)
+    """Read the config folder ``config_dir`` (None: ``$HAND_GRIP_CONFIG_DIR``). `overrides` may
+    replace simulation.yaml keys (e.g. {"time_step": 0.05}) and "strength"."""
+    d = config_folder(config_dir)
     data = {f: _read_yaml(d / f) for f in _CONFIG_FILES}
     hand, joints, sim, handles = (data[f] for f in _CONFIG_FILES)
     sim = dict(sim)
@@ -299,13 +271,6 @@ def _vec(name: str, v: Any, n: int) -> np.ndarray:
     return a
 
 
-def _rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """v rotated by the unit quaternion q = (x, y, z, w); both broadcast over leading axes."""
-    q = np.asarray(q, dtype=float)
-    u, w = q[..., :3], q[..., 3:]
-    return v + 2.0 * np.cross(u, np.cross(u, v) + w * v)
-
-
 def _to_input(req: EvaluationRequest, cfg: SimConfig, fixed_force: float = -1.0):
     if not isinstance(req, EvaluationRequest):
         raise ValueError("request: expected simcore.EvaluationRequest")
@@ -318,7 +283,7 @@ def _to_input(req: EvaluationRequest, cfg: SimConfig, fixed_force: float = -1.0)
     q = q / nq
     f = _vec("force_direction", req.force_direction, 3)
     nf = float(np.linalg.norm(f))
-    e = _rotate(q, np.array([0.0, -1.0, 0.0])) if nf == 0.0 else f / nf
+    e = rotation.rotate(q, np.array([0.0, -1.0, 0.0])) if nf == 0.0 else f / nf
     r = _vec("palm_position_init", req.palm_position_init, 3)
     th = _vec("finger_angles_target", req.finger_angles_target, len(JOINT_NAMES))
     if req.handle is None or isinstance(req.handle, str):

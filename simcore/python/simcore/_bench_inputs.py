@@ -7,21 +7,13 @@ from typing import List, Optional, Tuple
 
 import numpy as np
 
+from . import rotation
 from ._api import EvaluationRequest, SimConfig, load_config, reference_placement, reference_request
 
 # (handle preset, hand pitch about x_wall in degrees)
 BENCH_HANDLES: Tuple[Tuple[str, float], ...] = (
     ("jug", 0.0), ("jug", 10.0), ("big_jug", 0.0), ("incut_20", 0.0), ("sloper_20", 0.0))
 BENCH_TILTS_DEG: Tuple[float, ...] = (0.0, 20.0)
-
-
-def _qmul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz)
 
 
 def benchmark_requests(cfg: Optional[SimConfig] = None) -> List[Tuple[str, EvaluationRequest]]:
@@ -36,20 +28,19 @@ def benchmark_requests(cfg: Optional[SimConfig] = None) -> List[Tuple[str, Evalu
     rz = (0.0, 0.0, 1.0, 0.0)  # rotation pi about z_wall
     for name, pitch in BENCH_HANDLES:
         hg = cfg.handle_geometry(name)
-        p = math.radians(pitch) / 2
-        qp = (math.sin(p), 0.0, 0.0, math.cos(p))
+        qp = rotation.about_axis((1.0, 0.0, 0.0), math.radians(pitch))
         for pull in ("down", "up"):
             for tilt in BENCH_TILTS_DEG:
                 b = math.radians(tilt)
                 req = reference_request(cfg, handle=name, strength=float(cfg.joints["benchmark_strength"]))
-                req.hand_orientation = tuple(_qmul(qp, tuple(req.hand_orientation)))
+                req.hand_orientation = tuple(rotation.multiply(qp, tuple(req.hand_orientation)))
                 r0 = reference_placement(hg, cfg)
                 if pull == "down":
                     req.palm_position_init = tuple(float(x) for x in r0)
                     req.force_direction = (0.0, -math.cos(b), math.sin(b))
                 else:
                     req.palm_position_init = (float(-r0[0]), float(-r0[1]), float(r0[2]))
-                    req.hand_orientation = tuple(_qmul(rz, tuple(req.hand_orientation)))
+                    req.hand_orientation = tuple(rotation.multiply(rz, tuple(req.hand_orientation)))
                     req.force_direction = (0.0, math.cos(b), math.sin(b))
                 out.append((f"{name}/pitch{pitch:g}/pull_{pull}/tilt{tilt:g}", req))
     return out

@@ -35,7 +35,7 @@ from typing import List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
-from ._api import _rotate
+from .rotation import conjugate, rotate
 
 SQRT1_2 = math.sqrt(0.5)   # ODE's M_SQRT1_2 in dPlaneSpace
 NOT_COMPUTED = "not computed"   # static_status when the LP did not run
@@ -200,18 +200,14 @@ def _model(cfg) -> _Model:
                   universal2=universal2, distal=distal)
 
 
-def _conjugate(q: np.ndarray) -> np.ndarray:
-    return q * np.array([-1.0, -1.0, -1.0, 1.0])
-
-
 def _carry(model: _Model, poses: Tuple[np.ndarray, np.ndarray], body: np.ndarray, x: np.ndarray,
            point: np.ndarray) -> np.ndarray:
     """Rows of x (palm frame, zero pose) carried with bodies `body` to their poses at F_max;
     `point` (0/1 per row) says whether a row is a point (moves with the body) or a direction."""
     p, q = poses
     m = point[:, None]
-    local = _rotate(_conjugate(model.orientation0[body]), x - m * model.position0[body])
-    return _rotate(q[body], local) + m * p[body]
+    local = rotate(conjugate(model.orientation0[body]), x - m * model.position0[body])
+    return rotate(q[body], local) + m * p[body]
 
 
 @dataclass

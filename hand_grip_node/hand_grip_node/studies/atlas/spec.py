@@ -6,7 +6,7 @@ directions and handle types, and let a full-body climber model look the answer u
 ``find_max_force`` run with its own seed, derived from the case's inputs only, so a result never
 depends on which worker ran it or in which order.
 
-Case parametrisation (wall frame as in DESIGN.md; angles in degrees in the spec and the table):
+Case parametrisation (wall frame as in docs/design.md; angles in degrees in the spec and the table):
 
 * ``direction`` ``down`` / ``up`` and ``pull_angle_deg`` (e_force out of the wall plane, 0 =
   along the wall) and ``pull_side_deg`` (e_force turned sideways, towards +x_wall; 0 = in the
@@ -23,6 +23,10 @@ Case parametrisation (wall frame as in DESIGN.md; angles in degrees in the spec 
   the spec), ``gravity`` and ``strength`` (the joint-torque factor of a climber profile;
   ``config`` = the ``strength:`` of ``config/joints.yaml``).
 
+This module: the spec, its cases and the pose of a case (what the node's lookup needs; numpy and
+PyYAML only). One case runs in :mod:`.run`, rows are stored by :mod:`.store`, and :mod:`.sweep`
+runs every case on Dask and mounts the CLI.
+
 Results go to one Parquet file, one row per case (with the best grip's physics certificate,
 F_static included: simcore/README.md "Physics certificate"), with provenance (config hash, package
 versions, the spec) in the file metadata. Finished cases are first written one file each into
@@ -30,7 +34,8 @@ versions, the spec) in the file metadata. Finished cases are first written one f
 interrupted sweep loses nothing finished and a rerun computes only the missing cases, then
 merges everything into ``<out>``.
 
-CLI (mounted as ``hand-grip atlas`` by cli.py; also ``python -m hand_grip_node.atlas``)::
+CLI (mounted as ``hand-grip atlas`` by the application's cli; also
+``python -m hand_grip_node.studies.atlas``)::
 
     hand-grip atlas config/atlas_default.yaml --out data/atlas_default.parquet [--workers 2]
     hand-grip atlas SPEC --scheduler tcp://HOST:PORT      # an existing Dask cluster
@@ -40,30 +45,22 @@ No ROS in here.
 
 from __future__ import annotations
 
-import argparse
 import hashlib
-import importlib
-import importlib.util
 import itertools
 import json
 import math
 import os
-import platform
-import sys
-import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
 
-from .optimiser import matrix_quaternion, simulator_config
-from .synergies import JOINT_NAMES, load_yaml, resolve_config_dir
-from .vectors import scaled_norm
+from ...core.config import load_yaml, simulator_config
+from ...core.geometry import matrix_quaternion, principal, scaled_norm
+from ...core.handles import handle_geometry
 
-FORMAT = "hand_grip_atlas/1"
-METADATA_KEY = b"hand_grip_atlas"
 #: Continuous axes (interpolated by the lookup), in the order of the normalised input space.
 CONTINUOUS_AXES = ("pull_angle_deg", "pull_side_deg", "twist_deg", "pull_palmar_deg",
                    "pull_radial_deg", "strength")
@@ -74,7 +71,7 @@ AXIS_DEFAULTS = {"pull_angle_deg": 0.0, "pull_side_deg": 0.0, "twist_deg": 0.0,
                  "gravity": False, "direction": "down"}
 #: Span used to normalise an axis that the atlas samples at a single value (for distances only).
 #: Estimate: 90 deg is the whole range of a pull angle (along the wall .. straight out of it);
-#: 1.0 of strength = the average-population torques (DESIGN.md's one `strength` factor).
+#: 1.0 of strength = the average-population torques (docs/design.md's one `strength` factor).
 NOMINAL_SPAN = {"strength": 1.0}
 NOMINAL_SPAN_DEG = 90.0
 #: e_force may not point (nearly) straight out of the wall: the palm frame is undefined there.
@@ -87,21 +84,6 @@ def pull_direction(direction: str, pull_angle_deg: float, pull_side_deg: float =
     a, s = math.radians(pull_angle_deg), math.radians(pull_side_deg)
     sign = 1.0 if direction == "up" else -1.0
     return np.array([math.cos(a) * math.sin(s), sign * math.cos(a) * math.cos(s), math.sin(a)])
-
-
-def _rot_x(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def _rot_y(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def _rot_z(t):
-    c, s = math.cos(t), math.sin(t)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def pull_frame(e: np.ndarray) -> np.ndarray:
@@ -120,8 +102,8 @@ def case_pose(direction, pull_angle_deg, twist_deg=0.0, pull_side_deg=0.0, pull_
               pull_radial_deg=0.0):
     """(hand_orientation quaternion (x, y, z, w), unit e_force) of a case."""
     e = pull_direction(direction, pull_angle_deg, pull_side_deg)
-    rot = (pull_frame(e) @ _rot_y(math.radians(twist_deg)) @ _rot_x(math.radians(pull_palmar_deg))
-           @ _rot_z(math.radians(pull_radial_deg)))
+    rot = (pull_frame(e) @ principal("y", math.radians(twist_deg))
+           @ principal("x", math.radians(pull_palmar_deg)) @ principal("z", math.radians(pull_radial_deg)))
     return matrix_quaternion(rot), tuple(float(v) for v in e)
 
 
@@ -133,7 +115,7 @@ MIN_NORM = 1e-9
 def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequence[float]) -> dict:
     """The inverse of :func:`case_pose`: the atlas coordinates of a query.
 
-    ``force_direction`` all zero means -y_palm (DESIGN.md). Returns direction, pull_angle_deg,
+    ``force_direction`` all zero means -y_palm (docs/design.md). Returns direction, pull_angle_deg,
     pull_side_deg, twist_deg, pull_palmar_deg, pull_radial_deg (angles in (-180, 180]).
     Norms are scaled first (:func:`vectors.scaled_norm`), so extreme finite inputs work.
     """
@@ -238,8 +220,6 @@ def _axis_values(spec_axes: Mapping, key: str, rng=None, samples: int = 0):
 
 def _handle_entries(raw_handles, config_dir) -> list[tuple[str, tuple, Any]]:
     """[(name, geometry tuple, find_max_force handle argument)] of the spec's handles."""
-    from .optimiser import handle_geometry  # noqa: PLC0415
-
     config = simulator_config(config_dir)       # presets of the folder the cases run with
     out = []
     for entry in raw_handles if isinstance(raw_handles, list) else [raw_handles]:
@@ -273,7 +253,7 @@ def case_seed(base_seed: int, inputs: Mapping) -> int:
 
 def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     """Load and expand an atlas spec (a YAML path or a mapping) into its cases."""
-    from .optimiser import SearchSettings  # noqa: PLC0415
+    from ...search.optimiser import SearchSettings  # noqa: PLC0415
 
     raw = dict(spec) if isinstance(spec, Mapping) else yaml.safe_load(Path(spec).read_text())
     if not isinstance(raw, dict):
@@ -299,7 +279,7 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     def make(index, handle, gravity, strength, direction, angle, side, twist, palmar, radial):
         name, geom, arg = handle
         if strength in ("config", None):           # the `strength:` of config/joints.yaml
-            strength = float(load_yaml("joints.yaml", config_dir).get("strength", 1.0))
+            strength = float(load_yaml("joints.yaml", config_dir)["strength"])
         if direction not in ("down", "up"):
             raise ValueError(f"axes.direction: {direction!r} is not 'down' or 'up'")
         if abs(float(angle)) > MAX_PULL_ANGLE_DEG:
@@ -340,510 +320,3 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     return AtlasSpec(str(raw.get("name", "atlas")), tuple(cases), search_dict, handles[0][0], raw,
                      raw.get("output"),
                      None if config_dir is None else str(Path(config_dir).resolve()))
-
-
-# ----------------------------------------------------------------------------- provenance
-_CONFIG_HASHES: dict[str, str] = {}
-
-
-def config_hash(config_dir=None, cached: bool = False) -> str:
-    """sha256 over the content of the config files that decide a case's result (every top-level
-    *.yaml but the node parameters, the physics certificate's and atlas specs), parsed: comments and layout do not count, so
-    documenting a number does not mark an atlas stale. ``cached``: once per process and folder
-    (workers: their simulator config is loaded once, too)."""
-    root = resolve_config_dir(config_dir)
-    if cached and str(root) in _CONFIG_HASHES:
-        return _CONFIG_HASHES[str(root)]
-    h = hashlib.sha256()
-    for path in sorted(root.glob("*.yaml")):
-        if path.name in ("hand_grip_node.yaml", "certificate.yaml") or path.name.startswith("atlas"):
-            continue
-        content = json.dumps(yaml.safe_load(path.read_text()), sort_keys=True)
-        h.update(path.name.encode() + b"\0" + content.encode() + b"\0")
-    _CONFIG_HASHES[str(root)] = h.hexdigest()
-    return _CONFIG_HASHES[str(root)]
-
-
-def package_versions() -> dict:
-    from importlib import metadata  # noqa: PLC0415
-
-    out = {"python": platform.python_version()}
-    for name in ("hand-grip-node", "simcore", "numpy", "cma", "dask", "distributed", "pandas",
-                 "pyarrow"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-# ----------------------------------------------------------------------------- one case
-_SIMULATORS: dict[str, Any] = {}
-
-
-class SimulatorUnavailable(RuntimeError):
-    """The simulator (simcore) or its config cannot be loaded: no case can run."""
-
-
-def load_simulator(name: str = "simcore"):
-    """The simulator ``module``, ``module:attribute`` or ``path/file.py:attribute`` (an attribute
-    that is a class is instantiated); cached per process (its config: ``simulator_config``)."""
-    if name not in _SIMULATORS:
-        module, _, attr = name.rpartition(":") if name.count(":") else (name, "", "")
-        if module.endswith(".py"):
-            mod_name = "atlas_simulator_" + hashlib.sha256(module.encode()).hexdigest()[:12]
-            loader = importlib.util.spec_from_file_location(mod_name, module)
-            sim = importlib.util.module_from_spec(loader)
-            sys.modules[mod_name] = sim
-            loader.loader.exec_module(sim)
-        else:
-            sim = importlib.import_module(module)
-        if attr:
-            sim = getattr(sim, attr)
-            sim = sim() if isinstance(sim, type) else sim
-        if not hasattr(sim, "evaluate"):
-            raise RuntimeError(f"simulator {name!r} has no evaluate(): is simcore built? "
-                               "(bash scripts/bootstrap.sh)")
-        _SIMULATORS[name] = sim
-    return _SIMULATORS[name]
-
-
-def warm_up(simulator: str = "simcore", config_dir=None) -> str:
-    """Load the simulator and its config in this process (``client.run(warm_up)`` on workers)."""
-    simulator_config(config_dir, load_simulator(simulator))
-    return f"{platform.node()}:{os.getpid()}"
-
-
-def _vec(values, n=None) -> list:
-    out = [float(v) for v in (values if values is not None else ())]
-    return out if n is None or len(out) == n else (out + [math.nan] * n)[:n]
-
-
-def _certificate_columns(sim, best, config) -> dict:
-    """The published physics-certificate figures of a case's best grip, F_static included (NaN
-    without a certificate: a failed case, or a stand-in simulator)."""
-    from simcore.certificate import PUBLISHED_FIELDS  # noqa: PLC0415
-
-    fill = getattr(sim, "with_static_force", None)
-    certificate = (fill(best, config) if fill is not None and getattr(best, "certificate", None) is not None
-                   else None)
-    return {name: float(getattr(certificate, name)) if certificate is not None else math.nan
-            for name in PUBLISHED_FIELDS}
-
-
-def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir=None) -> dict:
-    """Algorithm 2 for one case; returns its table row. Runs on a Dask worker (or in-process)."""
-    from .optimiser import SearchSettings, find_max_force  # noqa: PLC0415
-
-    sim = load_simulator(simulator)
-    config = simulator_config(config_dir, sim)
-    settings = dict(search, strength=case.strength, seed=case.seed)
-    settings["placement_offset_m"] = tuple(settings["placement_offset_m"])
-    settings["restart_postures"] = tuple(settings.get("restart_postures", ()))
-    cpu = [0.0]
-
-    def on_evaluation(request, result, value):
-        cpu[0] += float(getattr(result, "cpu_time", 0.0) or 0.0)
-
-    t0 = time.process_time()
-    res = find_max_force(case.hand_orientation, case.force_direction, gravity=case.gravity,
-                         handle=case.handle_arg, settings=SearchSettings(**settings).validated(),
-                         on_evaluation=on_evaluation, config=config, simulator=sim)
-    # the run (restart) whose best is the answer
-    restart = next((run.index for run in res.restarts
-                    if run.best_objective == res.best_objective), 0)
-    process_cpu = time.process_time() - t0
-    best, req = res.best_result, res.best_request
-    row = {k: getattr(case, k) for k in ("index", "case_id", "seed", "handle", "gravity",
-                                          "strength", "direction") + CONTINUOUS_AXES[:-1]}
-    row["case_index"] = row.pop("index")
-    row.update(dict(zip(("handle_width", "handle_height", "handle_depth", "handle_inclination"),
-                        case.handle_geometry)))
-    row["hand_orientation"] = list(case.hand_orientation)
-    row["force_direction"] = list(case.force_direction)
-    contacts = []
-    for c in (getattr(best, "contacts", None) or []):
-        contacts.append({"body": str(c.body), "other": str(getattr(c, "other", "")),
-                         "fingertip": bool(c.fingertip), "position": _vec(c.position, 3),
-                         "normal": _vec(c.normal, 3), "force": _vec(c.force, 3)})
-    row.update({
-        "success": bool(res.success), "message": str(res.message),
-        "status": int(best.status) if best is not None else -1,
-        "status_name": str(getattr(best, "status_name", "")) if best is not None else "NONE",
-        "max_force": float(res.max_force),
-        "objective": float(res.best_objective) if math.isfinite(res.best_objective) else math.nan,
-        "palm_position_init": _vec(getattr(req, "palm_position_init", None), 3),
-        "finger_angles_target": _vec(getattr(req, "finger_angles_target", None), len(JOINT_NAMES)),
-        "palm_position": _vec(getattr(best, "palm_position", None), 3),
-        "finger_angles": _vec(getattr(best, "finger_angles", None), len(JOINT_NAMES)),
-        "synergy_coefficients": [float(v) for v in res.best_coefficients],
-        "fingertips_in_contact": int(getattr(best, "fingertips_in_contact", 0) or 0),
-        "contacts": contacts,
-        "steps": int(getattr(best, "steps", 0) or 0),
-        "palm_travel": float(getattr(best, "palm_travel", math.nan)),
-        "limit_reason": str(getattr(best, "limit_reason", "") or ""),
-        **_certificate_columns(sim, best, config),
-        "evaluations": int(res.evaluations), "failed_evaluations": int(res.failed_evaluations),
-        "generations": int(res.generations), "stop_reason": str(res.stop_reason),
-        "restart": int(restart),
-        # the answer's own uncertainty (optimiser.SearchResult): independent CMA-ES runs, how
-        # many reached max_force within agreement_tolerance, their spread, each run's best
-        "restarts": len(res.restarts), "restarts_agreeing": int(res.restarts_agreeing),
-        "restart_spread": float(res.restart_spread),
-        "agreement_tolerance": float(res.agreement_tolerance),
-        "restart_forces": [float(run.max_force) for run in res.restarts],
-        "cpu_time": cpu[0] if cpu[0] > 0 else process_cpu,
-        "wall_time": float(res.wall_time),
-        "config_hash": config_hash(config_dir, cached=True),
-        "worker": f"{platform.node()}:{os.getpid()}",
-    })
-    return row
-
-
-# ----------------------------------------------------------------------------- storage
-def schema():
-    import pyarrow as pa  # noqa: PLC0415
-    from simcore.certificate import PUBLISHED_FIELDS  # noqa: PLC0415
-
-    f64, lst = pa.float64(), pa.list_(pa.float64())
-    contact = pa.struct([("body", pa.string()), ("other", pa.string()), ("fingertip", pa.bool_()),
-                         ("position", lst), ("normal", lst), ("force", lst)])
-    cols = [("case_index", pa.int64()), ("case_id", pa.string()), ("seed", pa.int64()),
-            ("handle", pa.string()), ("handle_width", f64), ("handle_height", f64),
-            ("handle_depth", f64), ("handle_inclination", f64), ("gravity", pa.bool_()),
-            ("strength", f64), ("direction", pa.string())]
-    cols += [(k, f64) for k in CONTINUOUS_AXES[:-1]]
-    cols += [("hand_orientation", lst), ("force_direction", lst), ("success", pa.bool_()),
-             ("message", pa.string()), ("status", pa.int64()), ("status_name", pa.string()),
-             ("max_force", f64), ("objective", f64), ("palm_position_init", lst),
-             ("finger_angles_target", lst), ("palm_position", lst), ("finger_angles", lst),
-             ("synergy_coefficients", lst), ("fingertips_in_contact", pa.int64()),
-             ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("palm_travel", f64),
-             ("limit_reason", pa.string())]
-    cols += [(k, f64) for k in PUBLISHED_FIELDS]      # the best grip's physics certificate
-    cols += [("evaluations", pa.int64()),
-             ("failed_evaluations", pa.int64()), ("generations", pa.int64()),
-             ("stop_reason", pa.string()), ("restart", pa.int64()), ("restarts", pa.int64()),
-             ("restarts_agreeing", pa.int64()), ("restart_spread", f64),
-             ("agreement_tolerance", f64), ("restart_forces", lst), ("cpu_time", f64),
-             ("wall_time", f64),
-             ("config_hash", pa.string()), ("worker", pa.string())]
-    return pa.schema(cols)
-
-
-def _atomic_write(table, path: Path) -> None:
-    import pyarrow.parquet as pq  # noqa: PLC0415
-
-    tmp = path.with_name(f".tmp-{os.getpid()}-{path.name}")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
-
-
-def parts_dir(out: Path) -> Path:
-    return out.with_name(out.name + ".parts")
-
-
-def write_part(row: Mapping, out: Path) -> Path:
-    """One finished case, written atomically into ``<out>.parts/<case_id>.parquet``."""
-    import pyarrow as pa  # noqa: PLC0415
-
-    folder = parts_dir(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    path = folder / f"{row['case_id']}.parquet"
-    _atomic_write(pa.Table.from_pylist([dict(row)], schema=schema()), path)
-    return path
-
-
-def read_rows(path: Path) -> list[dict]:
-    import pyarrow.parquet as pq  # noqa: PLC0415
-
-    return pq.read_table(path).to_pylist()
-
-
-def read_metadata(path: str | os.PathLike) -> dict:
-    """The provenance stored in an atlas file (spec, config hash, package versions, ...)."""
-    import pyarrow.parquet as pq  # noqa: PLC0415
-
-    meta = pq.read_schema(path).metadata or {}
-    if METADATA_KEY not in meta:
-        raise ValueError(f"{path}: not a hand-grip atlas (no {METADATA_KEY.decode()} metadata)")
-    return json.loads(meta[METADATA_KEY])
-
-
-def finished_rows(out: Path, expected_hash: str | None = None) -> tuple[dict, list[str]]:
-    """{case_id: row} already computed (final file + part files) and notes on rows ignored."""
-    rows, notes = {}, []
-    sources = [out] if out.exists() else []
-    folder = parts_dir(out)
-    if folder.is_dir():
-        sources += sorted(p for p in folder.glob("*.parquet") if not p.name.startswith(".tmp-"))
-    for src in sources:
-        try:
-            for row in read_rows(src):
-                if expected_hash and row.get("config_hash") != expected_hash:
-                    notes.append(f"{src.name}: case {row['case_id']} was computed with another "
-                                 "config; recomputing it")
-                    continue
-                rows[row["case_id"]] = row
-        except Exception as exc:  # a torn part file (killed mid-write) is recomputed
-            notes.append(f"{src}: unreadable ({exc}); recomputing its cases")
-    return rows, notes
-
-
-def write_atlas(rows: Iterable[Mapping], out: str | os.PathLike, metadata: Mapping) -> Path:
-    """The atlas file: rows sorted by case index, provenance under the ``hand_grip_atlas`` key."""
-    import pyarrow as pa  # noqa: PLC0415
-
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    rows = sorted((dict(r) for r in rows), key=lambda r: r["case_index"])
-    table = pa.Table.from_pylist(rows, schema=schema())
-    meta = dict(table.schema.metadata or {})
-    meta[METADATA_KEY] = json.dumps(dict(metadata, format=FORMAT), sort_keys=True, default=str)
-    _atomic_write(table.replace_schema_metadata(meta), out)
-    return out
-
-
-# ----------------------------------------------------------------------------- sweep
-@dataclass
-class SweepReport:
-    total: int
-    skipped: int                 # already done before this run
-    computed: int                # finished in this run
-    failures: int                # cases whose search found no successful grip (all rows)
-    errors: list                 # [(case_id, text)] cases that raised (not written; rerun retries)
-    output: Path | None
-    wall_time: float
-    notes: list
-
-    def as_dict(self) -> dict:
-        d = asdict(self)
-        d["output"] = str(self.output) if self.output else None
-        return d
-
-
-def _progress(total: int, initial: int, enabled: bool):
-    from tqdm import tqdm  # noqa: PLC0415
-
-    return tqdm(total=total, initial=initial, unit="case", desc="atlas", disable=not enabled,
-                dynamic_ncols=True, file=sys.stderr)
-
-
-def sweep(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLike, *,
-          workers: int = 0, scheduler: str | None = None, serial: bool = False,
-          simulator: str = "simcore", progress: bool = True, config_dir=None,
-          max_cases: int | None = None,
-          on_case: Callable[[dict], None] | None = None) -> SweepReport:
-    """Run (or resume) an atlas sweep; returns what happened.
-
-    ``serial``: in this process, no Dask. Otherwise ``scheduler`` (``tcp://HOST:PORT``) or a
-    ``LocalCluster`` of ``workers`` processes (0 = cores) with one thread each, bound to
-    127.0.0.1. ``max_cases`` stops after computing that many (for tests and trial runs; the
-    merged file is then not written).
-    """
-    t0 = time.monotonic()
-    if not isinstance(spec, AtlasSpec):
-        spec = load_spec(spec, config_dir)
-    elif config_dir is not None and str(Path(config_dir).resolve()) != spec.config_dir:
-        raise ValueError(f"sweep: config_dir {config_dir} is not the spec's ({spec.config_dir})")
-    # the spec's folder throughout: the hash checked here is the one the cases' rows carry
-    config_dir = spec.config_dir
-    out = Path(out)
-    local_hash = config_hash(config_dir)
-    done, notes = finished_rows(out, local_hash)
-    wanted = {c.case_id for c in spec.cases}
-    todo = [c for c in spec.cases if c.case_id not in done]
-    skipped = len(spec.cases) - len(todo)
-    if max_cases is not None:
-        todo = todo[:max(0, int(max_cases))]
-    computed = 0
-    failures = sum(1 for cid, r in done.items() if cid in wanted and not r["success"])
-    errors: list = []
-    hashes = {r["config_hash"] for cid, r in done.items() if cid in wanted}
-    bar = _progress(len(spec.cases), skipped, progress)
-    bar.set_postfix(failures=failures)
-
-    def finish(row):
-        nonlocal failures, computed
-        computed += 1
-        write_part(row, out)
-        done[row["case_id"]] = row
-        hashes.add(row["config_hash"])
-        failures += 0 if row["success"] else 1
-        bar.set_postfix(failures=failures)
-        bar.update(1)
-        if on_case is not None:
-            on_case(row)
-
-    try:
-        if serial or not todo:
-            if todo:
-                try:
-                    warm_up(simulator, config_dir)
-                except Exception as exc:  # noqa: BLE001
-                    raise SimulatorUnavailable(f"cannot load simulator {simulator!r}: "
-                                               f"{type(exc).__name__}: {exc}") from exc
-            for case in todo:
-                try:
-                    finish(run_case(case, spec.search, simulator, config_dir))
-                except Exception as exc:  # noqa: BLE001 - reported, the rest goes on
-                    errors.append((case.case_id, f"{type(exc).__name__}: {exc}"))
-        else:
-            _dask_sweep(todo, spec, simulator, workers, scheduler, finish, errors)
-    finally:
-        bar.close()
-    if len(hashes) > 1:
-        notes.append(f"cases were computed with {len(hashes)} different configs: {sorted(hashes)}")
-    complete = all(c.case_id in done for c in spec.cases)
-    output = None
-    if complete and not computed and not parts_dir(out).is_dir() and out.exists() and \
-            [r["case_id"] for r in read_rows(out)] == [c.case_id for c in spec.cases]:
-        output = out                           # already complete: leave the file as it is
-    elif complete:
-        rows = [done[c.case_id] for c in spec.cases]
-        for c, r in zip(spec.cases, rows):
-            r["case_index"] = c.index          # a reused row takes this spec's numbering
-        metadata = {"name": spec.name, "spec": spec.raw, "search": spec.search,
-                    "default_handle": spec.default_handle,
-                    "config_hash": sorted(hashes)[0] if len(hashes) == 1 else sorted(hashes),
-                    "package_versions": package_versions(), "simulator": simulator,
-                    "cases": len(rows), "failures": sum(1 for r in rows if not r["success"]),
-                    "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        output = write_atlas(rows, out, metadata)
-        folder = parts_dir(out)
-        if folder.is_dir():
-            for p in folder.iterdir():
-                p.unlink()
-            folder.rmdir()
-    return SweepReport(len(spec.cases), skipped, computed, failures, errors, output,
-                       time.monotonic() - t0, notes)
-
-
-def local_cluster(workers: int):
-    """A LocalCluster of ``workers`` processes with one thread each, on 127.0.0.1 only."""
-    import logging  # noqa: PLC0415
-
-    from distributed import LocalCluster  # noqa: PLC0415
-
-    # No dashboard; the scheduler's own small HTTP server (health/metrics routes, always on)
-    # goes to a free port on 127.0.0.1 instead of 8787, so several clusters never collide.
-    # The sweep reports failed cases itself: the workers' own logs are kept to critical ones.
-    return LocalCluster(n_workers=max(1, int(workers)), threads_per_worker=1, processes=True,
-                        host="127.0.0.1", dashboard_address=None, silence_logs=logging.CRITICAL,
-                        scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
-
-
-def _dask_sweep(todo, spec, simulator, workers, scheduler, finish, errors):
-    from distributed import Client, as_completed  # noqa: PLC0415
-
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        cluster = local_cluster(workers or os.cpu_count() or 1)
-        client = Client(cluster)
-    try:
-        try:        # fail fast, once, when the workers cannot load the simulator or its config
-            client.run(warm_up, simulator, spec.config_dir)
-        except Exception as exc:  # noqa: BLE001
-            raise SimulatorUnavailable(f"the Dask workers cannot load simulator {simulator!r}: "
-                                       f"{type(exc).__name__}: {exc}") from exc
-        futures = {}
-        for i, case in enumerate(todo):
-            fut = client.submit(run_case, case, spec.search, simulator, spec.config_dir,
-                                key=f"atlas-{case.case_id}", pure=False, priority=-i)
-            futures[fut] = case
-        for fut in as_completed(futures):
-            case = futures[fut]
-            try:
-                row = fut.result()
-            except Exception as exc:  # noqa: BLE001 - a crashed case; the rest goes on
-                errors.append((case.case_id, f"{type(exc).__name__}: {exc}"))
-                continue
-            finish(row)
-            fut.release()
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-
-
-# ----------------------------------------------------------------------------- CLI
-def add_parser(subparsers) -> argparse.ArgumentParser:
-    """Mount ``atlas`` on an argparse subparsers object (``hand-grip atlas``)."""
-    p = subparsers.add_parser(
-        "atlas", help="sweep an atlas spec with Algorithm 2 on Dask (resumable, Parquet out)",
-        description="Run Algorithm 2 for every case of an atlas spec (YAML) on Dask and write one "
-                    "Parquet row per case. Rerunning the same command after an interruption "
-                    "computes only the missing cases.")
-    add_arguments(p)
-    p.set_defaults(func=run)
-    return p
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("spec", help="atlas spec (YAML), e.g. config/atlas_default.yaml")
-    p.add_argument("--out", help="Parquet file to write (default: the spec's `output:`)")
-    where = p.add_mutually_exclusive_group()
-    where.add_argument("--workers", type=int, default=0,
-                       help="LocalCluster worker processes, one thread each (default: cores)")
-    where.add_argument("--scheduler", metavar="tcp://HOST:PORT",
-                       help="use an existing Dask scheduler instead of a LocalCluster")
-    where.add_argument("--serial", action="store_true",
-                       help="run the cases one by one in this process (no Dask)")
-    p.add_argument("--list", action="store_true", help="print the cases (JSON lines) and exit")
-    p.add_argument("--max-cases", type=int, default=None,
-                   help="compute at most this many missing cases, then stop (a trial run)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--simulator", default="simcore", help=argparse.SUPPRESS)
-
-
-def run(args: argparse.Namespace) -> int:
-    try:
-        spec = load_spec(args.spec)
-    except (OSError, ValueError, KeyError) as exc:
-        print(f"hand-grip atlas: {args.spec}: {exc}", file=sys.stderr)
-        return 2
-    if args.list:
-        for c in spec.cases:
-            print(json.dumps({"index": c.index, "case_id": c.case_id, "seed": c.seed,
-                              **c.inputs()}))
-        return 0
-    out = args.out or spec.output
-    if not out:
-        print("hand-grip atlas: give --out (the spec has no `output:`)", file=sys.stderr)
-        return 2
-    try:
-        report = sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
-                       serial=args.serial, simulator=args.simulator,
-                       progress=not args.no_progress, max_cases=args.max_cases)
-    except SimulatorUnavailable as exc:
-        print(f"hand-grip atlas: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        kept = len(list(parts_dir(Path(out)).glob("*.parquet"))) if parts_dir(Path(out)).is_dir() else 0
-        print(f"\natlas: interrupted; {kept} finished cases kept in {parts_dir(Path(out))}; "
-              "rerun the same command to compute the rest", file=sys.stderr)
-        return 130
-    for note in report.notes:
-        print(f"note: {note}", file=sys.stderr)
-    for case_id, text in report.errors:
-        print(f"error: case {case_id}: {text}", file=sys.stderr)
-    where = report.output or f"{parts_dir(Path(out))} (incomplete: rerun to finish)"
-    print(f"atlas: {report.total} cases, {report.skipped} already done, {report.computed} "
-          f"computed, {report.failures} without a grip, {len(report.errors)} errors "
-          f"in {report.wall_time:.1f} s -> {where}")
-    return 1 if report.errors else 0
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="hand-grip atlas", description=__doc__.split("\n")[0])
-    add_arguments(parser)
-    return run(parser.parse_args(argv))
-
-
-if __name__ == "__main__":
-    # through the package module, so Dask pickles run_case and Case by reference, not __main__
-    from hand_grip_node.atlas import main as _main
-
-    sys.exit(_main())

@@ -1,0 +1,145 @@
+"""One atlas case: Algorithm 2 for its inputs, and its table row (runs on a Dask worker).
+
+The simulator is named by a string (``simcore``, ``module:attribute`` or ``file.py:attribute``)
+so that a stand-in can be sent to workers by name; each process loads it, and its config, once.
+"""
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import math
+import os
+import platform
+import sys
+import time
+from typing import Any, Mapping
+
+from simcore import JOINT_NAMES
+
+from ...core.config import simulator_config
+from .spec import CONTINUOUS_AXES, Case
+from .store import config_hash
+
+_SIMULATORS: dict[str, Any] = {}
+
+
+class SimulatorUnavailable(RuntimeError):
+    """The simulator (simcore) or its config cannot be loaded: no case can run."""
+
+
+def load_simulator(name: str = "simcore"):
+    """The simulator ``module``, ``module:attribute`` or ``path/file.py:attribute`` (an attribute
+    that is a class is instantiated); cached per process (its config: ``simulator_config``)."""
+    if name not in _SIMULATORS:
+        module, _, attr = name.rpartition(":") if name.count(":") else (name, "", "")
+        if module.endswith(".py"):
+            mod_name = "atlas_simulator_" + hashlib.sha256(module.encode()).hexdigest()[:12]
+            loader = importlib.util.spec_from_file_location(mod_name, module)
+            sim = importlib.util.module_from_spec(loader)
+            sys.modules[mod_name] = sim
+            loader.loader.exec_module(sim)
+        else:
+            sim = importlib.import_module(module)
+        if attr:
+            sim = getattr(sim, attr)
+            sim = sim() if isinstance(sim, type) else sim
+        if not hasattr(sim, "evaluate"):
+            raise RuntimeError(f"simulator {name!r} has no evaluate(): is simcore built? "
+                               "(bash scripts/bootstrap.sh)")
+        _SIMULATORS[name] = sim
+    return _SIMULATORS[name]
+
+
+def warm_up(simulator: str = "simcore", config_dir=None) -> str:
+    """Load the simulator and its config in this process (``client.run(warm_up)`` on workers)."""
+    simulator_config(config_dir, load_simulator(simulator))
+    return f"{platform.node()}:{os.getpid()}"
+
+
+def _vec(values, n=None) -> list:
+    out = [float(v) for v in (values if values is not None else ())]
+    return out if n is None or len(out) == n else (out + [math.nan] * n)[:n]
+
+
+def _certificate_columns(sim, best, config) -> dict:
+    """The published physics-certificate figures of a case's best grip, F_static included (NaN
+    without a certificate: a failed case, or a stand-in simulator)."""
+    from simcore.certificate import PUBLISHED_FIELDS  # noqa: PLC0415
+
+    fill = getattr(sim, "with_static_force", None)
+    certificate = (fill(best, config) if fill is not None and getattr(best, "certificate", None) is not None
+                   else None)
+    return {name: float(getattr(certificate, name)) if certificate is not None else math.nan
+            for name in PUBLISHED_FIELDS}
+
+
+def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir=None) -> dict:
+    """Algorithm 2 for one case; returns its table row. Runs on a Dask worker (or in-process)."""
+    from ...search.optimiser import SearchSettings, find_max_force  # noqa: PLC0415
+
+    sim = load_simulator(simulator)
+    config = simulator_config(config_dir, sim)
+    settings = dict(search, strength=case.strength, seed=case.seed)
+    settings["placement_offset_m"] = tuple(settings["placement_offset_m"])
+    settings["restart_postures"] = tuple(settings.get("restart_postures", ()))
+    cpu = [0.0]
+
+    def on_evaluation(request, result, value):
+        cpu[0] += float(getattr(result, "cpu_time", 0.0) or 0.0)
+
+    t0 = time.process_time()
+    res = find_max_force(case.hand_orientation, case.force_direction, gravity=case.gravity,
+                         handle=case.handle_arg, settings=SearchSettings(**settings).validated(),
+                         on_evaluation=on_evaluation, config=config, simulator=sim)
+    # the run (restart) whose best is the answer
+    restart = next((run.index for run in res.restarts
+                    if run.best_objective == res.best_objective), 0)
+    process_cpu = time.process_time() - t0
+    best, req = res.best_result, res.best_request
+    row = {k: getattr(case, k) for k in ("index", "case_id", "seed", "handle", "gravity",
+                                          "strength", "direction") + CONTINUOUS_AXES[:-1]}
+    row["case_index"] = row.pop("index")
+    row.update(dict(zip(("handle_width", "handle_height", "handle_depth", "handle_inclination"),
+                        case.handle_geometry)))
+    row["hand_orientation"] = list(case.hand_orientation)
+    row["force_direction"] = list(case.force_direction)
+    contacts = []
+    for c in (getattr(best, "contacts", None) or []):
+        contacts.append({"body": str(c.body), "other": str(getattr(c, "other", "")),
+                         "fingertip": bool(c.fingertip), "position": _vec(c.position, 3),
+                         "normal": _vec(c.normal, 3), "force": _vec(c.force, 3)})
+    row.update({
+        "success": bool(res.success), "message": str(res.message),
+        "status": int(best.status) if best is not None else -1,
+        "status_name": str(getattr(best, "status_name", "")) if best is not None else "NONE",
+        "max_force": float(res.max_force),
+        "objective": float(res.best_objective) if math.isfinite(res.best_objective) else math.nan,
+        "palm_position_init": _vec(getattr(req, "palm_position_init", None), 3),
+        "finger_angles_target": _vec(getattr(req, "finger_angles_target", None), len(JOINT_NAMES)),
+        "palm_position": _vec(getattr(best, "palm_position", None), 3),
+        "finger_angles": _vec(getattr(best, "finger_angles", None), len(JOINT_NAMES)),
+        "synergy_coefficients": [float(v) for v in res.best_coefficients],
+        "fingertips_in_contact": int(getattr(best, "fingertips_in_contact", 0) or 0),
+        "contacts": contacts,
+        "steps": int(getattr(best, "steps", 0) or 0),
+        "palm_travel": float(getattr(best, "palm_travel", math.nan)),
+        "limit_reason": str(getattr(best, "limit_reason", "") or ""),
+        **_certificate_columns(sim, best, config),
+        "evaluations": int(res.evaluations), "failed_evaluations": int(res.failed_evaluations),
+        "generations": int(res.generations), "stop_reason": str(res.stop_reason),
+        "restart": int(restart),
+        # the answer's own uncertainty (optimiser.SearchResult): independent CMA-ES runs, how
+        # many reached max_force within agreement_tolerance, their spread, each run's best
+        "restarts": len(res.restarts), "restarts_agreeing": int(res.restarts_agreeing),
+        "restart_spread": float(res.restart_spread),
+        "agreement_tolerance": float(res.agreement_tolerance),
+        "restart_forces": [float(run.max_force) for run in res.restarts],
+        "cpu_time": cpu[0] if cpu[0] > 0 else process_cpu,
+        "wall_time": float(res.wall_time),
+        "config_hash": config_hash(config_dir, cached=True),
+        "worker": f"{platform.node()}:{os.getpid()}",
+    })
+    return row
+
+
