@@ -17,7 +17,7 @@ axes:
   # The paper advises relying on the no-gravity model (section 4: with gravity "the results are
   # not consistent ... many of the simulations failed"), so the default atlas has none.
   gravity: [false]
-  # Joint-torque factor (DESIGN.md: one `strength` factor scales the torque limits for a climber
+  # Joint-torque factor (docs/design.md: one `strength` factor scales the torque limits for a climber
   # profile). `config` = the `strength:` of config/joints.yaml, i.e. what the node uses by default.
   strength: [config]
   # Pull down and pull up: the paper's two scenarios (section 3, Table 2).

@@ -17,7 +17,7 @@ hand_grip:
 
     search:
       # CMA-ES settings of FindMaxForce goals whose field is 0. 0 here = the `search:` section of
-      # config/optimiser.yaml (800 evaluations in 3 restarts, population 10, workers = cores; issue 11).
+      # config/optimiser.yaml.
       max_evaluations: 0
       population_size: 0
       # Threads evaluating one CMA-ES generation in parallel; 0 = optimiser.yaml (os.cpu_count()).
@@ -35,12 +35,8 @@ hand_grip:
       workers: 2
 
     simulation:
-      # true: one simcore evaluation at a time across the node (FIFO: a service call waits at
-      # most for the evaluations queued before it, ~15-40 ms each). Measured: simcore e16b18f
-      # crashed (SIGSEGV in simcore.evaluate) when two threads evaluated at once; since 57fac08
-      # (per-world threading) 4 threads x 300 evaluations ran clean three times, so the default
-      # lets goal workers and service calls overlap. Keep the switch for a simcore build that
-      # must not overlap.
+      # true: one simcore evaluation at a time across the node (FIFO). Measured: concurrent
+      # evaluations run clean since per-world threading (docs/calibration.md).
       serialize: false
 
     # Threads of the MultiThreadedExecutor. Estimate: 8 concurrent service clients (the

@@ -3,9 +3,9 @@
 #   [paper]  Orzechowski, Hamalainen & Mikkola 2020, section 2 text (palm) and Table 1 (phalanxes).
 #   [est]    estimate; the derivation is given next to the number.
 # Mass note: Table 1 masses are capsules of density 1000 kg/m^3; with the palm they sum to
-# 0.700 kg although the paper's text says "about 450 g". We follow Table 1 (DESIGN.md).
+# 0.700 kg although the paper's text says "about 450 g". We follow Table 1 (docs/design.md).
 
-# Which hand: the layout below is a right hand (DESIGN.md: palm frame x = y x z, thumb on +x);
+# Which hand: the layout below is a right hand (docs/design.md: palm frame x = y x z, thumb on +x);
 # "left" is its mirror image through the palm's y-z plane (thumb on -x), joint angles meaning the same.
 hand: right
 

@@ -1,7 +1,7 @@
 # Joint ranges of motion and maximum torques (simcore), one entry per joint axis in the
-# DESIGN.md order. Angles in degrees here (converted to rad on load), torques in N*m.
+# docs/design.md order. Angles in degrees here (converted to rad on load), torques in N*m.
 # Sources:
-#   [ROM]  Eaton, "Hand: joint motion" and the MyoHand model ranges, as listed in DESIGN.md:
+#   [ROM]  Eaton, "Hand: joint motion" and the MyoHand model ranges, as listed in docs/design.md:
 #          finger MCP -45..90, PIP 0..100, DIP ~ -30..80; thumb CMC flexion -45..40,
 #          abduction -29..45, thumb MCP -10..55, IP -15..80.
 #   [PB80] Purves & Berme 1980: index joint torques in maximal tasks up to ~1.0 N*m (MCP),
@@ -12,18 +12,9 @@
 #   [Q03]  Quaine et al. 2003: climbers' fingertip MVC 420 +- 46 N vs 342 +- 56 N (ratio 1.23).
 # PIP limits 0..100 deg: the straight start pose (0) is the lower stop.
 
-# One global factor on every max_torque (a climber profile). The literature values below are for
-# the average population in isolated-finger tasks, and the paper itself notes its forces are too
-# small for a climber. strength 3.9: the calibration (the one global factor the issues allow) on the
-# physically admissible model of issue 10 (Coulomb friction, joints projected at the merge):
-# `hand-grip reproduce --gravity off --strength S` (57 seeded inputs, default search) gave mean
-# F_max 77.7 N at S = 2.83 and 102.9 N at S = 3.9 (paper 108.8 N; bar +-10 %); docs in
-# simcore/README.md. For scale, climbers reach 1.23x the fingertip force of non-climbers [Q03].
-strength: 3.9
-# The fixed simulator benchmark (simcore.benchmark_requests, make bench, the fast-vs-ramp tests) runs
-# at its own strength so that a recalibration does not move it: 2.83, the first calibration's value
-# (its inputs were chosen there; at 3.9 the two incut_20 pull-down inputs slip at the release).
-benchmark_strength: 2.83
+# One global factor on every max_torque (a climber profile).
+strength: 3.9              # measured: Table 2 mean F_max 102.9 N vs the paper's 108.8 (docs/calibration.md)
+benchmark_strength: 2.83   # the benchmark's own, so a recalibration does not move it (docs/calibration.md)
 
 joints:
   # --- index: [PB80] MCP 1.0, PIP 0.6; DIP [est] = PIP * (PIP/MCP) = 0.36 (same distal ratio)

@@ -32,12 +32,7 @@ search:
   # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
   population_size: 10
   # Evaluation budget of one search, all restarts, probes and verification replicas included.
-  # 200: the single CMA-ES run the strength (joints.yaml) and the shipped atlas were calibrated and
-  # computed with. Issue 11's restart search below (800 = 3 runs of ~270 with verification) is
-  # measured but not yet the default: it does not meet the issue's spread bars either, and making it
-  # the default needs the calibration and atlas redone on it (~1 h of both cores). Measured, the
-  # single run of 200: one search 10-30 s wall with 2 threads under today's load (1.8-2.8 s on the
-  # old physics on a quiet machine), `hand-grip reproduce` (2 x 57 searches) 24 min under load.
+  # measured: the single run strength and the atlas were calibrated with (docs/calibration.md)
   max_evaluations: 200
   seed: 1                   # default seed of one search (results depend only on the seed)
   workers: 0                # evaluations of a generation run in parallel; 0 = os.cpu_count()
@@ -71,46 +66,20 @@ search:
   # happens when a whole generation fails alike; 10 lets the search walk out of such a region.
   tolflatfitness: 10
   # Restarts (issue 11): independent CMA-ES runs one after the other, each from the placement
-  # rule with its own start posture and random stream (seed, r), sharing the budget equally; the
-  # best verified grip of all runs is the answer, and the result says how many runs reached it
-  # within agreement_tolerance. Measured (main's Coulomb-friction physics, pull down 10 deg /
-  # twist 15 and pull up 20 / twist -15, seeds 1-3, 900 evaluations): 3 runs from full_crimp,
-  # half_crimp, three_finger_drag with verification gave F_max spreads of 4.5 % / 4.5 % where one
-  # raw run gave 27 % (issue); half_crimp won 6 of 6, full_crimp 0, three_finger_drag 0 (0-88 N),
-  # so the later runs start from half_crimp (runs 1 and 2 are independent by their seeds).
-  # Bench (python hand_grip_node/bench/bench_search.py --only <first 8 inputs> --budget-inputs 2;
-  # main's physics, 8 gravity-off inputs x 3 seeds): F_max spread median 18.1 %, worst 19.5 %
-  # (bars 3 % / 8 %: NOT met), 1 of 3 runs agreeing (median); CPU 40 s per search (median; wall
-  # 50 s under a load average of ~5, i.e. ~20 s on the 2 free cores). Doubling the budget (2
-  # inputs x 3 seeds) raised the mean by 5.8 % (121.3 -> 128.3 N; bar 2 %). The single 200-run on
-  # the same physics: down 0 deg 106.0 / 133.3 / 127.0 N (20.5 %; this search 17.7 %). On main at
-  # 258c980 (strength 3.9): pull down 10 deg / twist 15: 131.3 / 116.6 / 134.9 N (13.6 %), CPU 50 s,
-  # longest feedback gap median 0.78 s (worst 5.0 s: the first search's config load and probe).
-  # Open: the runs still end in
-  # different basins (e.g. 92.5 / 114.8 / 101.3 N for pull down 10 deg / twist 15), and the winning
-  # start posture depends on the pose (full_crimp won pull down 0 deg, half_crimp pull down 10 deg);
-  # Eq. 2's travel term also trades ~1 N of F_max per mm of palm travel, so equal objectives
-  # (-85.7 / -85.4 / -85.5) reported 102.9 / 101.9 / 106.7 N. Not tried for lack of time: larger
-  # populations with verification, starts from the atlas' neighbouring answers.
-  # Default 1 (the single run, see max_evaluations); the measured restart search is restarts: 3,
-  # restart_postures [half_crimp, half_crimp], replicas: 5, max_evaluations: 800.
+  # rule with its own start posture and random stream (seed, r), sharing the budget equally.
+  # Default 1 (the single run); the measured restart search (restarts 3, replicas 5, 800
+  # evaluations) and why it is not the default: docs/calibration.md.
   restarts: 1
   restart_postures: [half_crimp, half_crimp]
   # pycma's IPOP factor: run r has population_size * population_growth**r. Estimate: 1 (equal
   # populations): with ~270 evaluations per run a doubled population leaves too few generations.
   population_growth: 1.0
-  # Verification: F_max is chaotic in the start at the 10 um scale on main's physics (measured:
-  # the best raw grips of a search, re-simulated from starts moved by 10 um / 0.1 mrad, held
-  # 0-102 N where they had held 82-102 N, while other grips held the same force within 5 % in
-  # every copy). So raw CMA-ES reports lucky outliers. The verify_top best candidates of each run
-  # are re-simulated replicas - 1 times from jittered starts (N(0, replica_palm_m) per palm
-  # coordinate, N(0, replica_angle_rad) per finger target) and count with their median objective
-  # (the median replica is the reported grip). Only verified candidates can be the answer.
-  # Measured: verifying lifted the answer to 102-107 N in 3 of 3 seeds where raw runs ended at
-  # 57-90 N; a median of 3 inside CMA-ES (every candidate 3x) found only 30.5 N in 900
-  # evaluations (too few candidates). Estimates: 5 replicas (a median that survives two outliers),
-  # 6 candidates per run (24 evaluations, 9 % of a run), jitter far below anything a hand controls.
-  # Default 1 (no verification, with restarts: 1 the single run); the measured search uses 5.
+  # Verification: the verify_top best candidates of each run are re-simulated replicas - 1 times
+  # from jittered starts (N(0, replica_palm_m) per palm coordinate, N(0, replica_angle_rad) per
+  # finger target) and count with their median objective; only verified candidates can win.
+  # Measured: F_max is chaotic in the start at the 10 um scale (docs/calibration.md). Estimates:
+  # 5 replicas (a median that survives two outliers), 6 candidates per run, jitter far below
+  # anything a hand controls. Default 1 (no verification).
   replicas: 1
   verify_top: 6
   replica_palm_m: 1.0e-5

@@ -3,9 +3,9 @@
 #
 # The paper's own eight postures are not published, so ours are seeded from published climbing
 # grip types. Angles are in DEGREES (literature unit; converted to radians on load), joint order
-# as DESIGN.md: index, middle, ring, little (mcp pip dip each), then thumb_cmc_flex,
+# as docs/design.md: index, middle, ring, little (mcp pip dip each), then thumb_cmc_flex,
 # thumb_cmc_abd, thumb_mcp, thumb_ip. Flexion positive, extension (hyperextension) negative.
-# Every value lies inside the ROM of config/joints.yaml (DESIGN.md: finger MCP -45..90,
+# Every value lies inside the ROM of config/joints.yaml (docs/design.md: finger MCP -45..90,
 # PIP 0..100, DIP -30..80; thumb CMC flex -45..40, abd -29..45, MCP -10..55, IP -15..80).
 #
 # Sources:

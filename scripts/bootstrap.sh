@@ -3,7 +3,7 @@
 #
 #   1. system packages: libode-dev (ODE 0.16, double precision), a C++ compiler, cmake, pkg-config
 #   2. .venv on Python 3.11 with the pinned wheels (requirements/requirements.txt + constraints.txt)
-#   3. bridge the ROS 2 wheel gaps (DESIGN.md): exported CMake targets re-pointed to this interpreter
+#   3. bridge the ROS 2 wheel gaps (docs/design.md): exported CMake targets re-pointed to this interpreter
 #   4. colcon build of hand_grip_msgs (and vendor/tf2_msgs, not a wheel) into install/
 #   5. simcore (C++/pybind11) and hand_grip_node installed into .venv
 #
@@ -110,13 +110,13 @@ else
   stamp cmake-exports "$h"
 fi
 
-# The paths colcon and CMake need (DESIGN.md, environment gap 3)
+# The paths colcon and CMake need (docs/design.md, environment gap 3)
 export VIRTUAL_ENV="$VENV" PATH="$VENV/bin:$PATH"
 export CMAKE_PREFIX_PATH="$VENV${CMAKE_PREFIX_PATH:+:$CMAKE_PREFIX_PATH}"
 export AMENT_PREFIX_PATH="$VENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 
 # ---- 4. interface packages with colcon: hand_grip_msgs and, venv only, tf2_msgs ----------------
-# tf2_msgs is no wheel (DESIGN.md): vendor/tf2_msgs is its upstream interface package (ros2/geometry2,
+# tf2_msgs is no wheel (docs/design.md): vendor/tf2_msgs is its upstream interface package (ros2/geometry2,
 # jazzy), built here so the node can publish /tf with upstream's type hash. vendor/COLCON_IGNORE
 # keeps a normal Jazzy workspace build from seeing it: there the system's tf2_msgs is used.
 h="$(hash_of hand_grip_msgs vendor)"

@@ -16,7 +16,7 @@ uint64 id
 geometry_msgs/Quaternion hand_orientation   # palm frame in the wall frame
 geometry_msgs/Vector3 force_direction       # unit pull on the hand, wall frame
 geometry_msgs/Point palm_position_init      # [m] wall frame
-float64[] finger_angles_target              # [rad] 16, DESIGN.md joint order
+float64[] finger_angles_target              # [rad] 16, docs/design.md joint order
 bool gravity
 HandleGeometry handle
 

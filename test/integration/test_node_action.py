@@ -177,6 +177,8 @@ def test_cli_optimise_and_bag_info(node):
                          capture_output=True, text=True, timeout=60)
     info = yaml.safe_load(run.stdout)
     assert info["finished"] and info["evaluations"] == 12
-    assert info["best_force"] >= answer["max_force_N"] - 1e-6
+    # the search's answer is one of the recorded evaluations, so no larger than the largest
+    assert info["search_best_force"] == pytest.approx(answer["max_force_N"], abs=1e-3)
+    assert info["largest_evaluation_force"] >= info["search_best_force"] - 1e-6
     assert {t["name"] for t in info["topics"]} >= {"/hand_grip/evaluations", "/joint_states",
                                                    "/hand_grip/markers", "/robot_description"}

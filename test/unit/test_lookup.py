@@ -2,7 +2,6 @@
 pose coordinates invert the case poses, p99 < 1 ms."""
 
 import itertools
-import math
 
 import numpy as np
 import pytest

@@ -2,7 +2,7 @@
 
   hand-grip evaluate ...        call /hand_grip/evaluate_grip, print the answer as YAML
   hand-grip optimise ...        send a FindMaxForce goal, progress bar; Ctrl-C cancels it
-  hand-grip bag info BAG        topics, counts, duration, best force (also unfinished bags)
+  hand-grip bag info BAG        topics, counts, duration, forces (also unfinished bags)
   hand-grip bag recover BAG     rewrite an unfinished (killed) bag as a complete one
   hand-grip bag play BAG        republish a bag with its timing (--rate, --loop)
   hand-grip report BAG          PNG: force per evaluation, best so far, the best grip
@@ -35,7 +35,7 @@ def _add_grip_inputs(p: argparse.ArgumentParser, posture: bool) -> None:
         g.add_argument("--palm-position", nargs=3, type=float, metavar=("X", "Y", "Z"),
                        help="initial palm centre r_init [m]")
         g.add_argument("--angles", nargs=16, type=float, metavar="RAD",
-                       help="16 target finger angles [rad], DESIGN.md joint order")
+                       help="16 target finger angles [rad], docs/design.md joint order")
         g.add_argument("--degrees", action="store_true", help="--angles are in degrees")
         g.add_argument("--synergy", nargs="+", type=float, metavar="C",
                        help="up to 7 posture-synergy coefficients instead of --angles")
@@ -45,7 +45,9 @@ def _add_grip_inputs(p: argparse.ArgumentParser, posture: bool) -> None:
     g.add_argument("--handle-size", nargs="+", type=float, metavar="V",
                    help="custom handle: WIDTH HEIGHT DEPTH [m] [INCLINATION rad]")
     p.add_argument("--timeout", type=float, default=60.0,
-                   help="seconds to wait for the node and for the answer (default 60)")
+                   help="seconds for the whole call: finding the node and its answer (optimise: "
+                        "at the deadline the goal is canceled and its best grip so far shown; "
+                        "default 60)")
 
 
 # ---------------------------------------------------------------- evaluate
@@ -160,9 +162,12 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Bags are rosbag2 (Jazzy) directories with one MCAP file; "
                                    "both commands also read files left unfinished by a crash.")
     bag_sub = p.add_subparsers(dest="bag_command", metavar="BAG_COMMAND", required=True)
-    q = bag_sub.add_parser("info", help="topics, counts, duration, best force",
+    q = bag_sub.add_parser("info", help="topics, counts, duration, forces",
                            description="Print topics (type, count, durability), duration, the "
-                                       "number of evaluations and the best force as YAML.")
+                                       "number of evaluations, the search's answer "
+                                       "(search_best_force: the best Eq. 2 objective) and the "
+                                       "largest F_max of any evaluation "
+                                       "(largest_evaluation_force) as YAML.")
     q.add_argument("bag", help="bag directory (or its .mcap file)")
     q.set_defaults(func=cmd_bag_info)
     q = bag_sub.add_parser("recover", help="rewrite an unfinished (killed) bag as a complete one",

@@ -19,6 +19,9 @@ from ..ros.names import ACTION, SERVICE
 # matched this client's reply reader is dropped. Measured in this repo's tests: ~1 in 100
 # fresh clients. Estimate: 0.3 s covers the endpoint matching that follows discovery.
 DISCOVERY_SETTLE = 0.3
+# s a canceled goal gets to send its result (the best grip so far). Estimate: the node stops a
+# search before its next evaluation (15-40 ms) and a generation in flight takes at most ~1 s.
+CANCEL_GRACE = 10.0
 RESEND_AFTER = 10.0   # s; an evaluation takes 15-40 ms (simcore), so 10 s means a lost reply
 
 
@@ -73,10 +76,12 @@ def print_yaml(data) -> None:
 
 
 def call_service(ros, req, timeout: float) -> int:
+    """One EvaluateGrip call; ``timeout`` bounds the whole call, discovery included."""
     from hand_grip_msgs.srv import EvaluateGrip
 
     from ..core.text import force_label
     from ..ros.messages import to_plain
+    deadline = time.monotonic() + timeout
     client = ros.node.create_client(EvaluateGrip, SERVICE)
     if not client.wait_for_service(timeout_sec=timeout):
         raise TimeoutError(f"service {SERVICE} not available (is hand-grip-node running on this "
@@ -87,10 +92,10 @@ def call_service(ros, req, timeout: float) -> int:
     while response is None:  # resend: DDS drops a reply to a not-yet-matched client
         future = client.call_async(req)
         try:
-            response = ros.wait(future, min(RESEND_AFTER, timeout))
+            response = ros.wait(future, max(min(RESEND_AFTER, deadline - time.monotonic()), 0.1))
         except TimeoutError:
             client.remove_pending_request(future)
-            if time.monotonic() - t0 >= timeout:
+            if time.monotonic() >= deadline:
                 raise
     data = to_plain(response)
     data["latency_s"] = round(time.monotonic() - t0, 4)
@@ -136,11 +141,16 @@ class ProgressBar:
 
 
 def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
-    """Send a FindMaxForce goal, show feedback, cancel on Ctrl-C. Returns (status, result, n_feedback)."""
+    """Send a FindMaxForce goal, show feedback, cancel on Ctrl-C. Returns (status, result, n_feedback).
+
+    ``timeout`` bounds the whole goal: finding the server, its acceptance and the result. At the
+    deadline (as on Ctrl-C) the goal is canceled and the canceled goal's result, the best grip so
+    far, is awaited at most CANCEL_GRACE seconds more; TimeoutError if it does not come."""
     from rclpy.action import ActionClient
 
     from hand_grip_msgs.action import FindMaxForce
     log = log or (lambda text: print(text, file=sys.stderr))
+    deadline = time.monotonic() + timeout
     client = ActionClient(ros.node, FindMaxForce, ACTION)
     if not client.wait_for_server(timeout_sec=timeout):
         raise TimeoutError(f"action {ACTION} not available (is hand-grip-node running on this "
@@ -157,19 +167,26 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
     # Ctrl-C (and SIGTERM) cancel the goal, even where the shell started us with SIGINT ignored
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.default_int_handler)
-    handle = ros.wait(client.send_goal_async(goal, feedback_callback=on_feedback), timeout)
+    handle = ros.wait(client.send_goal_async(goal, feedback_callback=on_feedback),
+                      max(deadline - time.monotonic(), 0.1))
     if not handle.accepted:
         raise RuntimeError("goal rejected by the node")
     result_future = handle.get_result_async()
+    why = None
     try:
-        while not result_future.done():
+        while not result_future.done() and time.monotonic() < deadline:
             ros.rclpy.spin_until_future_complete(ros.node, result_future, timeout_sec=0.1)
+        if not result_future.done():
+            why = f"no result within {timeout:g} s"
     except KeyboardInterrupt:
+        why = "Ctrl-C"
+    if why is not None:
         if progress:
             bar.close()
-        log("Ctrl-C: canceling the goal (the result keeps the best grip so far)")
-        ros.wait(handle.cancel_goal_async(), 10.0)
-        ros.wait(result_future, 30.0)
+        log(f"{why}: canceling the goal (the result keeps the best grip so far)")
+        grace = time.monotonic() + CANCEL_GRACE
+        ros.wait(handle.cancel_goal_async(), CANCEL_GRACE)
+        ros.wait(result_future, max(grace - time.monotonic(), 0.1))
     if progress:
         bar.close()
     answer = result_future.result()

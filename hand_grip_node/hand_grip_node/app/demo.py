@@ -27,7 +27,8 @@ def add_arguments(p) -> None:
                         "1..101 with localhost-only discovery, so the demo never talks to "
                         "other ROS graphs; give your own id to watch it in RViz/Foxglove)")
     p.add_argument("--timeout", type=float, default=300.0,
-                   help="seconds for the whole goal before giving up (default 300)")
+                   help="seconds from the node's start to the goal's result; at the deadline "
+                        "the goal is canceled and its best grip so far shown (default 300)")
     p.add_argument("--no-report", action="store_true", help="skip the report PNG")
 
 
@@ -76,7 +77,8 @@ def run_demo(args) -> int:
         goal.seed = int(args.seed)
         print("FindMaxForce goal: default pull-down grip (simcore.reference_request()), "
               f"handle '{goal.handle.preset or 'node default'}'", file=sys.stderr)
-        status, result, n_feedback = run_goal(ros, goal, timeout=min(args.timeout, 60.0))
+        status, result, n_feedback = run_goal(
+            ros, goal, timeout=max(args.timeout - (time.monotonic() - t_start), 0.1))
         if node.poll() is not None:
             raise RuntimeError(f"the node exited with code {node.returncode}")
         summary = grip_summary(result)

@@ -100,6 +100,21 @@ def exact_keys(values: Mapping[str, Any], expected: Iterable[str], where: str) -
     return dict(values)
 
 
+def settings_values(names: Iterable[str], file: str, name: str, folder=None,
+                    overrides: Mapping[str, Any] | None = None) -> dict:
+    """Section ``name`` of ``file`` with exactly the keys ``names`` (a settings type's fields),
+    then ``overrides`` (None values ignored); a missing, unknown or unknown-override key is a
+    ValueError naming it."""
+    names = list(names)
+    values = exact_keys(section(load_yaml(file, folder), name, file), names, f"{file} {name}")
+    overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
+    unknown = sorted(set(overrides) - set(names))
+    if unknown:
+        raise ValueError(f"unknown {name} settings: {unknown}")
+    values.update(overrides)
+    return values
+
+
 _SIMULATOR_CONFIGS: dict = {}
 
 

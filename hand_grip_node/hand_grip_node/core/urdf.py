@@ -5,7 +5,7 @@ anchor, oriented like the body), so a revolute joint turns the link about the ri
 visuals, collisions and inertials carry the body's offset from that anchor. Capsules (radius,
 cylinder length along local z) are drawn as a cylinder and two spheres. A universal joint (two
 consecutive axes with the same parent and child: the thumb CMC) becomes two revolute joints with
-a massless link ``<child>_<first axis>`` between them. Joint names are the 16 DESIGN.md joints,
+a massless link ``<child>_<first axis>`` between them. Joint names are the 16 docs/design.md joints,
 so robot_state_publisher can pose the model from ``/joint_states``.
 """
 from __future__ import annotations

@@ -11,7 +11,11 @@ from .recorder import message_class, read_bag
 
 
 def info(path) -> dict:
-    """Summary of a bag: file, finished?, topics with types and counts, duration, best force."""
+    """Summary of a bag: file, finished?, topics with types and counts, duration, and two
+    different forces: ``largest_evaluation_force``, the largest F_max of any successful recorded
+    evaluation, and (with a search outcome) ``search_best_force``, the F_max of the search's
+    answer, the evaluation with the best Eq. 2 objective; the two differ whenever a grip with
+    fewer fingertips or more palm travel held more (docs/design.md, "Names")."""
     contents = read_bag(path)
     counts = {}
     for msg in contents.messages:
@@ -31,10 +35,11 @@ def info(path) -> dict:
                    for topic, (kind, qos) in contents.topics.items()],
         "evaluations": len(evaluations),
         "failed_evaluations": len(evaluations) - len(ok),
-        "best_force": max((e.max_force for e in ok), default=0.0),
+        "largest_evaluation_force": max((e.max_force for e in ok), default=0.0),
     }
     outcomes = contents.decoded(TOPIC_OUTCOME)
     if outcomes:
+        summary["search_best_force"] = outcomes[-1].max_force
         summary["outcome"] = {"success": outcomes[-1].success, "message": outcomes[-1].message,
                               "max_force": outcomes[-1].max_force}
     if not contents.finished:

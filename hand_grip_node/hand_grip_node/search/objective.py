@@ -17,7 +17,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 
-from ..core.config import exact_keys, load_yaml, section
+from ..core.config import settings_values
 
 STATUS_OK = 0
 
@@ -36,13 +36,8 @@ class Objective:
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "Objective":
         """The ``objective:`` section; a missing or unknown key is a ValueError naming it."""
-        names = [f.name for f in fields(cls)]
-        data = exact_keys(section(load_yaml("optimiser.yaml", config_dir), "objective",
-                                  "optimiser.yaml"), names, "optimiser.yaml objective")
-        unknown = set(overrides) - set(names)
-        if unknown:
-            raise ValueError(f"unknown objective settings: {sorted(unknown)}")
-        data.update(overrides)
+        data = settings_values((f.name for f in fields(cls)), "optimiser.yaml", "objective",
+                               config_dir, overrides)
         weights = {int(k): float(v) for k, v in data.pop("fingertip_weight").items()}
         if not weights:
             raise ValueError("optimiser.yaml objective: fingertip_weight is empty")

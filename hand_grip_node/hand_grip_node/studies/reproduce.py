@@ -9,7 +9,8 @@ gravity off and on. Writes into ``--out`` (default ``out/reproduce/``):
 * ``force_vs_angle.png`` force vs the angle of the pull from the wall, linear regression (Fig. 4);
 * ``grip_weakest.png``, ``grip_strongest.png``  Fig. 3-style renders (gravity off).
 
-Optimisations run in parallel threads (simcore releases the GIL), one per core.
+Optimisations run in parallel processes (spawned, one per core), each running whole searches with
+one worker; ``--jobs 1`` runs them one after the other in this process.
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
     parser.add_argument("--strength", type=float, default=None,
                         help="override joints.yaml strength factor")
     parser.add_argument("--jobs", type=int, default=0,
-                        help="optimisations run at once (default 0 = all cores)")
+                        help="spawned worker processes, each running whole searches (default 0 = all cores; 1 = in this process)")
     parser.add_argument("--out", default="out/reproduce", help="output folder (default out/reproduce/)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNGs")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -14,11 +14,11 @@ only on (seed, i), so ``--cases K`` is exactly the first K cases of the full set
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ..core.config import load_yaml
+from ..core.config import settings_values
 from .atlas.spec import case_pose
 
 
@@ -38,16 +38,18 @@ class Case:
 
 @dataclass(frozen=True)
 class SamplerSettings:
-    cases: int = 57
-    seed: int = 2020
-    pull_up_probability: float = 0.5
-    pull_angle_deg: tuple = (0.0, 40.0)
-    twist_deg: tuple = (-15.0, 15.0)
+    """The Table 2 sampler; every field from ``sampler:`` of ``config/optimiser.yaml``."""
+
+    cases: int
+    seed: int
+    pull_up_probability: float
+    pull_angle_deg: tuple
+    twist_deg: tuple
 
     @classmethod
     def from_config(cls, config_dir=None, **overrides) -> "SamplerSettings":
-        data = dict(load_yaml("optimiser.yaml", config_dir).get("sampler", {}))
-        data.update({k: v for k, v in overrides.items() if v is not None})
+        data = settings_values((f.name for f in fields(cls)), "optimiser.yaml", "sampler",
+                               config_dir, overrides)
         for key in ("pull_angle_deg", "twist_deg"):
             if key in data:
                 data[key] = tuple(float(v) for v in data[key])
