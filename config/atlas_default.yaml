@@ -1,9 +1,9 @@
 # The small default grip atlas (issue 6): Algorithm 2 solved in advance on a grid of hand poses
 # for the default handle, so `lookup_max_force` works out of the box. Generated, never edited:
 #   hand-grip atlas config/atlas_default.yaml --out data/atlas_default.parquet
-#   (equivalently: python -m hand_grip_node.atlas config/atlas_default.yaml)
+#   (equivalently: python -m hand_grip_node.studies.atlas config/atlas_default.yaml)
 # Rerunning after an interruption computes only the missing cases. Angles in degrees; the axes
-# are explained in hand_grip_node/atlas.py. An axis is a list, one value, or {from, to, num}
+# are explained in hand_grip_node/studies/atlas/spec.py. An axis is a list, one value, or {from, to, num}
 # (inclusive, evenly spaced); every combination of the axis values is one case.
 name: default
 output: data/atlas_default.parquet
@@ -17,7 +17,7 @@ axes:
   # The paper advises relying on the no-gravity model (section 4: with gravity "the results are
   # not consistent ... many of the simulations failed"), so the default atlas has none.
   gravity: [false]
-  # Joint-torque factor (DESIGN.md: one `strength` factor scales the torque limits for a climber
+  # Joint-torque factor (docs/design.md: one `strength` factor scales the torque limits for a climber
   # profile). `config` = the `strength:` of config/joints.yaml, i.e. what the node uses by default.
   strength: [config]
   # Pull down and pull up: the paper's two scenarios (section 3, Table 2).

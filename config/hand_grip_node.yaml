@@ -17,7 +17,7 @@ hand_grip:
 
     search:
       # CMA-ES settings of FindMaxForce goals whose field is 0. 0 here = the `search:` section of
-      # config/optimiser.yaml (800 evaluations in 3 restarts, population 10, workers = cores; issue 11).
+      # config/optimiser.yaml.
       max_evaluations: 0
       population_size: 0
       # Threads evaluating one CMA-ES generation in parallel; 0 = optimiser.yaml (os.cpu_count()).
@@ -35,12 +35,8 @@ hand_grip:
       workers: 2
 
     simulation:
-      # true: one simcore evaluation at a time across the node (FIFO: a service call waits at
-      # most for the evaluations queued before it, ~15-40 ms each). Measured: simcore e16b18f
-      # crashed (SIGSEGV in simcore.evaluate) when two threads evaluated at once; since 57fac08
-      # (per-world threading) 4 threads x 300 evaluations ran clean three times, so the default
-      # lets goal workers and service calls overlap. Keep the switch for a simcore build that
-      # must not overlap.
+      # true: one simcore evaluation at a time across the node (FIFO). Measured: concurrent
+      # evaluations run clean since per-world threading (docs/calibration.md).
       serialize: false
 
     # Threads of the MultiThreadedExecutor. Estimate: 8 concurrent service clients (the
@@ -48,9 +44,8 @@ hand_grip:
     executor_threads: 12
 
     limits:
-      # |q| of hand_orientation may differ from 1 by this much (then it is normalised); more is
-      # refused. Estimate: float32 round trips and hand-typed 4-decimal quaternions stay < 1e-3.
-      quaternion_norm_tolerance: 0.01
+      # |q| of hand_orientation: not a node limit but simcore's QUATERNION_TOLERANCE (1e-3), so
+      # the node and a direct simcore caller accept the same quaternions (docs/design.md).
       # |coordinate| of palm_position_init [m]. Estimate: the hand is 0.2 m long, the largest
       # handle preset < 0.3 m; 1 m from the handle can never touch it.
       position_limit: 1.0
@@ -58,7 +53,7 @@ hand_grip:
       # boards); 1 m is larger than any climbing-wall volume a hand can grip.
       handle_size_min: 0.002
       handle_size_max: 1.0
-      # |inclination| [rad]: pi/2 turns the top face straight down (DESIGN.md handle convention).
+      # |inclination| [rad]: pi/2 turns the top face straight down (docs/design.md handle convention).
       handle_inclination_max: 1.5707963267948966
       # |synergy coefficient| of EvaluateGrip. Estimate: optimiser.yaml bounds the search at 2.5
       # standard deviations; 100 is only a sanity bound (angles are clipped to the ROM anyway).

@@ -6,20 +6,22 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from .names import TOPIC_EVALUATIONS, TOPIC_OUTCOME
 from .recorder import message_class, read_bag
-
-EVALUATIONS = "/hand_grip/evaluations"
-OUTCOME = "/hand_grip/find_max_force/outcome"
 
 
 def info(path) -> dict:
-    """Summary of a bag: file, finished?, topics with types and counts, duration, best force."""
+    """Summary of a bag: file, finished?, topics with types and counts, duration, and two
+    different forces: ``largest_evaluation_force``, the largest F_max of any successful recorded
+    evaluation, and (with a search outcome) ``search_best_force``, the F_max of the search's
+    answer, the evaluation with the best Eq. 2 objective; the two differ whenever a grip with
+    fewer fingertips or more palm travel held more (docs/design.md, "Names")."""
     contents = read_bag(path)
     counts = {}
     for msg in contents.messages:
         counts[msg.topic] = counts.get(msg.topic, 0) + 1
     times = [msg.log_time for msg in contents.messages]
-    evaluations = contents.decoded(EVALUATIONS)
+    evaluations = contents.decoded(TOPIC_EVALUATIONS)
     ok = [e for e in evaluations if e.status == 0]
     summary = {
         "bag": str(Path(path)),
@@ -33,10 +35,11 @@ def info(path) -> dict:
                    for topic, (kind, qos) in contents.topics.items()],
         "evaluations": len(evaluations),
         "failed_evaluations": len(evaluations) - len(ok),
-        "best_force": max((e.max_force for e in ok), default=0.0),
+        "largest_evaluation_force": max((e.max_force for e in ok), default=0.0),
     }
-    outcomes = contents.decoded(OUTCOME)
+    outcomes = contents.decoded(TOPIC_OUTCOME)
     if outcomes:
+        summary["search_best_force"] = outcomes[-1].max_force
         summary["outcome"] = {"success": outcomes[-1].success, "message": outcomes[-1].message,
                               "max_force": outcomes[-1].max_force}
     if not contents.finished:

@@ -10,7 +10,7 @@ import sys
 import time
 from pathlib import Path
 
-from .synergies import resolve_config_dir
+from ..core.config import resolve_config_dir
 
 
 def add_arguments(p) -> None:
@@ -27,13 +27,14 @@ def add_arguments(p) -> None:
                         "1..101 with localhost-only discovery, so the demo never talks to "
                         "other ROS graphs; give your own id to watch it in RViz/Foxglove)")
     p.add_argument("--timeout", type=float, default=300.0,
-                   help="seconds for the whole goal before giving up (default 300)")
+                   help="seconds from the node's start to the goal's result; at the deadline "
+                        "the goal is canceled and its best grip so far shown (default 300)")
     p.add_argument("--no-report", action="store_true", help="skip the report PNG")
 
 
 def node_command(params_file, extra=()) -> list:
     exe = shutil.which("hand-grip-node")
-    cmd = [exe] if exe else [sys.executable, "-m", "hand_grip_node.node"]
+    cmd = [exe] if exe else [sys.executable, "-m", "hand_grip_node.ros.node"]
     return cmd + ["--ros-args", "--params-file", str(params_file), *extra]
 
 
@@ -51,7 +52,7 @@ def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int:
 
 
 def run_demo(args) -> int:
-    from .cli import _fill_common, _print_yaml, _Ros, grip_summary, run_goal
+    from .client import RosSession, fill_common, grip_summary, print_yaml, run_goal
     from hand_grip_msgs.action import FindMaxForce
 
     t_start = time.monotonic()
@@ -69,14 +70,15 @@ def run_demo(args) -> int:
     node = subprocess.Popen(cmd)
     ros = None
     try:
-        ros = _Ros("hand_grip_demo")
+        ros = RosSession("hand_grip_demo")
         goal = FindMaxForce.Goal()
-        _fill_common(goal, _Defaults())
+        fill_common(goal, _Defaults())
         goal.max_evaluations = int(args.max_evaluations)
         goal.seed = int(args.seed)
         print("FindMaxForce goal: default pull-down grip (simcore.reference_request()), "
               f"handle '{goal.handle.preset or 'node default'}'", file=sys.stderr)
-        status, result, n_feedback = run_goal(ros, goal, timeout=min(args.timeout, 60.0))
+        status, result, n_feedback = run_goal(
+            ros, goal, timeout=max(args.timeout - (time.monotonic() - t_start), 0.1))
         if node.poll() is not None:
             raise RuntimeError(f"the node exited with code {node.returncode}")
         summary = grip_summary(result)
@@ -85,7 +87,7 @@ def run_demo(args) -> int:
             from .report import write_report
             summary["report"] = str(write_report(result.bag_path))
         summary["wall_time_s"] = round(time.monotonic() - t_start, 2)
-        _print_yaml(summary)
+        print_yaml(summary)
         return 0 if result.success else 1
     except (TimeoutError, RuntimeError) as exc:
         print(f"demo failed: {exc}", file=sys.stderr)
