@@ -58,17 +58,9 @@ stage1_max_steps: 3000     # [est] 3 s timeout
 # --- stage 2
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
 start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8 (with gravity on, plus the weight component against e_force)
-release_steps: 300         # [est] holding force lowered linearly to 0 over 0.3 s. The contacts relax with tau = 1.03 s;
-                           # released over 0.1 s the hand lagged behind and pull-up grips with gravity slipped while
-                           # being released. Measured (hand-grip reproduce, strength 2.83): gravity-on mean 99.2 N
-                           # (-11 % of the no-gravity 111.5 N) with 100 steps, 105.4 N (-1.3 % of 106.8 N) with 300;
-                           # with the final fast_step below: 103.5 N (-6.2 % of 110.3 N), 0 failures
-release_alternations: 4    # [est] Algorithm 1 lines 9-16 ("too many iterations -> FAILED"): when releasing the holding
-                           # force (or the settled check right after it) slips, the last held level is restored, F is
-                           # raised by alternation_growth with that part of the holding force still on, and the
-                           # release continues; at most 4 times (F up to 2^4 = 16 x the smallest F, ~140 N for a
-                           # pull-up with gravity, beyond the ~110 N mean F_max), else FAILED. Measured (hand-grip
-                           # reproduce, 57 cases, gravity on): 7 failures with 0 (the previous behaviour), 0 with 4
+release_steps: 300         # [measured] holding force lowered linearly to 0 over 0.3 s (docs/calibration.md)
+release_alternations: 4    # [measured] Algorithm 1 lines 9-16: a slipping release restores the last held level, raises F
+                           # by alternation_growth and continues, at most 4 times, else FAILED (docs/calibration.md)
 torque_tolerance: 0.01     # [est] relative tolerance on the torque limits (1 %)
 torque_violation_steps: 3  # [est] a violation (torque, force residual) must persist 3 steps (filters one-step solver noise)
 equilibrium_force_residual: 0.005  # [est] a judged equilibrium's net force on the hand is at most 0.5 % of its load (m a of
@@ -87,16 +79,12 @@ stage2_max_steps: 200000   # [est] "too many iterations" of Algorithm 1 line 16
 # ramp ("paper-faithful"): F raised by small fixed steps while in equilibrium
 ramp_force_step: 0.1       # [est] N per level (0.15 % of a 70 N grip, 1 % of a 10 N one)
 ramp_hold_steps: 10        # [est] steps of the final equilibrium check of each level
-ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below). Without it the
-                           # ramp lags the creep by rate x tau (~ 2 N at 2 N/s), which at small F_max is tens of %
-                           # and makes the result depend on the loading rate.
+ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below); without it the
+                           # result depends on the loading rate (docs/calibration.md)
 # fast: a coarse ramp from the last equilibrium, then bisection on saved states
-fast_step: 3.0             # [est] N: the fast search first walks the ramp's path with coarse levels, F + max(fast_step,
-fast_step_fraction: 0.05   # [est] fast_step_fraction x F) (16 levels to a 50 N grip, ~45 to 200 N), each settled like a
-                           # ramp level, then bisects the last step. Measured (benchmark, ramp 0.1 N as the reference):
-                           # doubling F per probe ended up to 18 % away from the ramp on stick-slip grips; 2 N / 0.04
-                           # agreed within 1.8 % but only 8.9x faster than the ramp; 3 N / 0.05: 2.2 %, 10.6x
-alternation_growth: 2.0    # [est] factor on F of one release alternation (release_alternations)
+fast_step: 3.0             # [measured] N: coarse levels F + max(fast_step, fast_step_fraction x F), each settled like a
+fast_step_fraction: 0.05   # [measured] ramp level, then bisection of the last step (benchmark vs the ramp: docs/calibration.md)
+alternation_growth: 2.0    # [measured] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
 fast_probe_steps: 40       # [est] steps of the final check window at the smallest F after the release and of a hold test's
                            # force (slip at 1 % overload reaches delta_palm_speed in ~15 ms); fast levels use ramp_hold_steps
