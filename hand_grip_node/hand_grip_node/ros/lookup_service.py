@@ -1,6 +1,6 @@
 """ROS 2 service ``/hand_grip/lookup_max_force`` (hand_grip_msgs/srv/LookupMaxForce, issue 6).
 
-Answers from a grip atlas loaded once (:class:`hand_grip_node.lookup.GripAtlas`): the
+Answers from a grip atlas loaded once (:class:`hand_grip_node.studies.lookup.GripAtlas`): the
 interpolated F_max, the grip of the nearest successful atlas case, the distance to it and
 whether the query was inside the atlas. ``add_lookup_service(node, atlas_path)`` puts it on an
 existing node (the ``hand_grip`` node, parameter ``atlas_path``); ``main()`` runs a node with

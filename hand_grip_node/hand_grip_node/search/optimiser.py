@@ -5,7 +5,7 @@ x = [palm offset (3, in units of ``palm_step_m`` around the placement rule),
 (r_init = placement + offset, theta_init = synergy angles); the population is evaluated in
 parallel threads (simcore releases the GIL) and the results are assigned by index, so a search
 depends only on its seed, never on the number of workers. The fitness is Eq. 2
-(:mod:`hand_grip_node.objective`). No ROS in here.
+(:mod:`hand_grip_node.search.objective`). No ROS in here.
 
 Issue 11 (a reproducible maximum): one search is ``restarts`` independent CMA-ES runs, one after
 the other, each a visible ask -> evaluate -> tell loop from its own start posture with its own

@@ -1,7 +1,7 @@
 """Grip atlas lookup (issue 6): the maximum force of a hand pose, interpolated from an atlas.
 
 A query (hand orientation, force direction, handle, gravity, strength) is turned into the
-atlas' coordinates (:func:`hand_grip_node.atlas.pose_coordinates`): the categorical ones
+atlas' coordinates (:func:`hand_grip_node.studies.atlas.spec.pose_coordinates`): the categorical ones
 (handle, gravity, pull up/down) select the cases it may use; the continuous ones (pull angle,
 sideways pull, twist, the pull's tilt in the palm frame, strength) are normalised by the atlas'
 range of each axis (an axis sampled at one value uses a nominal span: 90 deg, or 1.0 of

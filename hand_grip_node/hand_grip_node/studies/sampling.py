@@ -7,7 +7,7 @@ not allowed." and "Force is presumed to act along the palm in a pulling directio
 A case is a hand orientation whose pull (e_force = -y_palm) lies in the wall's vertical plane
 (no x component: never sideways), tilted ``pull_angle`` out of the wall plane, pulling down or up,
 with the palm facing the wall and twisted by ``twist`` about the pull axis: the pose of
-:func:`hand_grip_node.atlas.case_pose` with no sideways, palmar or radial turn. Case ``i`` depends
+:func:`hand_grip_node.studies.atlas.spec.case_pose` with no sideways, palmar or radial turn. Case ``i`` depends
 only on (seed, i), so ``--cases K`` is exactly the first K cases of the full set.
 """
 

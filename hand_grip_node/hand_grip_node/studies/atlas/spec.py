@@ -18,7 +18,7 @@ Case parametrisation (wall frame as in docs/design.md; angles in degrees in the 
   pulling" (the paper's convention); otherwise e_force in the palm frame is
   (-cos p sin r, -cos p cos r, sin p): tilted towards the palmar side (+z_palm) and towards the
   -x_palm (the little-finger side of a right hand). With side = palmar = radial = 0 this is the pose of the
-  Table 2 sampler's cases (:mod:`hand_grip_node.sampling` calls :func:`case_pose`).
+  Table 2 sampler's cases (:mod:`hand_grip_node.studies.sampling` calls :func:`case_pose`).
 * ``handle`` (names: presets of ``config/handles.yaml``, "" = its default, or a geometry given in
   the spec), ``gravity`` and ``strength`` (the joint-torque factor of a climber profile;
   ``config`` = the ``strength:`` of ``config/joints.yaml``).
