@@ -83,9 +83,24 @@ hand_grip:
       force_scale: 0.001
       # Side of the square wall patch drawn behind the handle [m]. Estimate: 2-3 hand lengths.
       wall_size: 0.5
-      # Diameter of the contact point spheres [m]; fingertip ones are drawn 1.5x and red.
+      # Thickness of that patch [m], drawn behind the wall's surface. Estimate: thin enough to
+      # read as a plane, thick enough (10 mm) not to flicker against the handle's base in RViz.
+      wall_thickness: 0.01
+      # Diameter of the contact point spheres [m]; fingertip ones are drawn larger and red.
       # Estimate: a bit smaller than a fingertip capsule (~16-18 mm diameter, Table 1).
       contact_diameter: 0.006
+      # Fingertip contact spheres, times contact_diameter. Estimate: 9 mm stands out from the
+      # 6 mm ones and still fits inside a fingertip capsule.
+      fingertip_contact_scale: 1.5
+      # Letter height of the F_max label above the handle [m]. Estimate: 10 mm reads at the
+      # ~0.5 m view of the wall patch and is a third of the 30 mm jug's height.
+      text_height: 0.01
+      # Contact force arrows [m]: shaft diameter, head diameter, head length (RViz ARROW
+      # scale x, y, z). Estimate: the shaft a quarter of contact_diameter, the head twice the
+      # shaft, so a 2 cm arrow (force_scale) keeps a visible head.
+      arrow_shaft_diameter: 0.0015
+      arrow_head_diameter: 0.003
+      arrow_head_length: 0.004
 
     shutdown:
       # Seconds a running goal gets after SIGINT/SIGTERM to stop (it checks before every

@@ -10,7 +10,8 @@ import pytest
 
 import simcore
 from hand_grip_node.ros import messages
-from hand_grip_node.ros.markers import grip_markers
+from hand_grip_node.ros.markers import MarkerSettings, grip_markers
+from hand_grip_node.ros.node import load_defaults
 from hand_grip_node.core.text import force_label
 
 
@@ -71,7 +72,8 @@ def test_marker_label_and_force_label(cfg, evaluated):
     request, result = evaluated
     result = dataclasses.replace(result)
     simcore.with_static_force(result, cfg)
-    array = grip_markers(result, simcore.hand_description(cfg), cfg.handle_geometry("jug"), 0)
+    array = grip_markers(result, simcore.hand_description(cfg), cfg.handle_geometry("jug"), 0,
+                         MarkerSettings.from_parameters(load_defaults().__getitem__))
     (label,) = [m for m in array.markers if m.ns == "label"]
     assert label.text == force_label(result.max_force, result.certificate.static_force)
     assert f"F_static {result.certificate.static_force:.1f} N" in label.text

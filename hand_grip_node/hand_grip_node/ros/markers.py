@@ -11,7 +11,8 @@ MarkerArray gives back the final body poses (:func:`poses_from_markers`, used by
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from typing import Any, Callable
 
 import numpy as np
 from builtin_interfaces.msg import Duration
@@ -37,10 +38,28 @@ LABEL = ColorRGBA(r=1.0, g=1.0, b=1.0, a=1.0)
 
 @dataclass(frozen=True)
 class MarkerSettings:
-    force_scale: float = 0.001      # m per N
-    wall_size: float = 0.5          # m
-    contact_diameter: float = 0.006  # m
-    text_height: float = 0.01       # m, letter height of the label (RViz TEXT_VIEW_FACING scale.z)
+    """How a grip is drawn. No value of its own: each field is the node parameter
+    ``markers.<field>`` of config/hand_grip_node.yaml (sources there), so a deleted or misspelt
+    key is the ValueError of the node's parameter loading, naming it."""
+
+    force_scale: float              # m per N
+    wall_size: float                # m
+    wall_thickness: float           # m
+    contact_diameter: float         # m
+    fingertip_contact_scale: float  # x contact_diameter
+    text_height: float              # m, RViz TEXT_VIEW_FACING scale.z
+    arrow_shaft_diameter: float     # m, RViz ARROW scale.x
+    arrow_head_diameter: float      # m, RViz ARROW scale.y
+    arrow_head_length: float        # m, RViz ARROW scale.z
+
+    @classmethod
+    def from_parameters(cls, value: Callable[[str], Any]) -> "MarkerSettings":
+        """``value(parameter name)`` for every field (:data:`MARKER_PARAMETERS`)."""
+        return cls(**{f.name: float(value(name)) for f, name in zip(fields(cls), MARKER_PARAMETERS)})
+
+
+#: The node parameter of each MarkerSettings field, in field order.
+MARKER_PARAMETERS = tuple(f"markers.{f.name}" for f in fields(MarkerSettings))
 
 
 def _pose(position, quaternion=(0.0, 0.0, 0.0, 1.0)) -> Pose:
@@ -72,7 +91,7 @@ class _Builder:
 
 
 def grip_markers(result, description, handle: dict, stamp_ns: int,
-                 settings: MarkerSettings = MarkerSettings()) -> MarkerArray:
+                 settings: MarkerSettings) -> MarkerArray:
     """Markers of a simcore result.  ``handle``: {width, height, depth, inclination} [m, rad]."""
     out = _Builder(stamp_ns)
     clear = Marker()
@@ -81,8 +100,8 @@ def grip_markers(result, description, handle: dict, stamp_ns: int,
     clear.action = Marker.DELETEALL
     array = MarkerArray(markers=[clear])
 
-    s = settings.wall_size
-    out.add("wall", Marker.CUBE, _pose((0.0, 0.0, -0.005)), (s, s, 0.01), WALL)
+    s, t = settings.wall_size, settings.wall_thickness
+    out.add("wall", Marker.CUBE, _pose((0.0, 0.0, -0.5 * t)), (s, s, t), WALL)
     a = float(handle.get("inclination", 0.0))
     depth = float(handle["depth"])
     centre = (0.0, -0.5 * depth * math.sin(a), 0.5 * depth * math.cos(a))  # R_x(a) (0, 0, d/2)
@@ -119,14 +138,15 @@ def grip_markers(result, description, handle: dict, stamp_ns: int,
         p = np.asarray([float(v) for v in attr(c, "position")])
         f = np.asarray([float(v) for v in attr(c, "force")])
         tip = bool(attr(c, "fingertip", default=False))
-        d = settings.contact_diameter * (1.5 if tip else 1.0)
+        d = settings.contact_diameter * (settings.fingertip_contact_scale if tip else 1.0)
         colour = FINGERTIP if tip else CONTACT
         out.add("fingertip_contacts" if tip else "contacts", Marker.SPHERE, _pose(p), (d, d, d), colour)
         magnitude = float(np.linalg.norm(f))
         if magnitude > 0:
             tail = p + f * settings.force_scale
             out.add("contact_forces", Marker.ARROW, _pose((0, 0, 0)),
-                    (0.0015, 0.003, 0.004), colour,
+                    (settings.arrow_shaft_diameter, settings.arrow_head_diameter,
+                     settings.arrow_head_length), colour,
                     points=[Point(x=float(p[0]), y=float(p[1]), z=float(p[2])),
                             Point(x=float(tail[0]), y=float(tail[1]), z=float(tail[2]))])
     array.markers.extend(out.markers)

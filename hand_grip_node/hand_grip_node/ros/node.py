@@ -113,7 +113,14 @@ PARAMETERS = {
     "markers.enabled": ("publish /hand_grip/markers", None),
     "markers.force_scale": ("contact force arrow length [m per N]", (0.0, 1.0)),
     "markers.wall_size": ("side of the drawn wall patch [m]", (0.0, 10.0)),
+    "markers.wall_thickness": ("thickness of the drawn wall patch [m]", (0.0, 1.0)),
     "markers.contact_diameter": ("diameter of contact spheres [m]", (0.0, 1.0)),
+    "markers.fingertip_contact_scale": ("fingertip contact spheres, times contact_diameter",
+                                        (0.0, 10.0)),
+    "markers.text_height": ("letter height of the force label [m]", (0.0, 1.0)),
+    "markers.arrow_shaft_diameter": ("shaft diameter of contact force arrows [m]", (0.0, 1.0)),
+    "markers.arrow_head_diameter": ("head diameter of contact force arrows [m]", (0.0, 1.0)),
+    "markers.arrow_head_length": ("head length of contact force arrows [m]", (0.0, 1.0)),
     "shutdown.timeout": ("seconds a running goal and its result response get after SIGINT or "
                          "SIGTERM before the node stops anyway", (0.0, 600.0)),
 }
@@ -342,9 +349,8 @@ class HandGripNode(Node):
         markers = None
         if self.p("markers.enabled"):
             geometry = self._presets.get(handle_arg) if isinstance(handle_arg, str) else handle_arg
-            markers = grip_markers(result, self._description, geometry, stamp, MarkerSettings(
-                force_scale=self.p("markers.force_scale"), wall_size=self.p("markers.wall_size"),
-                contact_diameter=self.p("markers.contact_diameter")))
+            markers = grip_markers(result, self._description, geometry, stamp,
+                                   MarkerSettings.from_parameters(self.p))
             self._pub_markers.publish(markers)
         if bag is not None:
             t = time.time_ns()
