@@ -56,9 +56,10 @@ SERVER = BUILD + textwrap.dedent("""
         return response
     node.create_service(EvaluateGrip, "/msgs_test/evaluate_grip", serve)
     print("serving", flush=True)
+    from rclpy.executors import ExternalShutdownException
     try:
         rclpy.spin(node)
-    except Exception:
+    except ExternalShutdownException:   # the test's SIGTERM; any other error stays visible
         pass
 """)
 

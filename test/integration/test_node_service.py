@@ -1,8 +1,8 @@
 """EvaluateGrip over real Fast DDS against the node in a separate process (issue 5)."""
 import math
-import time
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import pytest
 
 from hand_grip_msgs.msg import GripEvaluation
@@ -24,10 +24,7 @@ def call(h, client, request, timeout=60.0):
 
 
 def test_round_trip_is_physically_sane(h, client, node):
-    t0 = time.monotonic()
     response = call(h, client, h.reference_service_request())
-    latency = time.monotonic() - t0
-    print(f"service latency {latency * 1000:.0f} ms")
     ev = response.evaluation
     assert response.success, response.message
     assert ev.status == GripEvaluation.STATUS_OK
@@ -111,23 +108,60 @@ def test_eight_concurrent_clients_all_answered(h, ros, node):
     clients = [ros.node(f"concurrent_{i}").create_client(EvaluateGrip, SERVICE) for i in range(8)]
     for c in clients:
         assert c.wait_for_service(timeout_sec=20)
-    t0 = time.monotonic()
     with ThreadPoolExecutor(8) as pool:   # eight calls in flight at once
         responses = list(pool.map(lambda c: h.call(c, h.reference_service_request(), 120), clients))
-    print(f"8 concurrent calls answered in {time.monotonic() - t0:.2f} s")
     assert all(r.success for r in responses), [r.message for r in responses]
     assert len({r.evaluation.id for r in responses}) == 8
 
 
-def test_atlas_lookup_service_is_offered(h, ros, node):
-    """The node hosts issue 6's /hand_grip/lookup_max_force; without an atlas it says why."""
+def _lookup_request(orientation, direction, handle="", gravity=False):
     from hand_grip_msgs.srv import LookupMaxForce
+    req = LookupMaxForce.Request(handle_preset=handle, gravity=bool(gravity))
+    q, e = req.hand_orientation, req.force_direction
+    q.x, q.y, q.z, q.w = (float(v) for v in orientation)
+    e.x, e.y, e.z = (float(v) for v in direction)
+    return req
+
+
+def test_atlas_lookup_answers_what_the_atlas_holds(h, ros, node):
+    """The node hosts issue 6's /hand_grip/lookup_max_force on the default atlas (the node's
+    ``atlas_path`` is ""): an atlas case's own pose gives back that case, its F_max and grip; a
+    pose between cases gets the answer the same atlas gives in this process."""
+    from hand_grip_msgs.srv import LookupMaxForce
+    from hand_grip_node.studies.lookup import GripAtlas, default_atlas_path
+    atlas = GripAtlas.load(default_atlas_path())
     c = ros.node("lookup_client").create_client(LookupMaxForce, "/hand_grip/lookup_max_force")
     assert c.wait_for_service(timeout_sec=20)
-    req = LookupMaxForce.Request()
-    req.hand_orientation.w = 1.0
-    response = h.call(c, req, 20)
-    assert isinstance(response.success, bool) and (response.success or response.message)
+
+    ok = [r for r in atlas.rows if r["success"]]
+    assert ok, "the default atlas has no successful case"
+    row = ok[len(ok) // 2]
+    response = h.call(c, _lookup_request(row["hand_orientation"], row["force_direction"],
+                                          row["handle"], row["gravity"]), 20)
+    assert response.success and response.inside, response.message
+    assert response.max_force == pytest.approx(row["max_force"], rel=1e-9)
+    assert response.distance == pytest.approx(0.0, abs=1e-6)
+    g = response.grip
+    assert g.status == GripEvaluation.STATUS_OK and g.max_force == pytest.approx(row["max_force"])
+    assert list(g.finger_angles) == pytest.approx(list(row["finger_angles"]))
+    assert (g.palm_position.x, g.palm_position.y, g.palm_position.z) == \
+        pytest.approx(tuple(row["palm_position"]))
+    assert g.fingertips_in_contact == row["fingertips_in_contact"]
+    assert g.handle.preset == row["handle"]
+
+    # halfway between two successful cases of one handle, gravity and pull sense
+    other = next(r for r in ok if r is not row and r["handle"] == row["handle"]
+                 and r["gravity"] == row["gravity"] and r["direction"] == row["direction"])
+    q = np.add(row["hand_orientation"], other["hand_orientation"])
+    e = np.add(row["force_direction"], other["force_direction"])
+    q, e = q / np.linalg.norm(q), e / np.linalg.norm(e)
+    expected = atlas.lookup(q, e, handle=row["handle"], gravity=row["gravity"])
+    response = h.call(c, _lookup_request(q, e, row["handle"], row["gravity"]), 20)
+    assert (response.success, response.inside, response.message) == \
+        (expected.success, expected.inside, expected.message)
+    assert response.max_force == pytest.approx(expected.max_force, rel=1e-9)
+    assert response.distance == pytest.approx(expected.distance, rel=1e-9)
+    assert response.grip.max_force == pytest.approx(expected.grip["max_force"])
     assert node.alive()
 
 

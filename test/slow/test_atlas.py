@@ -2,7 +2,7 @@
 
 The sweeps run a stand-in simulator with simcore's API (analytic, fast, deterministic) so they
 stay within seconds on 2 shared cores; one test repeats the Dask-equals-serial check on the real
-simcore with a tiny budget when it is built.
+simcore with a tiny budget.
 """
 
 import os
@@ -172,9 +172,6 @@ def test_default_spec_expands():
 
 
 def test_dask_equals_serial_on_real_simcore(tmp_path):
-    simcore = pytest.importorskip("simcore")
-    if not hasattr(simcore, "evaluate"):
-        pytest.skip("simcore is not built")
     spec = dict(SPEC6, search={"max_evaluations": 6, "population_size": 3})
     serial = atlas_sweep.sweep(spec, tmp_path / "s.parquet", serial=True, progress=False)
     dask = atlas_sweep.sweep(spec, tmp_path / "d.parquet", workers=2, progress=False)

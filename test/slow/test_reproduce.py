@@ -24,9 +24,6 @@ def test_sampler_is_seeded_prefix_stable_and_never_sideways():
 
 
 def test_reproduce_three_cases_writes_csv_table_and_pngs(tmp_path, capsys):
-    simcore = pytest.importorskip("simcore")
-    if not hasattr(simcore, "evaluate"):
-        pytest.skip("simcore is not built")
     out = tmp_path / "repro"
     code = reproduce.main(["--cases", "3", "--max-evaluations", "20", "--population", "6",
                            "--out", str(out), "--quiet"])

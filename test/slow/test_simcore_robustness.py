@@ -1,5 +1,6 @@
-"""simcore robustness: random (often bad) placements never crash, always give a known status, and
-stay within time; gravity-on evaluations of the benchmark set work."""
+"""simcore robustness: random (often bad) placements never crash and always give a known status
+(their CPU time is a figure of `make bench`: bench_node.py); gravity-on evaluations of the
+benchmark set work."""
 import numpy as np
 import pytest
 
@@ -28,8 +29,8 @@ def test_random_inputs_never_crash():
         assert r.status_message
         assert 0.0 <= r.progress <= 1.0
         assert np.isfinite(r.max_force) and r.max_force >= 0.0
-        assert (r.max_force > 0) == (r.status == 0) or r.status == 0
-        assert r.cpu_time < 2.0
+        if r.status != 0:
+            assert r.max_force == 0.0, r.status_name   # a failed grip holds nothing
         seen.add(r.status_name)
     assert "OK" in seen and len(seen) >= 3
 

@@ -236,19 +236,17 @@ def test_plane_space_is_odes():
     normals = np.vstack((normals, np.eye(3), -np.eye(3), [[0.0, 0.6, 0.8], [0.6, 0.0, 0.8]]))
     normals /= np.linalg.norm(normals, axis=1)[:, None]
     path = ctypes.util.find_library("ode")
-    lib = ctypes.CDLL(path) if path else None
+    assert path, "libode not found (make setup installs libode-dev, which simcore links)"
+    lib = ctypes.CDLL(path)
     vec = ctypes.c_double * 4
     for n in normals:
         p, q = cert.plane_space(n)
         assert np.allclose([p @ p, q @ q, p @ n, q @ n, p @ q], [1, 1, 0, 0, 0], atol=1e-12)
         assert np.allclose(np.cross(n, p), q, atol=1e-12)
-        if lib is not None:
-            op, oq = vec(), vec()
-            lib.dPlaneSpace(vec(*n, 0.0), op, oq)
-            assert np.allclose(p, list(op)[:3], rtol=0, atol=1e-15)
-            assert np.allclose(q, list(oq)[:3], rtol=0, atol=1e-15)
-    if lib is None:
-        pytest.skip("libode not loadable: compared with the formula only")
+        op, oq = vec(), vec()
+        lib.dPlaneSpace(vec(*n, 0.0), op, oq)
+        assert np.allclose(p, list(op)[:3], rtol=0, atol=1e-15)
+        assert np.allclose(q, list(oq)[:3], rtol=0, atol=1e-15)
 
 
 def test_static_force_of_single_contacts(cfg, reference):

@@ -1,29 +1,90 @@
-"""`hand-grip --help` and every subcommand's --help explain their options (issue 5)."""
+"""`hand-grip --help` and every subcommand's --help explain their options (issue 5).
+
+The parser objects are walked directly, so each option is checked against its own help text
+(a window of the rendered help would also see the next option's text).
+"""
+import argparse
+import re
 import subprocess
 import sys
 
 import pytest
 
-COMMANDS = [[], ["evaluate"], ["optimise"], ["bag"], ["bag", "info"], ["bag", "play"],
-            ["report"], ["demo"], ["reproduce"], ["atlas"]]
+from hand_grip_node.app.cli import build_parser
+
+COMMANDS = [[], ["evaluate"], ["optimise"], ["bag"], ["bag", "info"], ["bag", "recover"],
+            ["bag", "play"], ["report"], ["demo"], ["reproduce"], ["atlas"]]
+
+
+def parsers():
+    """{command words: parser} of hand-grip and every subcommand, found by walking the parser."""
+    out, todo = {}, [((), build_parser())]
+    while todo:
+        words, parser = todo.pop()
+        out[words] = parser
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                todo.extend((words + (name,), sub) for name, sub in action.choices.items()
+                            if name != "optimize")          # the alias of optimise
+    return out
+
+
+PARSERS = parsers()
+# Options hidden on purpose: the atlas sweep's simulator plug-in, for tests and benches only.
+HIDDEN = {("atlas",): {"--simulator"}}
+
+
+def _words(text: str) -> list:
+    return re.sub(r"%\([a-z_]+\)[a-z]", "V", text or "").split()
+
+
+def test_every_listed_command_is_a_parser_and_none_is_missing():
+    assert sorted(PARSERS) == sorted(tuple(c) for c in COMMANDS)
 
 
 @pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "hand-grip")
-def test_help(command):
+def test_every_option_has_its_own_help(command):
+    parser = PARSERS[tuple(command)]
+    options = [a for a in parser._actions if a.option_strings]
+    assert any(a.option_strings == ["-h", "--help"] for a in options)
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            # the listing's one-line help of each subcommand (the group itself has none)
+            helps = {choice.dest: choice.help for choice in action._choices_actions}
+            assert set(helps) | {"optimize"} >= set(action.choices), helps
+            for sub, text in helps.items():
+                assert len(_words(text)) >= 2, f"{' '.join(command)} {sub}: help {text!r}"
+            continue
+        name = "/".join(action.option_strings) or action.dest
+        if name in HIDDEN.get(tuple(command), ()):
+            assert action.help is argparse.SUPPRESS, f"{name} is listed as hidden but shown"
+            continue
+        assert action.help is not argparse.SUPPRESS, f"{name} is hidden"
+        assert len(_words(action.help)) >= 2, f"{' '.join(command)} {name}: help {action.help!r}"
+    if command:
+        assert len(_words(parser.description)) >= 3, f"{' '.join(command)} has no description"
+
+
+@pytest.mark.parametrize("command", COMMANDS, ids=lambda c: " ".join(c) or "hand-grip")
+def test_help_prints_each_option_with_its_text(command):
+    """The rendered --help of the installed entry point shows each option's own help text."""
     out = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", *command, "--help"],
                          capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
-    assert "usage: hand-grip" in out.stdout
-    # every option has a help text (argparse prints the option, then its explanation)
-    lines = [line for line in out.stdout.splitlines() if line.strip().startswith("--")]
-    for line in lines:
-        option = line.split()[0]
-        index = out.stdout.index(line)
-        assert len(out.stdout[index:index + 400].split()) > 2, f"{option} has no help"
+    assert out.stdout.startswith(f"usage: hand-grip {' '.join(command)}".rstrip())
+    # whitespace dropped: argparse re-wraps help texts (and may break a line after a hyphen)
+    rendered = "".join(out.stdout.split())
+    parser = PARSERS[tuple(command)]
+    for action in parser._actions:
+        if action.option_strings and action.help is argparse.SUPPRESS:
+            assert not any(o in rendered for o in action.option_strings), action.option_strings
+        elif action.option_strings:
+            help_text = "".join(parser._get_formatter()._expand_help(action).split())
+            assert help_text in rendered, f"{action.option_strings}: {help_text!r} not shown"
+            assert any(o in rendered for o in action.option_strings)
 
 
 def test_play_options_documented():
-    out = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "bag", "play", "--help"],
-                         capture_output=True, text=True, timeout=60).stdout
-    for option in ("--rate", "--loop", "--topics", "--delay"):
-        assert option in out
+    play = PARSERS[("bag", "play")]
+    options = {o for a in play._actions for o in a.option_strings}
+    assert {"--rate", "--loop", "--topics", "--delay"} <= options

@@ -96,14 +96,16 @@ def _config_copy(tmp_path, edit):
     return folder
 
 
-@pytest.mark.parametrize("settings, section, key", [
-    (SearchSettings, "search", "tolfun"), (SearchSettings, "placement_probe", "max_steps"),
-    (Objective, "objective", "penalty_base")])
-def test_a_missing_or_unknown_config_key_is_named(tmp_path, settings, section, key):
+@pytest.mark.parametrize("settings, section, key, field", [
+    (SearchSettings, "search", "tolfun", "tolfun"),
+    (SearchSettings, "placement_probe", "max_steps", "placement_probe_steps"),
+    (Objective, "objective", "penalty_base", "penalty_base")])
+def test_a_missing_or_unknown_config_key_is_named(tmp_path, settings, section, key, field):
     missing = _config_copy(tmp_path / "missing", lambda d: d[section].pop(key))
     with pytest.raises(ValueError, match=f"missing {key}"):
         settings.from_config(missing)
     unknown = _config_copy(tmp_path / "unknown", lambda d: d[section].update(tolfn=0.1))
     with pytest.raises(ValueError, match="unknown tolfn"):
         settings.from_config(unknown)
-    assert settings.from_config(Path(simcore.load_config().directory)) is not None
+    changed = _config_copy(tmp_path / "changed", lambda d: d[section].update({key: 7}))
+    assert getattr(settings.from_config(changed), field) == 7   # the file's value, no other

@@ -1,5 +1,5 @@
 """Grip atlas lookup (issue 6): exact at atlas points, linear between neighbours, outside flagged,
-pose coordinates invert the case poses, p99 < 1 ms."""
+pose coordinates invert the case poses (lookup latency: bench_atlas.py)."""
 
 import itertools
 

@@ -13,6 +13,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import simcore
 
 from hand_grip_node.core.geometry import matrix_quaternion, quaternion_matrix
 from hand_grip_node.search.optimiser import (SearchProgress, SearchSettings, find_max_force,
@@ -183,9 +184,6 @@ def test_budget_is_respected_with_partial_last_generation(fake):
 
 
 def test_same_seed_same_best_on_real_simcore():
-    simcore = pytest.importorskip("simcore")
-    if not hasattr(simcore, "evaluate"):
-        pytest.skip("simcore is not built")
     req = simcore.reference_request()
     results = []
     for workers in (1, 2):
