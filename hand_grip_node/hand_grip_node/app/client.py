@@ -75,6 +75,21 @@ def print_yaml(data) -> None:
     print(yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100), end="")
 
 
+def call(ros, client, request, timeout: float):
+    """``client``'s answer to ``request``, sent again after RESEND_AFTER without one (DDS drops
+    a reply to a client whose reply reader the server has not matched yet; evaluations and
+    lookups are idempotent); ``timeout`` bounds it all."""
+    deadline = time.monotonic() + timeout
+    while True:
+        future = client.call_async(request)
+        try:
+            return ros.wait(future, max(min(RESEND_AFTER, deadline - time.monotonic()), 0.1))
+        except TimeoutError:
+            client.remove_pending_request(future)
+            if time.monotonic() >= deadline:
+                raise
+
+
 def call_service(ros, req, timeout: float) -> int:
     """One EvaluateGrip call; ``timeout`` bounds the whole call, discovery included."""
     from hand_grip_msgs.srv import EvaluateGrip
@@ -88,15 +103,7 @@ def call_service(ros, req, timeout: float) -> int:
                            "ROS_DOMAIN_ID?)")
     time.sleep(DISCOVERY_SETTLE)
     t0 = time.monotonic()
-    response = None
-    while response is None:  # resend: DDS drops a reply to a not-yet-matched client
-        future = client.call_async(req)
-        try:
-            response = ros.wait(future, max(min(RESEND_AFTER, deadline - time.monotonic()), 0.1))
-        except TimeoutError:
-            client.remove_pending_request(future)
-            if time.monotonic() >= deadline:
-                raise
+    response = call(ros, client, req, deadline - time.monotonic())
     data = to_plain(response)
     data["latency_s"] = round(time.monotonic() - t0, 4)
     if response.evaluation.status == 0:
