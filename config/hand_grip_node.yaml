@@ -58,10 +58,6 @@ hand_grip:
       # |synergy coefficient| of EvaluateGrip. Estimate: optimiser.yaml bounds the search at 2.5
       # standard deviations; 100 is only a sanity bound (angles are clipped to the ROM anyway).
       synergy_coefficient_limit: 100.0
-      # Shortest non-zero force_direction; a shorter one gives no direction and is refused
-      # (norms are computed scaled, so 1e-300 is "short", not "zero"). Estimate: a float32
-      # round trip of a unit vector is off by ~1e-7; 1e-9 is far below any intended pull.
-      direction_norm_min: 1.0e-9
 
     recording:
       enabled: true

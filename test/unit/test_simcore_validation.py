@@ -165,3 +165,19 @@ def test_contacts_over_the_step_cap_make_the_evaluation_unstable():
     cfg = simcore.load_config(overrides={"max_contacts_per_step": 2})
     r = simcore.evaluate(simcore.reference_request(cfg), cfg)
     assert r.status_name == "UNSTABLE" and "max_contacts_per_step" in r.status_message, r.status_message
+
+
+@pytest.mark.parametrize("direction", [(1e-10, 0.0, 0.0), (0.0, 5e-324, 0.0)])
+def test_too_short_force_direction_raises(cfg, direction):
+    # the same bound as the node's (simcore.DIRECTION_NORM_MIN): all zero means -y_palm, a vector
+    # this short means nothing
+    req = simcore.reference_request(cfg, force_direction=direction)
+    with pytest.raises(ValueError, match="force_direction"):
+        simcore.evaluate(req, cfg)
+
+
+def test_huge_force_direction_is_normalised(cfg):
+    # components near the largest float: the norm overflows, the direction does not
+    a = simcore.evaluate(simcore.reference_request(cfg, force_direction=(0.0, -1e308, -1e308)), cfg)
+    b = simcore.evaluate(simcore.reference_request(cfg, force_direction=(0.0, -1.0, -1.0)), cfg)
+    assert a.force_direction == pytest.approx(b.force_direction) and a.max_force == b.max_force

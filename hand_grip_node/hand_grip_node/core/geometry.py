@@ -1,7 +1,7 @@
 """Geometry of requests: rotations, e_force, and norms that neither overflow nor underflow.
 
-Rotations are simcore's (:mod:`simcore.rotation`, the one module of the project's Python
-rotation maths), under the names this package uses.
+Rotations and :func:`scaled_norm` are simcore's (:mod:`simcore.rotation`, the one module of the
+project's Python rotation and unit-vector maths), under the names this package uses.
 
 Norms (issue 12):
 
@@ -23,22 +23,7 @@ import numpy as np
 from simcore.rotation import axis_matrix, principal, rpy  # noqa: F401 - re-exported
 from simcore.rotation import from_matrix as matrix_quaternion
 from simcore.rotation import matrix as quaternion_matrix
-
-
-def scaled_norm(values: Sequence[float]) -> tuple[float, tuple]:
-    """(norm, unit vector) of a finite vector.  The zero vector gives (0.0, zeros).  ``norm`` is
-    inf when the true norm exceeds the largest float (components near 1e308); the unit vector is
-    right all the same.  Plain floats: the atlas lookup calls this on every query."""
-    vals = [float(v) for v in values]
-    norm = math.hypot(*vals)        # scales internally: exact range from subnormals to 1e308
-    if norm == 0.0:
-        return 0.0, tuple(0.0 for _ in vals)
-    if not sys.float_info.min <= norm < math.inf:
-        # an overflowed or subnormal norm: divide by the largest |component| first
-        scale = max(abs(v) for v in vals)
-        vals = [v / scale for v in vals]
-        return norm, tuple(v / math.hypot(*vals) for v in vals)
-    return norm, tuple(v / norm for v in vals)
+from simcore.rotation import scaled_norm  # noqa: F401 - re-exported
 
 
 def norm_text(norm: float) -> str:

@@ -17,7 +17,7 @@ from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry, SearchOu
 from sensor_msgs.msg import JointState
 from simcore.certificate import PUBLISHED_FIELDS as CERTIFICATE_FIELDS   # GripEvaluation's names
 
-from simcore import JOINT_NAMES, QUATERNION_TOLERANCE
+from simcore import DIRECTION_NORM_MIN, JOINT_NAMES, QUATERNION_TOLERANCE
 
 from ..core.config import simulator_config
 from ..core.geometry import norm_text, scaled_norm
@@ -40,7 +40,6 @@ LIMIT_PARAMETERS = {
     "handle_size_max": "limits.handle_size_max",
     "handle_inclination_max": "limits.handle_inclination_max",
     "synergy_coefficient_limit": "limits.synergy_coefficient_limit",
-    "direction_norm_min": "limits.direction_norm_min",
     "max_evaluations_cap": "search.max_evaluations_cap",
     "population_size_cap": "search.population_size_cap",
 }
@@ -50,15 +49,15 @@ LIMIT_PARAMETERS = {
 class Limits:
     """Input limits of the node's requests. No value of its own: every field is a node parameter
     (:data:`LIMIT_PARAMETERS`) but ``synergy_count``, the posture database's. How far |q| may be
-    from 1 is not a node limit but the simulator's (``simcore.QUATERNION_TOLERANCE``), so the
-    node and a direct simcore caller accept the same quaternions."""
+    from 1 and how short a force direction may be are not node limits but the simulator's
+    (``simcore.QUATERNION_TOLERANCE``, ``simcore.DIRECTION_NORM_MIN``), so the node and a direct
+    simcore caller accept the same requests."""
 
     position_limit: float
     handle_size_min: float
     handle_size_max: float
     handle_inclination_max: float
     synergy_coefficient_limit: float
-    direction_norm_min: float
     synergy_count: int
     max_evaluations_cap: int
     population_size_cap: int
@@ -93,14 +92,14 @@ def quaternion(q: Quaternion, limits: Limits, field: str = "hand_orientation") -
 
 def force_direction(v: Vector3, limits: Limits, field: str = "force_direction") -> tuple:
     """Unit vector, or all zero (= -y_palm, the paper's 'along the palm, pulling').  A non-zero
-    vector shorter than ``limits.direction_norm_min`` is refused, however small its exponent;
+    vector shorter than ``simcore.DIRECTION_NORM_MIN`` is refused, however small its exponent;
     a long one (up to 1e308 per component) is normalised."""
     norm, unit = scaled_norm(_finite((v.x, v.y, v.z), field))
     if norm == 0.0:
         return (0.0, 0.0, 0.0)
-    if norm < limits.direction_norm_min:
+    if norm < DIRECTION_NORM_MIN:
         raise InvalidInput(field, f"has norm {norm:.3g}: too short to give a direction (at "
-                                  f"least {limits.direction_norm_min:g}; use all zero for the "
+                                  f"least {DIRECTION_NORM_MIN:g}; use all zero for the "
                                   "default -y_palm)")
     return tuple(float(c) for c in unit)
 

@@ -102,8 +102,6 @@ PARAMETERS = {
     "limits.handle_size_max": ("largest handle width/height/depth [m]", (0.0, 10.0)),
     "limits.handle_inclination_max": ("largest |handle inclination| [rad]", (0.0, math.pi)),
     "limits.synergy_coefficient_limit": ("largest |synergy coefficient|", (0.0, 1e6)),
-    "limits.direction_norm_min": ("shortest non-zero force_direction (shorter ones give no "
-                                  "direction and are refused)", (0.0, 1.0)),
     "recording.enabled": ("record bags (one per goal, one per run for service calls)", None),
     "recording.bag_dir": ("folder for bags, relative to the working directory", None),
     "recording.flush_period": ("seconds between chunk flushes (what a SIGKILL can lose)",

@@ -27,6 +27,10 @@ STATUS_NAMES: Tuple[str, ...] = (
 )
 # |q| may differ from 1 by this much and is then normalised; beyond it ValueError.
 QUATERNION_TOLERANCE = 1e-3
+# A non-zero force direction shorter than this gives no direction and is refused (all zero means
+# -y_palm). Estimate: a float32 round trip of a unit vector is off by ~1e-7; 1e-9 is far below
+# any intended pull. The node and the atlas lookup apply the same bound.
+DIRECTION_NORM_MIN = 1e-9
 _CONFIG_FILES = ("hand_model.yaml", "joints.yaml", "simulation.yaml", "handles.yaml")
 
 
@@ -287,9 +291,11 @@ def _to_input(req: EvaluationRequest, cfg: SimConfig, fixed_force: float = -1.0)
     if abs(nq - 1.0) > QUATERNION_TOLERANCE:
         raise ValueError(f"hand_orientation: |q| = {nq:.6g} is not 1 (tolerance {QUATERNION_TOLERANCE})")
     q = q / nq
-    f = _vec("force_direction", req.force_direction, 3)
-    nf = float(np.linalg.norm(f))
-    e = rotation.rotate(q, np.array([0.0, -1.0, 0.0])) if nf == 0.0 else f / nf
+    nf, unit = rotation.scaled_norm(_vec("force_direction", req.force_direction, 3))
+    if 0.0 < nf < DIRECTION_NORM_MIN:
+        raise ValueError(f"force_direction: norm {nf:.3g} is too short to give a direction (at least "
+                         f"{DIRECTION_NORM_MIN:g}; all zero means -y_palm)")
+    e = rotation.rotate(q, np.array([0.0, -1.0, 0.0])) if nf == 0.0 else np.array(unit)
     r = _vec("palm_position_init", req.palm_position_init, 3)
     th = _vec("finger_angles_target", req.finger_angles_target, len(JOINT_NAMES))
     if req.handle is None or isinstance(req.handle, str):

@@ -1,4 +1,5 @@
-"""Every rotation of the project's Python code: quaternions (x, y, z, w), matrices, axis angles.
+"""Every rotation of the project's Python code: quaternions (x, y, z, w), matrices, axis angles,
+and the norm of a vector that neither overflows nor underflows (unit vectors of any finite input).
 
 One module so that the convention (Hamilton product, scalar last, active rotations, wall frame
 as in docs/design.md) is written once; simcore's own Python and hand_grip_node both use it
@@ -8,6 +9,7 @@ Pure numpy.
 from __future__ import annotations
 
 import math
+import sys
 from typing import Sequence, Tuple
 
 import numpy as np
@@ -123,3 +125,19 @@ def rpy(m: np.ndarray) -> tuple:
     if abs(m[2, 0]) < 1 - 1e-9:
         return math.atan2(m[2, 1], m[2, 2]), pitch, math.atan2(m[1, 0], m[0, 0])
     return math.atan2(-m[1, 2], m[1, 1]), pitch, 0.0
+
+
+def scaled_norm(values: Sequence[float]) -> tuple[float, tuple]:
+    """(norm, unit vector) of a finite vector.  The zero vector gives (0.0, zeros).  ``norm`` is
+    inf when the true norm exceeds the largest float (components near 1e308); the unit vector is
+    right all the same.  Plain floats: the atlas lookup calls this on every query."""
+    vals = [float(v) for v in values]
+    norm = math.hypot(*vals)        # scales internally: exact range from subnormals to 1e308
+    if norm == 0.0:
+        return 0.0, tuple(0.0 for _ in vals)
+    if not sys.float_info.min <= norm < math.inf:
+        # an overflowed or subnormal norm: divide by the largest |component| first
+        scale = max(abs(v) for v in vals)
+        vals = [v / scale for v in vals]
+        return norm, tuple(v / math.hypot(*vals) for v in vals)
+    return norm, tuple(v / norm for v in vals)

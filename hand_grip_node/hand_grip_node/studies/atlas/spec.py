@@ -56,6 +56,7 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
+from simcore import DIRECTION_NORM_MIN
 
 from ...core.config import load_yaml, simulator_config
 from ...core.geometry import matrix_quaternion, principal, scaled_norm
@@ -107,9 +108,9 @@ def case_pose(direction, pull_angle_deg, twist_deg=0.0, pull_side_deg=0.0, pull_
     return matrix_quaternion(rot), tuple(float(v) for v in e)
 
 
-# Shortest quaternion and non-zero force direction a query may give; as the node's
-# limits.direction_norm_min (config/hand_grip_node.yaml): far below any intended input.
-MIN_NORM = 1e-9
+# Shortest quaternion and non-zero force direction a query may give: the simulator's bound on a
+# force direction, far below any intended input.
+MIN_NORM = DIRECTION_NORM_MIN
 
 
 def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequence[float]) -> dict:
