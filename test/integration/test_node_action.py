@@ -101,7 +101,8 @@ def test_cancel_mid_goal_ends_it_with_the_best_so_far(ros, h, action):
     """How fast a cancel ends the goal is a figure of `make bench` (bench_node.py)."""
     feedback = []
     handle = send(ros, h, action, h.reference_goal(max_evaluations=2000, population_size=6), feedback)
-    assert h.wait_until(lambda: len(feedback) >= 1, 60)
+    # mid goal: after the first generation (the search's first feedback, generation 0, is its start)
+    assert h.wait_until(lambda: any(f.generation >= 1 for _, f in feedback), 60)
     cancel(ros, h, handle)
     answer = result_of(ros, h, handle, 30)
     assert answer.status == GoalStatus.STATUS_CANCELED

@@ -127,7 +127,9 @@ def test_search_improves_and_reports(fake):
                  on_evaluation=lambda req, res, f: evaluations.append((req, res, f)))
     assert result.success and not result.canceled
     assert result.evaluations == len(evaluations) == fake.calls <= 80
-    assert result.generations == len(generations)
+    # one report when the search starts (generation 0), then one per generation
+    assert [p.generation for p in generations] == list(range(result.generations + 1))
+    assert generations[0].evaluations == 0
     assert all(isinstance(p, SearchProgress) for p in generations)
     assert [p.evaluations for p in generations] == sorted(p.evaluations for p in generations)
     assert result.best_objective == min(f for _, _, f in evaluations)

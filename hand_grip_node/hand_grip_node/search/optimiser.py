@@ -26,6 +26,9 @@ from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, field, fields, replace
 from typing import Any, Callable, Sequence
 
+# cma with the module, not on a search's first generation: pycma's import takes ~2 s, which left
+# a goal's first FindMaxForce feedback 2 s late (issue 11: feedback at least once per second)
+import cma
 import numpy as np
 
 from ..core.config import load_simulator as _load_simulator
@@ -377,8 +380,6 @@ class _Search:
         (in parallel, assigned by index) -> tell, until pycma stops or its share of the budget
         is spent; then (``replicas`` > 1) its ``verify_top`` best candidates are verified and
         only verified candidates can become the search's answer."""
-        import cma  # noqa: PLC0415
-
         s = self.settings
         verifying = self.n_verify > 0
         reserve = self.n_verify * (s.replicas - 1)
@@ -516,8 +517,9 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
 
     ``on_evaluation(request, result, objective)`` is called for every evaluation in a
     deterministic order (restart, generation, then index in the population), from the calling
-    thread; ``on_generation(SearchProgress)`` after every generation (a verification chunk
-    counts as one) and every ``progress_interval_s`` while a batch runs; ``should_stop()`` is polled
+    thread; ``on_generation(SearchProgress)`` once when the search starts (generation 0), after
+    every generation (a verification chunk counts as one) and every ``progress_interval_s`` while
+    a batch runs; ``should_stop()`` is polled
     before each evaluation starts and between generations: when it returns True the search ends
     and returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore
     module (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is
@@ -562,6 +564,8 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             raise ValueError(f"unknown start posture {name!r} (postures.yaml has "
                              f"{', '.join(search.synergies.posture_names)})")
     x0 = search.start_of(postures[0])
+    if on_generation is not None:   # the first feedback: the search has started (generation 0)
+        on_generation(SearchProgress(0, 0, settings.max_evaluations, 0.0, math.inf, settings.sigma0))
     # placement probe: a start whose straight fingers or palm penetrate the handle or wall fails
     # before its first step (steps == 0) and gives CMA-ES a flat, all-failing first generation;
     # move the start out of the wall (+z) until the start itself simulates.
