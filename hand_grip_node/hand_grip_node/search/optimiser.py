@@ -519,9 +519,9 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     deterministic order (restart, generation, then index in the population), from the calling
     thread; ``on_generation(SearchProgress)`` once when the search starts (generation 0), after
     every generation (a verification chunk counts as one) and every ``progress_interval_s`` while
-    a batch runs; ``should_stop()`` is polled
-    before each evaluation starts and between generations: when it returns True the search ends
-    and returns the best so far with ``canceled=True``. ``simulator`` defaults to the simcore
+    a batch runs; ``should_stop()`` is polled before each evaluation starts and between
+    generations: when it returns True the search ends and returns the best so far with
+    ``canceled=True``. ``simulator`` defaults to the simcore
     module (anything with ``EvaluationRequest``, ``evaluate`` and ``load_config``); ``config`` is
     its configuration (None: :func:`simulator_config` of the default folder).
     ``palm_position_start`` overrides the placement rule (and skips the placement probe).
