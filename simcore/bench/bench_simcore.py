@@ -10,6 +10,8 @@ then max_fmax_disagreement_variant for the same inputs at strength 2.0 and 4.0 a
 then the physics of the fast results: joint_off_axis_max / joint_separation_max (the fixed grip, and
 the multibody before its projection), force_residual_max, stage2_solves_per_step_median (Coulomb
 re-solves), and fmax_timestep_sensitivity (F_max at h vs h/2, simcore.time_step_variant);
+fmax_hold_bracket (default and gravity variant): how many fast F_max are bracketed by direct hold
+tests at 0.99 and 1.02 x F_max (where the ramp disagrees, this says which of the two is right);
 then certificate_<field>: the worst figure of the independent physics certificate of the fast
 results (simcore.certificate, F_static included; off-axis in degrees, separation in mm).
 
@@ -94,6 +96,7 @@ def main(argv=None) -> int:
     # beyond the issue's bar (default config): the same inputs at other strengths and with gravity, to
     # show how far the fast search's agreement with the ramp carries (F_max of stick-slip grips can
     # depend on the loading path; simcore/README.md, Known limitations)
+    emit(**_hold_bracket(simcore, cfg, inputs, rows))
     for strength, gravity in ((2.0, False), (4.0, False), (float(cfg.joints["benchmark_strength"]), True)):
         variant = [dict(label=label, **_both_modes(simcore, cfg, req, strength=strength, gravity=gravity))
                    for label, req in inputs]
@@ -102,6 +105,8 @@ def main(argv=None) -> int:
         emit("max_fmax_disagreement_variant", round(worst[0] * 100, 3), "%", strength=strength, gravity=gravity,
              worst_input=worst[1], inputs_over_3pct=sum(1 for d, _ in dis if d > 0.03), inputs=len(variant),
              both_failed=sum(1 for row in variant if row["fast"].status != 0 and row["fast"].status == row["ramp"].status))
+        if gravity:
+            emit(**_hold_bracket(simcore, cfg, inputs, variant, strength=strength, gravity=gravity))
     # joint fidelity (issue 10): the fixed grip at the end of stage 1 and at F_max (the rigid hand keeps
     # it), after the projection onto the joints, and the multibody as QuickStep left it before
     fast = [row["fast"] for row in rows if row["fast"].status == 0]
@@ -156,6 +161,26 @@ def _certificate_figures(simcore, cfg, rows) -> list:
     out.append(dict(figure="certificate_inputs_failing", value=len(failing), unit="inputs", inputs=len(certified),
                     examples=failing[:3]))
     return out
+
+
+# A fast F_max must be what direct loading finds: a hold test (load along the coarse levels, then
+# F, simcore.hold) holds at HOLD_BELOW x F_max and fails at HOLD_ABOVE x F_max. The fast bisection
+# stops at a 0.4 % bracket (fast_rel_tolerance); the hold test's own loading path may add a little.
+# Estimates; measured on the benchmark: every OK input, gravity off and on, within them.
+HOLD_BELOW, HOLD_ABOVE = 0.99, 1.02
+
+
+def _hold_bracket(simcore, cfg, inputs, rows, **changes) -> dict:
+    """How many OK fast results are bracketed by direct hold tests (HOLD_BELOW / HOLD_ABOVE)."""
+    outside = []
+    ok = [(label, req, row["fast"]) for (label, req), row in zip(inputs, rows) if row["fast"].status == 0]
+    for label, req, fast in ok:
+        q = simcore.EvaluationRequest(**{**req.__dict__, **changes})
+        if not simcore.hold(q, cfg, HOLD_BELOW * fast.max_force).held or \
+                simcore.hold(q, cfg, HOLD_ABOVE * fast.max_force).held:
+            outside.append(label)
+    return dict(figure="fmax_hold_bracket", value=len(ok) - len(outside), unit="inputs bracketed", inputs=len(ok),
+                below=HOLD_BELOW, above=HOLD_ABOVE, outside=outside[:3], **changes)
 
 
 def _both_modes(simcore, cfg, req, **changes) -> dict:
