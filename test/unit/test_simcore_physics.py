@@ -80,6 +80,23 @@ def test_equilibrium_lost_at_1_2_fmax_and_kept_below(ref, cfg):
     assert under.held, under.reason
 
 
+@pytest.mark.parametrize("gravity", [False, True])
+def test_fmax_is_bracketed_by_direct_hold_tests_on_the_benchmark(cfg, gravity):
+    # F_max is what direct loading finds, within the bisection's bracket: held at 0.99 x, lost at
+    # 1.02 x, on every benchmark input that holds at all (with gravity the ramp disagrees on one input
+    # by 17.7 %; the hold tests side with the fast search, simcore/README.md Known limitations)
+    outside, ok = [], 0
+    for label, req in simcore.benchmark_requests(cfg):
+        req = simcore.EvaluationRequest(**{**req.__dict__, "gravity": gravity})
+        r = simcore.evaluate(req, cfg)
+        if r.status != 0:
+            continue
+        ok += 1
+        if not simcore.hold(req, cfg, 0.99 * r.max_force).held or simcore.hold(req, cfg, 1.02 * r.max_force).held:
+            outside.append(label)
+    assert ok >= 19 and not outside, outside
+
+
 def test_doubling_strength_raises_fmax(ref, cfg):
     req, r = ref
     strong = simcore.evaluate(simcore.reference_request(cfg, strength=2.0 * cfg.strength), cfg)
