@@ -53,17 +53,12 @@ def test_zero_force_direction_means_minus_y_palm(cfg):
 
 
 def test_unknown_joint_or_setting_in_config_raises(cfg, tmp_path):
-    import shutil
+    def add_joint(f, data):
+        if f == "joints.yaml":
+            data["joints"]["index_xyz"] = {"lower": 0, "upper": 1, "max_torque": 1}
 
-    import yaml
-
-    for f in ("hand_model.yaml", "joints.yaml", "simulation.yaml", "handles.yaml"):
-        shutil.copy(cfg.directory / f, tmp_path / f)
-    joints = yaml.safe_load((tmp_path / "joints.yaml").read_text())
-    joints["joints"]["index_xyz"] = {"lower": 0, "upper": 1, "max_torque": 1}
-    (tmp_path / "joints.yaml").write_text(yaml.safe_dump(joints))
     with pytest.raises(ValueError, match="index_xyz"):
-        simcore.load_config(tmp_path)
+        simcore.load_config(_config_copy(cfg, tmp_path, add_joint))
     with pytest.raises(ValueError, match="no_such_setting"):
         simcore.load_config(overrides={"no_such_setting": 1.0})
 
