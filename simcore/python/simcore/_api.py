@@ -291,11 +291,19 @@ def _to_input(req: EvaluationRequest, cfg: SimConfig, fixed_force: float = -1.0)
     if abs(nq - 1.0) > QUATERNION_TOLERANCE:
         raise ValueError(f"hand_orientation: |q| = {nq:.6g} is not 1 (tolerance {QUATERNION_TOLERANCE})")
     q = q / nq
-    nf, unit = rotation.scaled_norm(_vec("force_direction", req.force_direction, 3))
+    f = _vec("force_direction", req.force_direction, 3)
+    nf, unit = rotation.scaled_norm(f)
     if 0.0 < nf < DIRECTION_NORM_MIN:
         raise ValueError(f"force_direction: norm {nf:.3g} is too short to give a direction (at least "
                          f"{DIRECTION_NORM_MIN:g}; all zero means -y_palm)")
-    e = rotation.rotate(q, np.array([0.0, -1.0, 0.0])) if nf == 0.0 else np.array(unit)
+    if nf == 0.0:
+        e = rotation.rotate(q, np.array([0.0, -1.0, 0.0]))
+    else:
+        # f / |f| as numpy computes it wherever that norm is finite: a direction one ulp apart moves
+        # F_max of a chaotic grip by several per cent, so results (the atlas, the calibration) stay
+        # bit-identical; the scaled unit vector only where numpy's norm overflows
+        n2 = float(np.linalg.norm(f))
+        e = f / n2 if math.isfinite(n2) else np.array(unit)
     r = _vec("palm_position_init", req.palm_position_init, 3)
     th = _vec("finger_angles_target", req.finger_angles_target, len(JOINT_NAMES))
     if req.handle is None or isinstance(req.handle, str):
