@@ -13,7 +13,9 @@ re-solves), and fmax_timestep_sensitivity (F_max at h vs h/2, simcore.time_step_
 fmax_hold_bracket (default and gravity variant): how many fast F_max are bracketed by direct hold
 tests at 0.99 and 1.02 x F_max (where the ramp disagrees, this says which of the two is right);
 then certificate_<field>: the worst figure of the independent physics certificate of the fast
-results (simcore.certificate, F_static included; off-axis in degrees, separation in mm).
+results (simcore.certificate, F_static included; off-axis in degrees, separation in mm); last,
+seated_model: the seated fixed grip (config/seated_model.yaml) on the same inputs, its time-step
+sensitivity as the value, with its fast-vs-ramp disagreement, hold bracket and CPU median.
 
 Usage: python simcore/bench/bench_simcore.py [--repeat N]
 """
@@ -120,21 +122,46 @@ def main(argv=None) -> int:
          max=round(max(solves), 3), coulomb_unconverged_steps=sum(r.coulomb_unconverged for r in fast))
     # time-step convergence (issue 10): F_max at h and h/2 with Eq. 1's k and d, the joint correction
     # rate and every duration kept (simcore.time_step_variant)
+    emit(**_timestep_sensitivity(simcore, cfg, inputs, [row["fast"] for row in rows]))
+    for figure in _certificate_figures(simcore, cfg, rows):
+        emit(**figure)
+    # the seated fixed grip (config/seated_model.yaml), not the default yet: the same figures that decide
+    emit(**_seated_figures(simcore, cfg, inputs))
+    return 0
+
+
+def _timestep_sensitivity(simcore, cfg, inputs, fast, suffix="") -> dict:
+    """F_max at h (``fast``, one result per input) against h/2."""
     fine = simcore.time_step_variant(cfg, 2.0)
     dev = []
-    for row, (label, req) in zip(rows, inputs):
-        a, b = row["fast"], simcore.evaluate(req, fine)
+    for a, (label, req) in zip(fast, inputs):
+        b = simcore.evaluate(req, fine)
         if a.status == 0 and b.status == 0:
             dev.append((abs(a.max_force - b.max_force) / max(a.max_force, b.max_force), label))
         elif a.status != b.status:
             dev.append((float("inf"), label))
     worst = max(dev) if dev else (float("nan"), "")
-    emit("fmax_timestep_sensitivity", round(100 * worst[0], 2), "% (worst |F(h) - F(h/2)| / max)",
-         median=round(100 * statistics.median(d for d, _ in dev), 2), worst_input=worst[1],
-         inputs_over_3pct=sum(1 for d, _ in dev if d > 0.03), inputs=len(dev), h=cfg.settings.time_step)
-    for figure in _certificate_figures(simcore, cfg, rows):
-        emit(**figure)
-    return 0
+    return dict(figure="fmax_timestep_sensitivity" + suffix, value=round(100 * worst[0], 2),
+                unit="% (worst |F(h) - F(h/2)| / max)", median=round(100 * statistics.median(d for d, _ in dev), 2),
+                worst_input=worst[1], inputs_over_3pct=sum(1 for d, _ in dev if d > 0.03), inputs=len(dev),
+                h=cfg.settings.time_step)
+
+
+def _seated_figures(simcore, cfg, inputs) -> dict:
+    """The seated model on the benchmark: time-step sensitivity, fast vs ramp, hold bracket, CPU."""
+    seated = simcore.seated_model(cfg)
+    rows = [dict(label=label, **_both_modes(simcore, seated, req)) for label, req in inputs]
+    step = _timestep_sensitivity(simcore, seated, inputs, [row["fast"] for row in rows])
+    dis = _disagreements(rows)
+    worst = max(dis) if dis else (float("nan"), "")
+    bracket = _hold_bracket(simcore, seated, inputs, rows)
+    return dict(figure="seated_model", value=step["value"], unit=step["unit"], median=step["median"],
+                worst_input=step["worst_input"], inputs_over_3pct=step["inputs_over_3pct"],
+                fast_vs_ramp_max=round(100 * worst[0], 2), fast_vs_ramp_worst_input=worst[1],
+                fast_vs_ramp_over_3pct=sum(1 for d, _ in dis if d > 0.03),
+                hold_bracketed=bracket["value"], hold_outside=bracket["outside"],
+                ok=sum(1 for row in rows if row["fast"].ok), inputs=len(rows),
+                cpu_ms_median_fast=round(statistics.median(row["fast"].cpu_time * 1e3 for row in rows), 3))
 
 
 # certificate field -> (unit, conversion from the certificate's SI value)

@@ -162,9 +162,14 @@ void validate_settings(const SimSettings& sim) {
       {"stage1_min_steps", sim.stage1_min_steps}, {"release_alternations", sim.release_alternations},
       {"settle_jumps", sim.settle_jumps},         {"coulomb_tolerance", sim.coulomb_tolerance},
       {"coulomb_abs_tolerance", sim.coulomb_abs_tolerance}, {"torque_tolerance", sim.torque_tolerance},
-      {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump}};
+      {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump},
+      {"stage2_friction_slip", sim.stage2_friction_slip}};
   for (const auto& [name, value] : not_negative)
     if (value < 0) reject(name, "must be >= 0");
+  const std::pair<const char*, int> switches[] = {{"stage1_exact_lcp", sim.stage1_exact_lcp},
+                                                  {"seat_contacts", sim.seat_contacts}};
+  for (const auto& [name, value] : switches)
+    if (value != 0 && value != 1) reject(name, "must be 0 or 1");
 }
 
 void validate_model(const HandModelSpec& model) {
@@ -538,6 +543,8 @@ void GripSimulation::collide() {
   data_.contact_other.clear();
   data_.contact_geom.clear();
   data_.contact_key.clear();
+  data_.contact_index1.clear();
+  data_.contact_index2.clear();
   data_.internal_body1.clear();
   data_.internal_body2.clear();
   data_.internal_geom.clear();
@@ -554,6 +561,7 @@ void GripSimulation::collide() {
     if (g1.kind != GeomInfo::Hand) {
       std::swap(o1, o2);
       std::swap(g1, g2);
+      std::swap(idx1, idx2);
     }
     bool internal = g2.kind == GeomInfo::Hand;
     if (internal) {
@@ -561,56 +569,102 @@ void GripSimulation::collide() {
       if (g1.finger < 0 || g2.finger < 0 || g1.finger == g2.finger) return;
       if (self->grip_.body) return;  // one rigid body in stage 2
     }
+    // a pair seated at the merge keeps its stage-1 contacts (seat_contacts)
+    if (!internal && self->grip_.body && self->seated_pair(pair_key(idx1, idx2))) return;
     const int maxc = std::max(1, self->sim_.max_contacts_per_pair);
     dContact contacts[kMaxContactsPerPair];
     int n = dCollide(o1, o2, std::min(maxc, kMaxContactsPerPair), &contacts[0].geom, sizeof(dContact));
-    for (int i = 0; i < n; ++i) {
-      if (static_cast<int>(self->contact_joints_.size()) >= self->sim_.max_contacts_per_step) {
-        ++self->contacts_dropped_;  // the step is judged UNSTABLE (any_nonfinite_or_runaway)
-        return;
-      }
-      dContact& c = contacts[i];
-      c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
-      c.surface.mu = self->sim_.mu;
-      // contact identity across steps: (hand geom, other geom, index within the pair)
-      const uint64_t key = (static_cast<uint64_t>(idx1) << 32) ^ (static_cast<uint64_t>(idx2) << 8) ^
-                           static_cast<uint64_t>(i);
-      // stage 2: Coulomb friction. ODE's Approx1 pyramid bounds the friction by mu x the normal force
-      // the Dantzig LCP has when it adds the friction row, not by the final one; the contact's own
-      // coefficient scale (solve_coulomb) corrects that
-      if (!internal && self->grip_.body) c.surface.mu = self->sim_.mu * self->friction_scale(key);
-      c.surface.soft_erp = self->sim_.erp;
-      c.surface.soft_cfm = self->sim_.cfm;
-      dJointID j = dJointCreateContact(self->scene_.world.get(), self->scene_.contacts.get(), &c);
-      dJointAttach(j, dGeomGetBody(o1), internal ? dGeomGetBody(o2) : nullptr);
-      if (internal) {
-        const size_t k = self->data_.internal_geom.size();
-        if (k < self->internal_feedback_.size()) {
-          dJointSetFeedback(j, &self->internal_feedback_[k]);
-          self->data_.internal_body1.push_back(g1.body);
-          self->data_.internal_body2.push_back(g2.body);
-          self->data_.internal_geom.push_back(c.geom);
-        }
-      } else {
-        dJointSetFeedback(j, &self->feedback_[self->data_.contact_geom.size()]);
-        self->data_.contact_body.push_back(g1.body);
-        self->data_.contact_other.push_back(g2.kind);
-        self->data_.contact_geom.push_back(c.geom);
-        self->data_.contact_key.push_back(key);
-        if (g2.kind == GeomInfo::Handle) ++self->data_.handle_contacts;
-      }
-      self->contact_joints_.push_back(j);
-    }
+    for (int i = 0; i < n; ++i)
+      self->add_contact(contacts[i].geom, idx1, idx2, contact_key(idx1, idx2, i));
   };
   dSpaceCollide(scene_.space.get(), &ctx, cb);
+  for (const auto& s : seated_) {
+    // where the seated point is now: it moves with the rigid hand, its depth with the hand's
+    // motion along the normal (the handle's faces and the wall are planes)
+    dContactGeom g = s.geom;
+    const Vec3 p = body_point(grip_.body, s.local);
+    g.depth = s.depth - dot(sub(p, s.world), v3(s.geom.normal));
+    if (g.depth <= 0) continue;  // lifted off; it comes back when the hand returns
+    for (int a = 0; a < 3; ++a) g.pos[a] = p[a];
+    add_contact(g, s.hand_index, s.other_index, s.key);
+  }
   collide_wall_ += seconds_since(t0);
+}
+
+uint64_t GripSimulation::pair_key(intptr_t hand_index, intptr_t other_index) {
+  return (static_cast<uint64_t>(hand_index) << 32) ^ (static_cast<uint64_t>(other_index) << 8);
+}
+
+// contact identity across steps: (hand geom, other geom, index within the pair)
+uint64_t GripSimulation::contact_key(intptr_t hand_index, intptr_t other_index, int i) {
+  return pair_key(hand_index, other_index) ^ static_cast<uint64_t>(i);
+}
+
+bool GripSimulation::seated_pair(uint64_t pair) const {
+  for (const auto& s : seated_)
+    if (s.pair == pair) return true;
+  return false;
+}
+
+void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key) {
+  const GeomInfo& g1 = geom_infos_[hand_index - 1];
+  const GeomInfo& g2 = geom_infos_[other_index - 1];
+  if (static_cast<int>(contact_joints_.size()) >= sim_.max_contacts_per_step) {
+    ++contacts_dropped_;  // the step is judged UNSTABLE (any_nonfinite_or_runaway)
+    return;
+  }
+  const bool internal = g2.kind == GeomInfo::Hand;
+  dContact c{};
+  c.geom = geom;
+  c.surface.mode = dContactSoftERP | dContactSoftCFM | dContactApprox1;
+  c.surface.mu = sim_.mu;
+  c.surface.soft_erp = sim_.erp;
+  c.surface.soft_cfm = sim_.cfm;
+  if (!internal && grip_.body) {
+    // stage 2: Coulomb friction. ODE's Approx1 pyramid bounds the friction by mu x the normal force
+    // the Dantzig LCP has when it adds the friction row, not by the final one; the contact's own
+    // coefficient scale (solve_coulomb) corrects that
+    c.surface.mu = sim_.mu * friction_scale(key);
+    // with the hand rigid, the friction of several sticking contacts is statically indeterminate and
+    // the LCP picks any split (which joint reaches its limit first then followed the step size); a
+    // slip, a small creep velocity per newton of friction, makes the split unique
+    if (sim_.stage2_friction_slip > 0) {
+      c.surface.mode |= dContactSlip1 | dContactSlip2;
+      c.surface.slip1 = c.surface.slip2 = sim_.stage2_friction_slip;
+    }
+  }
+  dJointID j = dJointCreateContact(scene_.world.get(), scene_.contacts.get(), &c);
+  dJointAttach(j, dGeomGetBody(geom.g1), internal ? dGeomGetBody(geom.g2) : nullptr);
+  if (internal) {
+    const size_t k = data_.internal_geom.size();
+    if (k < internal_feedback_.size()) {
+      dJointSetFeedback(j, &internal_feedback_[k]);
+      data_.internal_body1.push_back(g1.body);
+      data_.internal_body2.push_back(g2.body);
+      data_.internal_geom.push_back(c.geom);
+    }
+  } else {
+    dJointSetFeedback(j, &feedback_[data_.contact_geom.size()]);
+    data_.contact_body.push_back(g1.body);
+    data_.contact_other.push_back(g2.kind);
+    data_.contact_geom.push_back(c.geom);
+    data_.contact_key.push_back(key);
+    data_.contact_index1.push_back(hand_index);
+    data_.contact_index2.push_back(other_index);
+    if (g2.kind == GeomInfo::Handle) ++data_.handle_contacts;
+  }
+  contact_joints_.push_back(j);
 }
 
 void GripSimulation::step() {
   correct_orientation();
   auto t0 = Clock::now();
+  // stage1_exact_lcp: stage 1 with ODE's exact LCP (Dantzig) too; QuickStep's few SOR iterations
+  // leave stage 1 chaotic (a start moved by 10 um changes F_max by up to 23 %, simcore/README.md)
   if (grip_.body)
     solve_coulomb();
+  else if (sim_.stage1_exact_lcp)
+    dWorldStep(scene_.world.get(), sim_.time_step);
   else
     dWorldQuickStep(scene_.world.get(), sim_.time_step);
   step_wall_ += seconds_since(t0);
@@ -826,12 +880,45 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
   return Status::STAGE1_TIMEOUT;
 }
 
+// The fixed grip keeps the fingers' pressing forces, not the depths stage 1 happened to reach.
+// The Eq. 1 contacts are over-damped (tau = d/k ~ 1 s), so stage 1 settles mid-creep: a fingertip
+// presses with the force its joints apply, mostly carried by the contact's damping, while its depth
+// is still growing and depends on the path (how fast it hit, when it touched). The rigid hand feels
+// only the spring part k x, and its load sharing followed those depths: F_max moved by up to 49 %
+// between h and h/2. So each contact of the last stage-1 step is seated: it stays a point of the
+// rigid hand with its normal, and its spring starts compressed by n/k, n its normal force then
+// (where its creep would end if the fingers kept pressing), so every force is continuous across the
+// merge. A seated contact's depth then follows the hand's motion along its normal, not the geoms'
+// overlap (which is smaller, and which a hand backing off by n/k would lose); dCollide is skipped
+// for seated pairs and still finds every other contact. Called before the merge (the contacts'
+// geoms are the stage-1 ones), completed after it by locating the points on the rigid hand.
+void GripSimulation::seat_contacts() {
+  const double k = sim_.erp / (sim_.time_step * sim_.cfm);
+  seated_.clear();
+  for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
+    const dContactGeom& g = data_.contact_geom[c];
+    const double n = dot(v3(feedback_[c].f1), v3(g.normal));
+    if (!(n > 0)) continue;  // not seated (dCollide finds it again unless its pair has a seated contact)
+    SeatedContact s;
+    s.key = data_.contact_key[c];
+    s.pair = pair_key(data_.contact_index1[c], data_.contact_index2[c]);
+    s.hand_index = data_.contact_index1[c];
+    s.other_index = data_.contact_index2[c];
+    s.geom = g;
+    s.world = v3(g.pos);
+    s.depth = n / k;
+    seated_.push_back(s);
+  }
+}
+
 void GripSimulation::fix_grip() {
   drift_stage1_ = hand_->joint_drift();
+  if (sim_.seat_contacts) seat_contacts();
   hand_->project_onto_joints();
   drift_fixed_ = hand_->joint_drift();
   dJointDestroy(lock_);
   grip_ = hand_->merge(scene_.world.get());
+  for (auto& s : seated_) s.local = local_point(grip_.body, s.world);
   // finger-finger contact forces of the last stage-1 step become constant internal loads of the
   // rigid hand (they press one finger on another, e.g. a thumb lock); positions in its body frame
   for (size_t c = 0; c < data_.internal_geom.size(); ++c) {

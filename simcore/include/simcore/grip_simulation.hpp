@@ -75,8 +75,8 @@ class HandModel {
   JointDrift joint_drift() const;
   // Moves the bodies onto the joint constraints, proximal joints first: each child (with everything
   // distal of it) is turned by the smallest rotation that aligns its axis with the parent's and
-  // shifted so the anchors coincide. The joint angles are kept. QuickStep's few iterations leave the
-  // light phalanxes off their joints under grip loads; the fixed grip must be a posture of the hand.
+  // shifted so the anchors coincide. The joint angles are kept. The integrator leaves the joints off
+  // by round-off (the exact LCP) or more (an iterative solver); the fixed grip must be a posture of the hand.
   void project_onto_joints();
   // Merge the bodies into the fixed grip's one rigid body: the joints and the 16 bodies are destroyed
   // (body() is then invalid), the geoms move onto the new body.
@@ -110,6 +110,7 @@ class GripSimulation {
     std::vector<int> contact_other;    // GeomInfo::Kind
     std::vector<dContactGeom> contact_geom;
     std::vector<uint64_t> contact_key;  // identity of the contact across steps
+    std::vector<intptr_t> contact_index1, contact_index2;  // its geoms (hand, other): geom data indices
     std::vector<int> internal_body1, internal_body2;  // finger-finger contacts (stage 1)
     std::vector<dContactGeom> internal_geom;
   };
@@ -137,12 +138,17 @@ class GripSimulation {
   void step();
   void solve_coulomb();
   double friction_scale(uint64_t key) const;
+  static uint64_t pair_key(intptr_t hand_index, intptr_t other_index);
+  static uint64_t contact_key(intptr_t hand_index, intptr_t other_index, int i);
+  bool seated_pair(uint64_t pair) const;
+  void add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key);
   double friction_ratio(size_t contact) const;
   bool any_nonfinite_or_runaway();
   void record_trajectory();
   // stage 1
   Status stage1(EvaluationOutput& out);
   // fixed grip
+  void seat_contacts();
   void fix_grip();
   void compute_joint_torques();
   bool torque_violation() const;
@@ -191,6 +197,16 @@ class GripSimulation {
   // contact key -> scale (< 1) of its friction coefficient that keeps its friction within mu x its
   // final normal force (solve_coulomb); contacts not listed have scale 1
   std::vector<std::pair<uint64_t, double>> friction_scale_;
+  // stage 2: the contacts of the last stage-1 step, kept as points of the rigid hand (seat_contacts)
+  struct SeatedContact {
+    uint64_t key = 0, pair = 0;
+    intptr_t hand_index = 0, other_index = 0;  // geom data indices
+    dContactGeom geom{};     // at the merge (normal, geoms)
+    Vec3 world{0, 0, 0};     // the point at the merge, wall frame
+    Vec3 local{0, 0, 0};     // the same point in the rigid hand's frame
+    double depth = 0.0;      // spring compression at the merge: n / k
+  };
+  std::vector<SeatedContact> seated_;
   std::vector<double> integ_;
   Vec3 palm_integ_{0, 0, 0};
   Vec3 holding_{0, 0, 0};

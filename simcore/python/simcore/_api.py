@@ -236,6 +236,24 @@ def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
                      strength=strength, model=_build_model(hand, joints), settings=_build_settings(sim))
 
 
+SEATED_MODEL_FILE = "seated_model.yaml"
+
+
+def seated_model(cfg: SimConfig) -> SimConfig:
+    """The same config with the seated fixed grip (``seated_model.yaml`` beside simulation.yaml: stage 1
+    on the exact LCP, every contact seated at the merge with its normal force, friction slip in stage 2).
+    Its keys must be simulation settings; the strength is kept."""
+    path = Path(cfg.directory) / SEATED_MODEL_FILE
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: the seated model's settings are missing")
+    with open(path) as f:
+        changes = yaml.safe_load(f) or {}
+    unknown = sorted(set(changes) - set(cfg.simulation))
+    if unknown:
+        raise ValueError(f"{SEATED_MODEL_FILE}: unknown setting(s) {', '.join(unknown)}")
+    return load_config(cfg.directory, overrides={**cfg.simulation, **changes, "strength": cfg.strength})
+
+
 def time_step_variant(cfg: SimConfig, factor: float) -> SimConfig:
     """The same model at time step h / factor: Eq. 1's stiffness k = erp/(h cfm) and damping
     d = (1 - erp)/cfm kept (erp and cfm recomputed), the joints' error-correction rate world_erp/h kept,
