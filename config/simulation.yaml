@@ -28,8 +28,8 @@ quickstep_sor: 1.3         # [ODE] default over-relaxation
 # --- the seated fixed grip (issue 10's time-step bar): off here, on in config/seated_model.yaml, which also says
 # why it is not yet the default (simcore/README.md, docs/calibration.md `time_step`)
 stage1_exact_lcp: 0        # [measured] 1: stage 1 steps with ODE's exact LCP (dWorldStep) instead of QuickStep
-seat_contacts: 0           # [measured] 1: the merge seats each contact with its spring compressed by (normal force)/k
-stage2_friction_slip: 0.0  # [measured] m/(N s): ODE's force-dependent slip on the fixed grip's friction rows; 0: none
+seat_contacts: 0           # [measured] 1: the merge seats each contact: Eq. 1's spring-damper along its normal and in its
+                           # tangent plane, started with the contact's stage-1 force, capped by Coulomb (mu n)
 world_erp: 0.2             # [ODE] default joint ERP
 world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)
 gravity: 9.81              # m/s^2, applied along -y_wall when a request asks for gravity

@@ -162,8 +162,7 @@ void validate_settings(const SimSettings& sim) {
       {"stage1_min_steps", sim.stage1_min_steps}, {"release_alternations", sim.release_alternations},
       {"settle_jumps", sim.settle_jumps},         {"coulomb_tolerance", sim.coulomb_tolerance},
       {"coulomb_abs_tolerance", sim.coulomb_abs_tolerance}, {"torque_tolerance", sim.torque_tolerance},
-      {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump},
-      {"stage2_friction_slip", sim.stage2_friction_slip}};
+      {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump}};
   for (const auto& [name, value] : not_negative)
     if (value < 0) reject(name, "must be >= 0");
   const std::pair<const char*, int> switches[] = {{"stage1_exact_lcp", sim.stage1_exact_lcp},
@@ -586,7 +585,7 @@ void GripSimulation::collide() {
     g.depth = s.depth - dot(sub(p, s.world), v3(s.geom.normal));
     if (g.depth <= 0) continue;  // lifted off; it comes back when the hand returns
     for (int a = 0; a < 3; ++a) g.pos[a] = p[a];
-    add_contact(g, s.hand_index, s.other_index, s.key);
+    add_contact(g, s.hand_index, s.other_index, s.key, &s);
   }
   collide_wall_ += seconds_since(t0);
 }
@@ -606,7 +605,8 @@ bool GripSimulation::seated_pair(uint64_t pair) const {
   return false;
 }
 
-void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key) {
+void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key,
+                                 const SeatedContact* spring) {
   const GeomInfo& g1 = geom_infos_[hand_index - 1];
   const GeomInfo& g2 = geom_infos_[other_index - 1];
   if (static_cast<int>(contact_joints_.size()) >= sim_.max_contacts_per_step) {
@@ -625,12 +625,23 @@ void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, 
     // the Dantzig LCP has when it adds the friction row, not by the final one; the contact's own
     // coefficient scale (solve_coulomb) corrects that
     c.surface.mu = sim_.mu * friction_scale(key);
-    // with the hand rigid, the friction of several sticking contacts is statically indeterminate and
-    // the LCP picks any split (which joint reaches its limit first then followed the step size); a
-    // slip, a small creep velocity per newton of friction, makes the split unique
-    if (sim_.stage2_friction_slip > 0) {
-      c.surface.mode |= dContactSlip1 | dContactSlip2;
-      c.surface.slip1 = c.surface.slip2 = sim_.stage2_friction_slip;
+    if (spring) {
+      // a seated contact is Eq. 1's spring-damper in its tangent plane too, pulling the hand back
+      // to its rest point: force -k (delta + h v) - d v per friction row, i.e. the row's velocity
+      // target -k delta / (h k + d) with constraint force mixing 1 / (h k + d) (ODE's motion and
+      // slip); the Approx1 bounds still cap it at mu n, and slide_seated_anchors moves the rest
+      // point of a contact that slides. With rigid friction rows the friction of several sticking
+      // contacts of the rigid hand is statically indeterminate, and the split the LCP picked (and
+      // with it the joint that reached its limit first) changed with the step
+      const double k = sim_.erp / (sim_.time_step * sim_.cfm), d = (1.0 - sim_.erp) / sim_.cfm;
+      const double hkd = sim_.time_step * k + d;
+      const Vec3 delta = sub(v3(geom.pos), spring->world);
+      dVector3 nd{geom.normal[0], geom.normal[1], geom.normal[2], 0}, t1, t2;
+      dPlaneSpace(nd, t1, t2);
+      c.surface.mode |= dContactMotion1 | dContactMotion2 | dContactSlip1 | dContactSlip2;
+      c.surface.motion1 = -k * dot(delta, v3(t1)) / hkd;
+      c.surface.motion2 = -k * dot(delta, v3(t2)) / hkd;
+      c.surface.slip1 = c.surface.slip2 = 1.0 / hkd;
     }
   }
   dJointID j = dJointCreateContact(scene_.world.get(), scene_.contacts.get(), &c);
@@ -661,15 +672,39 @@ void GripSimulation::step() {
   auto t0 = Clock::now();
   // stage1_exact_lcp: stage 1 with ODE's exact LCP (Dantzig) too; QuickStep's few SOR iterations
   // leave stage 1 chaotic (a start moved by 10 um changes F_max by up to 23 %, simcore/README.md)
-  if (grip_.body)
+  if (grip_.body) {
     solve_coulomb();
-  else if (sim_.stage1_exact_lcp)
+    slide_seated_anchors();
+  } else if (sim_.stage1_exact_lcp)
     dWorldStep(scene_.world.get(), sim_.time_step);
   else
     dWorldQuickStep(scene_.world.get(), sim_.time_step);
   step_wall_ += seconds_since(t0);
   ++step_count_;
   if (in_.trajectory_every > 0 && step_count_ % in_.trajectory_every == 0) record_trajectory();
+}
+
+// Coulomb on a seated contact's tangential spring: where the spring would pull harder than mu n
+// (per pyramid component, ODE's dPlaneSpace tangents) the contact slides, and its rest point follows
+// so that the spring carries exactly mu n there.
+void GripSimulation::slide_seated_anchors() {
+  if (seated_.empty()) return;
+  const double k = sim_.erp / (sim_.time_step * sim_.cfm);
+  for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
+    for (auto& s : seated_) {
+      if (s.key != data_.contact_key[c]) continue;
+      const Vec3 nrm = v3(s.geom.normal);
+      const double n = std::max(0.0, dot(v3(feedback_[c].f1), nrm));
+      const Vec3 p = body_point(grip_.body, s.local);
+      dVector3 nd{nrm[0], nrm[1], nrm[2], 0}, t1, t2;
+      dPlaneSpace(nd, t1, t2);
+      for (const dReal* t : {static_cast<const dReal*>(t1), static_cast<const dReal*>(t2)}) {
+        const double stretch = dot(sub(p, s.world), v3(t)), cap = sim_.mu * n / k;
+        if (std::fabs(stretch) > cap) s.world = add(s.world, scale(v3(t), stretch - std::copysign(cap, stretch)));
+      }
+      break;
+    }
+  }
 }
 
 double GripSimulation::friction_scale(uint64_t key) const {
@@ -905,7 +940,17 @@ void GripSimulation::seat_contacts() {
     s.hand_index = data_.contact_index1[c];
     s.other_index = data_.contact_index2[c];
     s.geom = g;
-    s.world = v3(g.pos);
+    // the tangential spring starts stretched so that it carries the contact's friction (within mu n,
+    // per pyramid component): F_t = -k (p - world)
+    const Vec3 f = v3(feedback_[c].f1), nrm = v3(g.normal);
+    dVector3 nd{nrm[0], nrm[1], nrm[2], 0}, t1, t2;
+    dPlaneSpace(nd, t1, t2);
+    Vec3 rest = v3(g.pos);
+    for (const dReal* t : {static_cast<const dReal*>(t1), static_cast<const dReal*>(t2)}) {
+      const double ft = std::max(-sim_.mu * n, std::min(sim_.mu * n, dot(f, v3(t))));
+      rest = add(rest, scale(v3(t), ft / k));
+    }
+    s.world = rest;
     s.depth = n / k;
     seated_.push_back(s);
   }
@@ -986,6 +1031,7 @@ GripSimulation::RigidState GripSimulation::save() const {
   const dReal* q = dBodyGetQuaternion(grip_.body);
   s.quat = {q[0], q[1], q[2], q[3]};
   s.friction_scale = friction_scale_;
+  s.seated = seated_;
   s.data = data_;
   s.feedback.assign(feedback_.begin(), feedback_.begin() + data_.contact_geom.size());
   s.torques = torques_;
@@ -1001,6 +1047,7 @@ void GripSimulation::restore(const RigidState& s) {
   dQuaternion q{s.quat[0], s.quat[1], s.quat[2], s.quat[3]};
   dBodySetQuaternion(grip_.body, q);
   friction_scale_ = s.friction_scale;
+  seated_ = s.seated;
   data_ = s.data;
   std::copy(s.feedback.begin(), s.feedback.end(), feedback_.begin());
   torques_ = s.torques;
@@ -1070,6 +1117,9 @@ GripSimulation::Probe GripSimulation::hold(double force, int steps, Check check)
 // The part of the hand's velocity that is creep into the soft contacts: its projection onto the span
 // of the contact normals (tangential motion is sliding, which the jump must not extrapolate).
 Vec3 GripSimulation::creep_velocity() const {
+  // seated contacts are the same over-damped spring-damper along the normal and in the tangent
+  // plane: every direction of the hand creeps with tau, sliding included (its rest point follows)
+  if (!seated_.empty()) return v3(dBodyGetLinearVel(grip_.body));
   double M[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
   for (const auto& c : data_.contact_geom)
     for (int a = 0; a < 3; ++a)

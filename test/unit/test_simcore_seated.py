@@ -1,5 +1,5 @@
 """The seated fixed grip (config/seated_model.yaml; issue 10, bar 7): stage 1 on the exact LCP, every
-contact seated at the merge with its normal force, friction slip in stage 2. What it is for: F_max
+contact seated at the merge with its normal force and elastic friction. What it is for: F_max
 that does not depend on the time step or on a start moved by micrometres, and that still obeys the
 physics the default model obeys (certificate, strength scaling, determinism)."""
 from concurrent.futures import ThreadPoolExecutor
@@ -27,7 +27,7 @@ def requests(cfg):
 
 def test_seated_model_is_the_default_with_its_three_settings(cfg, seated):
     changed = {k for k in cfg.simulation if cfg.simulation[k] != seated.simulation[k]}
-    assert changed == {"stage1_exact_lcp", "seat_contacts", "stage2_friction_slip"}
+    assert changed == {"stage1_exact_lcp", "seat_contacts"}
     assert seated.strength == cfg.strength
 
 

@@ -137,7 +137,6 @@ def test_every_setting_is_in_simulation_yaml(cfg):
     ({"quickstep_iterations": 0}, "quickstep_iterations"),
     ({"stage1_exact_lcp": 2}, "stage1_exact_lcp"),          # a switch
     ({"seat_contacts": -1}, "seat_contacts"),
-    ({"stage2_friction_slip": -1e-6}, "stage2_friction_slip"),
     ({"max_contacts_per_pair": 17}, "max_contacts_per_pair"),  # the collision buffer
     ({"max_contacts_per_step": 0}, "max_contacts_per_step"),
     ({"erp": 1.0}, "erp"),

@@ -115,10 +115,20 @@ class GripSimulation {
     std::vector<dContactGeom> internal_geom;
   };
 
+  // stage 2: a contact of the last stage-1 step kept as a point of the rigid hand (seat_contacts)
+  struct SeatedContact {
+    uint64_t key = 0, pair = 0;
+    intptr_t hand_index = 0, other_index = 0;  // geom data indices
+    dContactGeom geom{};     // at the merge (normal, geoms)
+    Vec3 world{0, 0, 0};     // rest point on the environment, wall frame (the tangential spring's anchor)
+    Vec3 local{0, 0, 0};     // the same point in the rigid hand's frame
+    double depth = 0.0;      // spring compression at the merge: n / k
+  };
   struct RigidState {
     Vec3 pos, vel, avel;
     Quat quat;  // ODE order w,x,y,z
     std::vector<std::pair<uint64_t, double>> friction_scale;  // contacts whose coefficient is scaled
+    std::vector<SeatedContact> seated;  // their anchors slide
     // the contact solution of the step that ended in this state (what a result reports of it)
     StepData data;
     std::vector<dJointFeedback> feedback;
@@ -141,7 +151,10 @@ class GripSimulation {
   static uint64_t pair_key(intptr_t hand_index, intptr_t other_index);
   static uint64_t contact_key(intptr_t hand_index, intptr_t other_index, int i);
   bool seated_pair(uint64_t pair) const;
-  void add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key);
+  // spring: a seated contact's tangential spring-damper (rest point s.world), null for the others
+  void add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key,
+                   const SeatedContact* spring = nullptr);
+  void slide_seated_anchors();
   double friction_ratio(size_t contact) const;
   bool any_nonfinite_or_runaway();
   void record_trajectory();
@@ -197,16 +210,7 @@ class GripSimulation {
   // contact key -> scale (< 1) of its friction coefficient that keeps its friction within mu x its
   // final normal force (solve_coulomb); contacts not listed have scale 1
   std::vector<std::pair<uint64_t, double>> friction_scale_;
-  // stage 2: the contacts of the last stage-1 step, kept as points of the rigid hand (seat_contacts)
-  struct SeatedContact {
-    uint64_t key = 0, pair = 0;
-    intptr_t hand_index = 0, other_index = 0;  // geom data indices
-    dContactGeom geom{};     // at the merge (normal, geoms)
-    Vec3 world{0, 0, 0};     // the point at the merge, wall frame
-    Vec3 local{0, 0, 0};     // the same point in the rigid hand's frame
-    double depth = 0.0;      // spring compression at the merge: n / k
-  };
-  std::vector<SeatedContact> seated_;
+  std::vector<SeatedContact> seated_;  // stage 2 (seat_contacts)
   std::vector<double> integ_;
   Vec3 palm_integ_{0, 0, 0};
   Vec3 holding_{0, 0, 0};

@@ -83,7 +83,6 @@ struct HandleGeometry {
   X(double, coulomb_scale_recovery) \
   X(int, stage1_exact_lcp) \
   X(int, seat_contacts) \
-  X(double, stage2_friction_slip) \
   X(double, quickstep_sor) \
   X(double, world_erp) \
   X(double, world_cfm) \

@@ -241,7 +241,7 @@ SEATED_MODEL_FILE = "seated_model.yaml"
 
 def seated_model(cfg: SimConfig) -> SimConfig:
     """The same config with the seated fixed grip (``seated_model.yaml`` beside simulation.yaml: stage 1
-    on the exact LCP, every contact seated at the merge with its normal force, friction slip in stage 2).
+    on the exact LCP, every contact seated at the merge with its normal force and elastic friction).
     Its keys must be simulation settings; the strength is kept."""
     path = Path(cfg.directory) / SEATED_MODEL_FILE
     if not path.is_file():
