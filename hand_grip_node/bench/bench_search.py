@@ -99,8 +99,10 @@ def one_search(entry, seed, overrides, records, reuse=None):
 
 
 def spread(forces):
+    """(max - min) / max over the seeds; 0 where no seed found a grip (they agree: none holds;
+    spread_figures counts those inputs, NaN would poison the median and the max)."""
     top = max(forces)
-    return (top - min(forces)) / top if top > 0 else math.nan
+    return (top - min(forces)) / top if top > 0 else 0.0
 
 
 def run_variant(entries, seeds, overrides, records, reuse=None):
@@ -127,7 +129,8 @@ def spread_figures(results, suffix, **extra):
     walls = [r["wall_s"] for recs in results.values() for r in recs]
     cpus = [r["cpu_s"] for recs in results.values() for r in recs]
     emit("search_seed_spread_median" + suffix, float(np.median(spreads)), "fraction",
-         target=0.03, **extra)
+         target=0.03, inputs_without_grip=sum(1 for recs in results.values()
+                                              if max(r["max_force"] for r in recs) <= 0), **extra)
     emit("search_seed_spread_max" + suffix, max(spreads), "fraction", target=0.08,
          worst_input=worst, forces=[round(r["max_force"], 1) for r in results[worst]], **extra)
     emit("search_wall_s_median" + suffix, float(np.median(walls)), "s", target=20.0,

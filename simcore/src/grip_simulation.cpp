@@ -963,7 +963,21 @@ void GripSimulation::fix_grip() {
   drift_fixed_ = hand_->joint_drift();
   dJointDestroy(lock_);
   grip_ = hand_->merge(scene_.world.get());
-  for (auto& s : seated_) s.local = local_point(grip_.body, s.world);
+  for (auto& s : seated_) s.local = local_point(grip_.body, v3(s.geom.pos));  // the contact point on the hand
+  if (!seated_.empty()) {
+    // the seated contacts start with their stage-1 forces, Coulomb-capped and without the contacts
+    // that pulled (the exact LCP of stage 1 still leaves some friction on unloaded contacts): the
+    // holding force at the merge is the one that balances them (and the weight), and the hand
+    // starts at rest, where the creep of its seated contacts ends. Taking over stage 1's holding
+    // force and velocity instead slid sloper_20 pull down tilted 20 deg off at the release.
+    const double k = sim_.erp / (sim_.time_step * sim_.cfm);
+    Vec3 sum{0, 0, 0};
+    for (const auto& st : seated_)
+      sum = add(sum, add(scale(v3(st.geom.normal), k * st.depth), scale(sub(v3(st.geom.pos), st.world), -k)));
+    holding_ = scale(sum, -1.0);
+    if (in_.gravity) holding_[1] += weight();
+    dBodySetLinearVel(grip_.body, 0, 0, 0);
+  }
   // finger-finger contact forces of the last stage-1 step become constant internal loads of the
   // rigid hand (they press one finger on another, e.g. a thumb lock); positions in its body frame
   for (size_t c = 0; c < data_.internal_geom.size(); ++c) {

@@ -88,3 +88,12 @@ def test_seated_model_file_with_an_unknown_setting_is_refused(cfg, tmp_path):
     (tmp_path / simcore.SEATED_MODEL_FILE).write_text(yaml.safe_dump({"seat_contacts": 1, "seat_depth": 0.001}))
     with pytest.raises(ValueError, match="seat_depth"):
         simcore.seated_model(simcore.load_config(tmp_path))
+
+
+def test_seated_model_holds_every_benchmark_grip_the_default_holds(cfg, seated):
+    """The merge starts the seated hand at rest, balanced by the holding force: with stage 1's own
+    holding force and velocity, sloper_20 pull down tilted 20 deg slid off at the release."""
+    for label, req in simcore.benchmark_requests(cfg):
+        default, seated_result = simcore.evaluate(req, cfg), simcore.evaluate(req, seated)
+        if default.ok:
+            assert seated_result.ok, (label, seated_result.status_message)
