@@ -121,7 +121,7 @@ class GripSimulation {
     intptr_t hand_index = 0, other_index = 0;  // geom data indices
     dContactGeom geom{};     // at the merge (normal, geoms)
     Vec3 world{0, 0, 0};     // rest point on the environment, wall frame (the tangential spring's anchor)
-    Vec3 local{0, 0, 0};     // the same point in the rigid hand's frame
+    Vec3 local{0, 0, 0};     // the contact point on the hand at the merge, in the rigid hand's frame
     double depth = 0.0;      // spring compression at the merge: n / k
   };
   struct RigidState {
