@@ -130,7 +130,7 @@ def main(argv=None) -> int:
     return 0
 
 
-def _timestep_sensitivity(simcore, cfg, inputs, fast, suffix="") -> dict:
+def _timestep_sensitivity(simcore, cfg, inputs, fast) -> dict:
     """F_max at h (``fast``, one result per input) against h/2."""
     fine = simcore.time_step_variant(cfg, 2.0)
     dev = []
@@ -141,7 +141,7 @@ def _timestep_sensitivity(simcore, cfg, inputs, fast, suffix="") -> dict:
         elif a.status != b.status:
             dev.append((float("inf"), label))
     worst = max(dev) if dev else (float("nan"), "")
-    return dict(figure="fmax_timestep_sensitivity" + suffix, value=round(100 * worst[0], 2),
+    return dict(figure="fmax_timestep_sensitivity", value=round(100 * worst[0], 2),
                 unit="% (worst |F(h) - F(h/2)| / max)", median=round(100 * statistics.median(d for d, _ in dev), 2),
                 worst_input=worst[1], inputs_over_3pct=sum(1 for d, _ in dev if d > 0.03), inputs=len(dev),
                 h=cfg.settings.time_step)

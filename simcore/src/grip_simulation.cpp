@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -57,6 +58,13 @@ double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[
 double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
 Vec3 scale(const Vec3& a, double k) { return {a[0] * k, a[1] * k, a[2] * k}; }
 Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+// ODE's own tangent directions of a contact (dPlaneSpace of its normal): the axes of the Approx1
+// friction pyramid and of its friction rows
+std::array<Vec3, 2> pyramid_tangents(const Vec3& normal) {
+  dVector3 nd{normal[0], normal[1], normal[2], 0}, t1, t2;
+  dPlaneSpace(nd, t1, t2);
+  return {v3(t1), v3(t2)};
+}
 Vec3 body_point(dBodyID b, const Vec3& local) {
   dVector3 w;
   dBodyGetRelPointPos(b, local[0], local[1], local[2], w);
@@ -633,14 +641,12 @@ void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, 
       // point of a contact that slides. With rigid friction rows the friction of several sticking
       // contacts of the rigid hand is statically indeterminate, and the split the LCP picked (and
       // with it the joint that reached its limit first) changed with the step
-      const double k = sim_.erp / (sim_.time_step * sim_.cfm), d = (1.0 - sim_.erp) / sim_.cfm;
-      const double hkd = sim_.time_step * k + d;
+      const double k = contact_stiffness(), hkd = sim_.time_step * k + contact_damping();
       const Vec3 delta = sub(v3(geom.pos), spring->world);
-      dVector3 nd{geom.normal[0], geom.normal[1], geom.normal[2], 0}, t1, t2;
-      dPlaneSpace(nd, t1, t2);
+      const auto t = pyramid_tangents(v3(geom.normal));
       c.surface.mode |= dContactMotion1 | dContactMotion2 | dContactSlip1 | dContactSlip2;
-      c.surface.motion1 = -k * dot(delta, v3(t1)) / hkd;
-      c.surface.motion2 = -k * dot(delta, v3(t2)) / hkd;
+      c.surface.motion1 = -k * dot(delta, t[0]) / hkd;
+      c.surface.motion2 = -k * dot(delta, t[1]) / hkd;
       c.surface.slip1 = c.surface.slip2 = 1.0 / hkd;
     }
   }
@@ -689,23 +695,25 @@ void GripSimulation::step() {
 // so that the spring carries exactly mu n there.
 void GripSimulation::slide_seated_anchors() {
   if (seated_.empty()) return;
-  const double k = sim_.erp / (sim_.time_step * sim_.cfm);
+  const double k = contact_stiffness();
   for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
     for (auto& s : seated_) {
       if (s.key != data_.contact_key[c]) continue;
       const Vec3 nrm = v3(s.geom.normal);
-      const double n = std::max(0.0, dot(v3(feedback_[c].f1), nrm));
+      const double cap = sim_.mu * std::max(0.0, dot(v3(feedback_[c].f1), nrm)) / k;
       const Vec3 p = body_point(grip_.body, s.local);
-      dVector3 nd{nrm[0], nrm[1], nrm[2], 0}, t1, t2;
-      dPlaneSpace(nd, t1, t2);
-      for (const dReal* t : {static_cast<const dReal*>(t1), static_cast<const dReal*>(t2)}) {
-        const double stretch = dot(sub(p, s.world), v3(t)), cap = sim_.mu * n / k;
-        if (std::fabs(stretch) > cap) s.world = add(s.world, scale(v3(t), stretch - std::copysign(cap, stretch)));
+      for (const Vec3& t : pyramid_tangents(nrm)) {
+        const double stretch = dot(sub(p, s.world), t);
+        if (std::fabs(stretch) > cap) s.world = add(s.world, scale(t, stretch - std::copysign(cap, stretch)));
       }
       break;
     }
   }
 }
+
+// Eq. 1: the soft contacts' stiffness k = erp / (h cfm) and damping d = (1 - erp) / cfm
+double GripSimulation::contact_stiffness() const { return sim_.erp / (sim_.time_step * sim_.cfm); }
+double GripSimulation::contact_damping() const { return (1.0 - sim_.erp) / sim_.cfm; }
 
 double GripSimulation::friction_scale(uint64_t key) const {
   for (const auto& ks : friction_scale_)
@@ -771,9 +779,8 @@ void GripSimulation::solve_coulomb() {
 // coulomb_abs_tolerance counts as infinitely far outside.
 double GripSimulation::friction_ratio(size_t c) const {
   const Vec3 f = v3(feedback_[c].f1), n = v3(data_.contact_geom[c].normal);
-  dVector3 nd{n[0], n[1], n[2], 0}, t1, t2;
-  dPlaneSpace(nd, t1, t2);
-  const double ft = std::max(std::fabs(dot(f, v3(t1))), std::fabs(dot(f, v3(t2))));
+  const auto t = pyramid_tangents(n);
+  const double ft = std::max(std::fabs(dot(f, t[0])), std::fabs(dot(f, t[1])));
   if (ft <= sim_.coulomb_abs_tolerance) return 0.0;
   const double bound = sim_.mu * dot(f, n);
   return bound > 0 ? ft / bound : std::numeric_limits<double>::infinity();
@@ -928,7 +935,7 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
 // for seated pairs and still finds every other contact. Called before the merge (the contacts'
 // geoms are the stage-1 ones), completed after it by locating the points on the rigid hand.
 void GripSimulation::seat_contacts() {
-  const double k = sim_.erp / (sim_.time_step * sim_.cfm);
+  const double k = contact_stiffness();
   seated_.clear();
   for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
     const dContactGeom& g = data_.contact_geom[c];
@@ -942,13 +949,11 @@ void GripSimulation::seat_contacts() {
     s.geom = g;
     // the tangential spring starts stretched so that it carries the contact's friction (within mu n,
     // per pyramid component): F_t = -k (p - world)
-    const Vec3 f = v3(feedback_[c].f1), nrm = v3(g.normal);
-    dVector3 nd{nrm[0], nrm[1], nrm[2], 0}, t1, t2;
-    dPlaneSpace(nd, t1, t2);
+    const Vec3 f = v3(feedback_[c].f1);
     Vec3 rest = v3(g.pos);
-    for (const dReal* t : {static_cast<const dReal*>(t1), static_cast<const dReal*>(t2)}) {
-      const double ft = std::max(-sim_.mu * n, std::min(sim_.mu * n, dot(f, v3(t))));
-      rest = add(rest, scale(v3(t), ft / k));
+    for (const Vec3& t : pyramid_tangents(v3(g.normal))) {
+      const double ft = std::max(-sim_.mu * n, std::min(sim_.mu * n, dot(f, t)));
+      rest = add(rest, scale(t, ft / k));
     }
     s.world = rest;
     s.depth = n / k;
@@ -970,7 +975,7 @@ void GripSimulation::fix_grip() {
     // holding force at the merge is the one that balances them (and the weight), and the hand
     // starts at rest, where the creep of its seated contacts ends. Taking over stage 1's holding
     // force and velocity instead slid sloper_20 pull down tilted 20 deg off at the release.
-    const double k = sim_.erp / (sim_.time_step * sim_.cfm);
+    const double k = contact_stiffness();
     Vec3 sum{0, 0, 0};
     for (const auto& st : seated_)
       sum = add(sum, add(scale(v3(st.geom.normal), k * st.depth), scale(sub(v3(st.geom.pos), st.world), -k)));

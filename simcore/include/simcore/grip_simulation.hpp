@@ -148,6 +148,8 @@ class GripSimulation {
   void step();
   void solve_coulomb();
   double friction_scale(uint64_t key) const;
+  double contact_stiffness() const;
+  double contact_damping() const;
   static uint64_t pair_key(intptr_t hand_index, intptr_t other_index);
   static uint64_t contact_key(intptr_t hand_index, intptr_t other_index, int i);
   bool seated_pair(uint64_t pair) const;
