@@ -170,7 +170,8 @@ void validate_settings(const SimSettings& sim) {
       {"stage1_min_steps", sim.stage1_min_steps}, {"release_alternations", sim.release_alternations},
       {"settle_jumps", sim.settle_jumps},         {"coulomb_tolerance", sim.coulomb_tolerance},
       {"coulomb_abs_tolerance", sim.coulomb_abs_tolerance}, {"torque_tolerance", sim.torque_tolerance},
-      {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump}};
+      {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump},
+      {"speculative_margin", sim.speculative_margin}};
   for (const auto& [name, value] : not_negative)
     if (value < 0) reject(name, "must be >= 0");
   const std::pair<const char*, int> switches[] = {{"stage1_exact_lcp", sim.stage1_exact_lcp},
@@ -539,6 +540,44 @@ void GripSimulation::build_environment() {
   dGeomSetRotation(box, R);
   geom_infos_.push_back({GeomInfo::Handle, -1, -1});
   dGeomSetData(box, reinterpret_cast<void*>(static_cast<intptr_t>(geom_infos_.size())));
+  const double m = sim_.speculative_margin;
+  if (m > 0) {
+    dGeomID wall_m = dCreatePlane(margin_space_.get(), 0, 0, 1, m);
+    dGeomSetData(wall_m, dGeomGetData(wall));
+    dGeomID box_m = dCreateBox(margin_space_.get(), h.width + 2 * m, h.height + 2 * m, h.depth + 2 * m);
+    dGeomSetPosition(box_m, cw[0], cw[1], cw[2]);
+    dGeomSetRotation(box_m, R);
+    dGeomSetData(box_m, dGeomGetData(box));
+  }
+}
+
+// Speculative contacts (stage 1): the Eq. 1 contact only exists once the geoms overlap, so a fingertip
+// closing at v reaches about v h into the handle before its contact is found, and that depth (1.3 mm
+// at h = 1 ms, 0.03 mm at h/2 on big_jug) stays in the grip. A hand geom within speculative_margin of
+// the handle or wall that does not touch it gets a contact whose normal row allows it to approach by
+// its gap within the step (ODE's motionN = -gap / h on a zero depth): inactive unless the geom would
+// cross the surface, then it stops there, as the over-damped contact does within microseconds.
+void GripSimulation::collide_speculative(const std::vector<uint64_t>& touching) {
+  const double m = sim_.speculative_margin;
+  const int maxc = std::min(std::max(1, sim_.max_contacts_per_pair), kMaxContactsPerPair);
+  dContactGeom contacts[kMaxContactsPerPair];
+  for (int i = 0; i < hand_->body_count(); ++i) {
+    dGeomID gh = hand_->geom(i);
+    const auto hi = reinterpret_cast<intptr_t>(dGeomGetData(gh));
+    for (int e = 0; e < dSpaceGetNumGeoms(margin_space_.get()); ++e) {
+      dGeomID ge = dSpaceGetGeom(margin_space_.get(), e);
+      const auto ei = reinterpret_cast<intptr_t>(dGeomGetData(ge));
+      const uint64_t pair = pair_key(hi, ei);
+      if (std::find(touching.begin(), touching.end(), pair) != touching.end()) continue;
+      const int n = dCollide(gh, ge, maxc, contacts, sizeof(dContactGeom));
+      for (int c = 0; c < n; ++c) {
+        const double gap = m - contacts[c].depth;
+        if (!(gap > 0)) continue;  // the grown box's corners reach further than the margin
+        contacts[c].depth = 0.0;
+        add_contact(contacts[c], hi, ei, contact_key(hi, ei, c), nullptr, gap);
+      }
+    }
+  }
 }
 
 void GripSimulation::collide() {
@@ -552,12 +591,14 @@ void GripSimulation::collide() {
   data_.contact_key.clear();
   data_.contact_index1.clear();
   data_.contact_index2.clear();
+  data_.contact_speculative.clear();
   data_.internal_body1.clear();
   data_.internal_body2.clear();
   data_.internal_geom.clear();
   struct Ctx {
     GripSimulation* self;
-  } ctx{this};
+    std::vector<uint64_t> touching;  // hand-environment pairs with contacts
+  } ctx{this, {}};
   auto cb = [](void* p, dGeomID o1, dGeomID o2) {
     GripSimulation* self = static_cast<Ctx*>(p)->self;
     auto idx1 = reinterpret_cast<intptr_t>(dGeomGetData(o1));
@@ -583,15 +624,17 @@ void GripSimulation::collide() {
     int n = dCollide(o1, o2, std::min(maxc, kMaxContactsPerPair), &contacts[0].geom, sizeof(dContact));
     for (int i = 0; i < n; ++i)
       self->add_contact(contacts[i].geom, idx1, idx2, contact_key(idx1, idx2, i));
+    if (n > 0 && !internal) static_cast<Ctx*>(p)->touching.push_back(pair_key(idx1, idx2));
   };
   dSpaceCollide(scene_.space.get(), &ctx, cb);
+  if (!grip_.body && sim_.speculative_margin > 0) collide_speculative(ctx.touching);
   for (const auto& s : seated_) {
     // where the seated point is now: it moves with the rigid hand, its depth with the hand's
     // motion along the normal (the handle's faces and the wall are planes)
     dContactGeom g = s.geom;
     const Vec3 p = body_point(grip_.body, s.local);
-    g.depth = s.depth - dot(sub(p, s.world), v3(s.geom.normal));
-    if (g.depth <= 0) continue;  // lifted off; it comes back when the hand returns
+    g.depth = -dot(sub(p, s.world), v3(s.geom.normal));
+    if (g.depth < 0) continue;  // lifted off; it comes back when the hand returns
     for (int a = 0; a < 3; ++a) g.pos[a] = p[a];
     add_contact(g, s.hand_index, s.other_index, s.key, &s);
   }
@@ -614,7 +657,7 @@ bool GripSimulation::seated_pair(uint64_t pair) const {
 }
 
 void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key,
-                                 const SeatedContact* spring) {
+                                 const SeatedContact* spring, double gap) {
   const GeomInfo& g1 = geom_infos_[hand_index - 1];
   const GeomInfo& g2 = geom_infos_[other_index - 1];
   if (static_cast<int>(contact_joints_.size()) >= sim_.max_contacts_per_step) {
@@ -628,6 +671,10 @@ void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, 
   c.surface.mu = sim_.mu;
   c.surface.soft_erp = sim_.erp;
   c.surface.soft_cfm = sim_.cfm;
+  if (gap > 0) {
+    c.surface.mode |= dContactMotionN;
+    c.surface.motionN = -gap / sim_.time_step;
+  }
   if (!internal && grip_.body) {
     // stage 2: Coulomb friction. ODE's Approx1 pyramid bounds the friction by mu x the normal force
     // the Dantzig LCP has when it adds the friction row, not by the final one; the contact's own
@@ -668,7 +715,8 @@ void GripSimulation::add_contact(const dContactGeom& geom, intptr_t hand_index, 
     data_.contact_key.push_back(key);
     data_.contact_index1.push_back(hand_index);
     data_.contact_index2.push_back(other_index);
-    if (g2.kind == GeomInfo::Handle) ++data_.handle_contacts;
+    data_.contact_speculative.push_back(gap > 0);
+    if (g2.kind == GeomInfo::Handle && !(gap > 0)) ++data_.handle_contacts;
   }
   contact_joints_.push_back(j);
 }
@@ -922,20 +970,18 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
   return Status::STAGE1_TIMEOUT;
 }
 
-// The fixed grip keeps the fingers' pressing forces, not the depths stage 1 happened to reach.
-// The Eq. 1 contacts are over-damped (tau = d/k ~ 1 s), so stage 1 settles mid-creep: a fingertip
-// presses with the force its joints apply, mostly carried by the contact's damping, while its depth
-// is still growing and depends on the path (how fast it hit, when it touched). The rigid hand feels
-// only the spring part k x, and its load sharing followed those depths: F_max moved by up to 49 %
-// between h and h/2. So each contact of the last stage-1 step is seated: it stays a point of the
-// rigid hand with its normal, and its spring starts compressed by n/k, n its normal force then
-// (where its creep would end if the fingers kept pressing), so every force is continuous across the
-// merge. A seated contact's depth then follows the hand's motion along its normal, not the geoms'
-// overlap (which is smaller, and which a hand backing off by n/k would lose); dCollide is skipped
-// for seated pairs and still finds every other contact. Called before the merge (the contacts'
-// geoms are the stage-1 ones), completed after it by locating the points on the rigid hand.
+// The seated fixed grip (seat_contacts): each contact that presses at the end of stage 1 stays a
+// point of the rigid hand with its normal, an Eq. 1 spring-damper along the normal and in the tangent
+// plane that starts unloaded at the contact point. Its depth follows the hand's motion along the
+// normal, not the geoms' overlap; dCollide is skipped for seated pairs and still finds every other
+// contact. Why unloaded: the contacts' stage-1 forces balanced the palm's holding force, which the
+// release removes, and what would remain of them is the self-equilibrated part, which depends on when
+// stage 1 stopped (the Eq. 1 contacts creep with tau = d/k ~ 1 s and the fingers press by their angle
+// error) and on the step: kept, it moved F_max by up to 36 % between h and h/2; unloaded, the load is
+// shared by the contacts' positions, normals and stiffness, and F_max moves by 2.6 % at most
+// (simcore/README.md). Called before the merge (the contacts' geoms are the stage-1 ones), completed
+// after it by locating the points on the rigid hand.
 void GripSimulation::seat_contacts() {
-  const double k = contact_stiffness();
   seated_.clear();
   for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
     const dContactGeom& g = data_.contact_geom[c];
@@ -947,16 +993,7 @@ void GripSimulation::seat_contacts() {
     s.hand_index = data_.contact_index1[c];
     s.other_index = data_.contact_index2[c];
     s.geom = g;
-    // the tangential spring starts stretched so that it carries the contact's friction (within mu n,
-    // per pyramid component): F_t = -k (p - world)
-    const Vec3 f = v3(feedback_[c].f1);
-    Vec3 rest = v3(g.pos);
-    for (const Vec3& t : pyramid_tangents(v3(g.normal))) {
-      const double ft = std::max(-sim_.mu * n, std::min(sim_.mu * n, dot(f, t)));
-      rest = add(rest, scale(t, ft / k));
-    }
-    s.world = rest;
-    s.depth = n / k;
+    s.world = v3(g.pos);
     seated_.push_back(s);
   }
 }
@@ -970,17 +1007,8 @@ void GripSimulation::fix_grip() {
   grip_ = hand_->merge(scene_.world.get());
   for (auto& s : seated_) s.local = local_point(grip_.body, v3(s.geom.pos));  // the contact point on the hand
   if (!seated_.empty()) {
-    // the seated contacts start with their stage-1 forces, Coulomb-capped and without the contacts
-    // that pulled (the exact LCP of stage 1 still leaves some friction on unloaded contacts): the
-    // holding force at the merge is the one that balances them (and the weight), and the hand
-    // starts at rest, where the creep of its seated contacts ends. Taking over stage 1's holding
-    // force and velocity instead slid sloper_20 pull down tilted 20 deg off at the release.
-    const double k = contact_stiffness();
-    Vec3 sum{0, 0, 0};
-    for (const auto& st : seated_)
-      sum = add(sum, add(scale(v3(st.geom.normal), k * st.depth), scale(sub(v3(st.geom.pos), st.world), -k)));
-    holding_ = scale(sum, -1.0);
-    if (in_.gravity) holding_[1] += weight();
+    // the seated grip starts unloaded and at rest: the holding force carries only the weight
+    holding_ = {0, in_.gravity ? weight() : 0.0, 0};
     dBodySetLinearVel(grip_.body, 0, 0, 0);
   }
   // finger-finger contact forces of the last stage-1 step become constant internal loads of the
@@ -1225,6 +1253,7 @@ void GripSimulation::capture(EvaluationOutput& out, double force) {
   std::vector<char> tip_touch(hand_->body_count(), 0);
   const auto& spec = hand_->spec();
   for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
+    if (data_.contact_speculative[c]) continue;
     ContactInfo ci;
     int b = data_.contact_body[c];
     ci.body = spec.bodies[b].name;

@@ -111,6 +111,7 @@ class GripSimulation {
     std::vector<dContactGeom> contact_geom;
     std::vector<uint64_t> contact_key;  // identity of the contact across steps
     std::vector<intptr_t> contact_index1, contact_index2;  // its geoms (hand, other): geom data indices
+    std::vector<char> contact_speculative;  // a gap closing within the step, not a touch (speculative_margin)
     std::vector<int> internal_body1, internal_body2;  // finger-finger contacts (stage 1)
     std::vector<dContactGeom> internal_geom;
   };
@@ -120,9 +121,8 @@ class GripSimulation {
     uint64_t key = 0, pair = 0;
     intptr_t hand_index = 0, other_index = 0;  // geom data indices
     dContactGeom geom{};     // at the merge (normal, geoms)
-    Vec3 world{0, 0, 0};     // rest point on the environment, wall frame (the tangential spring's anchor)
+    Vec3 world{0, 0, 0};     // rest point on the environment, wall frame (the springs' anchor)
     Vec3 local{0, 0, 0};     // the contact point on the hand at the merge, in the rigid hand's frame
-    double depth = 0.0;      // spring compression at the merge: n / k
   };
   struct RigidState {
     Vec3 pos, vel, avel;
@@ -155,7 +155,8 @@ class GripSimulation {
   bool seated_pair(uint64_t pair) const;
   // spring: a seated contact's tangential spring-damper (rest point s.world), null for the others
   void add_contact(const dContactGeom& geom, intptr_t hand_index, intptr_t other_index, uint64_t key,
-                   const SeatedContact* spring = nullptr);
+                   const SeatedContact* spring = nullptr, double gap = 0.0);
+  void collide_speculative(const std::vector<uint64_t>& touching);
   void slide_seated_anchors();
   double friction_ratio(size_t contact) const;
   bool any_nonfinite_or_runaway();
@@ -197,6 +198,9 @@ class GripSimulation {
   EvaluationInput in_;
   OdeScene scene_;
   std::vector<GeomInfo> geom_infos_;
+  // the environment grown by speculative_margin (stage 1): where a hand geom comes within the margin
+  // of the handle or wall without touching, a contact that stops it at the surface within the step
+  SpacePtr margin_space_{dSimpleSpaceCreate(nullptr)};
   std::unique_ptr<HandModel> hand_;
   dJointID lock_ = nullptr;
   dBodyID lock_body_ = nullptr;

@@ -82,6 +82,7 @@ struct HandleGeometry {
   X(int, coulomb_max_solves) \
   X(double, coulomb_scale_recovery) \
   X(int, stage1_exact_lcp) \
+  X(double, speculative_margin) \
   X(int, seat_contacts) \
   X(double, quickstep_sor) \
   X(double, world_erp) \
