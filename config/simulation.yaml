@@ -25,16 +25,17 @@ coulomb_max_solves: 10     # [est] LCP solves per step at most (measured: see si
 coulomb_scale_recovery: 0.01  # [est] per step a contact's friction-coefficient correction relaxes by 1 % towards mu
                            # (back to mu within ~0.1 s once a sliding contact sticks)
 quickstep_sor: 1.3         # [ODE] default over-relaxation
-# --- issue 10's time-step bar: F_max at h and h/2 within 2.6 % on every benchmark input (7.9 % median, 18 of 20 over
-# 3 % with the three settings at 0, simcore/README.md); config/overlap_grip.yaml sets them back for comparison
-stage1_exact_lcp: 1        # [measured] 1: stage 1 steps with ODE's exact LCP (dWorldStep): QuickStep's 8 SOR iterations
-                           # chatter on the soft contacts (a start moved by 10 um changed F_max by up to 23 %)
-speculative_margin: 0.003  # [measured] m: stage 1 gives a hand geom this close to the handle or wall a contact that stops
-                           # it at the surface within the step (0: off). At least v h for the fastest fingertip (~2 m/s
-                           # at h = 1 ms), else its impact depth (~v h) stays in the grip
-seat_contacts: 1           # [measured] 1: the merge seats each pressing contact: an unloaded Eq. 1 spring-damper along
+# --- the seated fixed grip (issue 10's time-step bar): off here, on in config/seated_model.yaml, which also says
+# why it is not the default (simcore/README.md, docs/calibration.md `time_step`)
+stage1_exact_lcp: 0        # [measured] 1: stage 1 steps with ODE's exact LCP (dWorldStep) instead of QuickStep
+speculative_margin: 0.0    # [measured] m: stage 1 gives a hand geom this close to the handle or wall that does not touch it
+                           # a contact that stops it at the surface within the step (0: off); else its impact depth
+                           # (~v h) stays in the grip
+seat_contacts: 0           # [measured] 1: the merge seats each pressing contact: an unloaded Eq. 1 spring-damper along
                            # its normal and in its tangent plane at the contact point, capped by Coulomb (mu n);
                            # 0: the fixed grip's contacts come from the geoms' overlap, with stage 1's depths
+seated_lift_off: 1.0e-9    # [est] m: a seated contact is off the handle once the hand has moved this far from it along
+                           # its normal; it starts at zero depth, where round-off of the merge (~1e-17 m) would decide
 world_erp: 0.2             # [ODE] default joint ERP
 world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)
 gravity: 9.81              # m/s^2, applied along -y_wall when a request asks for gravity

@@ -13,9 +13,11 @@ re-solves), and fmax_timestep_sensitivity (F_max at h vs h/2, simcore.time_step_
 fmax_hold_bracket (default and gravity variant): how many fast F_max are bracketed by direct hold
 tests at 0.99 and 1.02 x F_max (where the ramp disagrees, this says which of the two is right);
 then certificate_<field>: the worst figure of the independent physics certificate of the fast
-results (simcore.certificate, F_static included; off-axis in degrees, separation in mm); last,
-seated_model: the seated fixed grip (config/seated_model.yaml) on the same inputs, its time-step
-sensitivity as the value, with its fast-vs-ramp disagreement, hold bracket and CPU median.
+results (simcore.certificate, F_static included; off-axis in degrees, separation in mm);
+fmax_timestep_sensitivity_finer (h/2 vs h/4: converged, not only agreeing) and
+fmax_micrometre_sensitivity (the start moved by 10 um along y and z); last, seated_model: the
+seated fixed grip (config/seated_model.yaml) on the same inputs, its time-step sensitivity as the
+value, with h/2 vs h/4, 10 um moves, fast vs ramp (with gravity too), hold bracket and CPU median.
 
 Usage: python simcore/bench/bench_simcore.py [--repeat N]
 """
@@ -125,43 +127,81 @@ def main(argv=None) -> int:
     emit(**_timestep_sensitivity(simcore, cfg, inputs, [row["fast"] for row in rows]))
     for figure in _certificate_figures(simcore, cfg, rows):
         emit(**figure)
-    # the seated fixed grip (config/seated_model.yaml), not the default yet: the same figures that decide
-    emit(**_seated_figures(simcore, cfg, inputs))
+    half = simcore.time_step_variant(cfg, 2.0)
+    emit(**_timestep_sensitivity(simcore, half, inputs, [simcore.evaluate(req, half) for _, req in inputs],
+                                 figure="fmax_timestep_sensitivity_finer"))
+    emit(**_micrometre_sensitivity(simcore, cfg, inputs, [row["fast"] for row in rows]))
+    # the seated fixed grip (config/seated_model.yaml), opt-in: the same figures that decide
+    emit(**_seated_figures(simcore, cfg, inputs, rows))
     return 0
 
 
-def _timestep_sensitivity(simcore, cfg, inputs, fast) -> dict:
-    """F_max at h (``fast``, one result per input) against h/2."""
-    fine = simcore.time_step_variant(cfg, 2.0)
+def _relative_deviations(results, others, inputs) -> list:
+    """(|F_a - F_b| / max, label) per input; a status that differs counts as infinitely far."""
     dev = []
-    for a, (label, req) in zip(fast, inputs):
-        b = simcore.evaluate(req, fine)
+    for a, b, (label, _) in zip(results, others, inputs):
         if a.status == 0 and b.status == 0:
             dev.append((abs(a.max_force - b.max_force) / max(a.max_force, b.max_force), label))
         elif a.status != b.status:
             dev.append((float("inf"), label))
+    return dev
+
+
+def _timestep_sensitivity(simcore, cfg, inputs, fast, figure="fmax_timestep_sensitivity") -> dict:
+    """F_max at cfg's h (``fast``, one result per input) against h/2."""
+    fine = simcore.time_step_variant(cfg, 2.0)
+    dev = _relative_deviations(fast, [simcore.evaluate(req, fine) for _, req in inputs], inputs)
     worst = max(dev) if dev else (float("nan"), "")
-    return dict(figure="fmax_timestep_sensitivity", value=round(100 * worst[0], 2),
+    return dict(figure=figure, value=round(100 * worst[0], 2),
                 unit="% (worst |F(h) - F(h/2)| / max)", median=round(100 * statistics.median(d for d, _ in dev), 2),
                 worst_input=worst[1], inputs_over_3pct=sum(1 for d, _ in dev if d > 0.03), inputs=len(dev),
                 h=cfg.settings.time_step)
 
 
-def _seated_figures(simcore, cfg, inputs) -> dict:
-    """The seated model on the benchmark: time-step sensitivity, fast vs ramp, hold bracket, CPU."""
+def _micrometre_sensitivity(simcore, cfg, inputs, fast, move_m=1e-5) -> dict:
+    """F_max with the start moved by ``move_m`` along y and along z against the unmoved start."""
+    dev = []
+    for axis in (1, 2):
+        moved = []
+        for _, req in inputs:
+            p = list(req.palm_position_init)
+            p[axis] += move_m
+            moved.append(simcore.evaluate(simcore.EvaluationRequest(**{**req.__dict__, "palm_position_init": p}), cfg))
+        dev += _relative_deviations(fast, moved, inputs)
+    worst = max(dev) if dev else (float("nan"), "")
+    return dict(figure="fmax_micrometre_sensitivity", value=round(100 * worst[0], 2),
+                unit="% (worst |F(start) - F(start + 10 um)| / max)",
+                median=round(100 * statistics.median(d for d, _ in dev), 2), worst_input=worst[1],
+                moves=len(dev), move_m=move_m)
+
+
+def _seated_figures(simcore, cfg, inputs, default_rows) -> dict:
+    """The seated model on the benchmark: time-step sensitivity (h vs h/2 and h/2 vs h/4), 10 um
+    moves, fast vs ramp without and with gravity, hold bracket, CPU (over the default's, same run)."""
     seated = simcore.seated_model(cfg)
     rows = [dict(label=label, **_both_modes(simcore, seated, req)) for label, req in inputs]
-    step = _timestep_sensitivity(simcore, seated, inputs, [row["fast"] for row in rows])
+    fast = [row["fast"] for row in rows]
+    step = _timestep_sensitivity(simcore, seated, inputs, fast)
+    half = simcore.time_step_variant(seated, 2.0)
+    finer = _timestep_sensitivity(simcore, half, inputs, [simcore.evaluate(req, half) for _, req in inputs])
+    moved = _micrometre_sensitivity(simcore, seated, inputs, fast)
     dis = _disagreements(rows)
     worst = max(dis) if dis else (float("nan"), "")
+    grav = [dict(label=label, **_both_modes(simcore, seated, req, gravity=True)) for label, req in inputs]
+    dis_g = _disagreements(grav)
     bracket = _hold_bracket(simcore, seated, inputs, rows)
+    cpu = statistics.median(r.cpu_time * 1e3 for r in fast)
+    cpu_default = statistics.median(row["fast"].cpu_time * 1e3 for row in default_rows)
     return dict(figure="seated_model", value=step["value"], unit=step["unit"], median=step["median"],
                 worst_input=step["worst_input"], inputs_over_3pct=step["inputs_over_3pct"],
+                finer_h_worst=finer["value"], finer_h_over_3pct=finer["inputs_over_3pct"],
+                micrometre_worst=moved["value"],
                 fast_vs_ramp_max=round(100 * worst[0], 2), fast_vs_ramp_worst_input=worst[1],
                 fast_vs_ramp_over_3pct=sum(1 for d, _ in dis if d > 0.03),
+                fast_vs_ramp_gravity_max=round(100 * max(dis_g)[0], 2) if dis_g else None,
                 hold_bracketed=bracket["value"], hold_outside=bracket["outside"],
-                ok=sum(1 for row in rows if row["fast"].ok), inputs=len(rows),
-                cpu_ms_median_fast=round(statistics.median(row["fast"].cpu_time * 1e3 for row in rows), 3))
+                ok=sum(1 for r in fast if r.ok), inputs=len(rows),
+                cpu_ms_median_fast=round(cpu, 3), cpu_over_default=round(cpu / cpu_default, 2))
 
 
 # certificate field -> (unit, conversion from the certificate's SI value)

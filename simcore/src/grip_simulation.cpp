@@ -171,7 +171,7 @@ void validate_settings(const SimSettings& sim) {
       {"settle_jumps", sim.settle_jumps},         {"coulomb_tolerance", sim.coulomb_tolerance},
       {"coulomb_abs_tolerance", sim.coulomb_abs_tolerance}, {"torque_tolerance", sim.torque_tolerance},
       {"equilibrium_force_residual", sim.equilibrium_force_residual}, {"settle_max_jump", sim.settle_max_jump},
-      {"speculative_margin", sim.speculative_margin}};
+      {"speculative_margin", sim.speculative_margin}, {"seated_lift_off", sim.seated_lift_off}};
   for (const auto& [name, value] : not_negative)
     if (value < 0) reject(name, "must be >= 0");
   const std::pair<const char*, int> switches[] = {{"stage1_exact_lcp", sim.stage1_exact_lcp},
@@ -634,7 +634,9 @@ void GripSimulation::collide() {
     dContactGeom g = s.geom;
     const Vec3 p = body_point(grip_.body, s.local);
     g.depth = -dot(sub(p, s.world), v3(s.geom.normal));
-    if (g.depth < 0) continue;  // lifted off; it comes back when the hand returns
+    // lifted off (it comes back when the hand returns); the merge leaves it at zero depth up to round-off
+    if (g.depth < -sim_.seated_lift_off) continue;
+    g.depth = std::max(0.0, g.depth);
     for (int a = 0; a < 3; ++a) g.pos[a] = p[a];
     add_contact(g, s.hand_index, s.other_index, s.key, &s);
   }

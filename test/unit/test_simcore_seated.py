@@ -1,7 +1,8 @@
-"""The seated fixed grip (config/seated_model.yaml; issue 10, bar 7): stage 1 on the exact LCP, every
-contact seated at the merge with its normal force and elastic friction. What it is for: F_max
-that does not depend on the time step or on a start moved by micrometres, and that still obeys the
-physics the default model obeys (certificate, strength scaling, determinism)."""
+"""The seated fixed grip (config/seated_model.yaml; issue 10, bar 7): F_max as a property of the model
+(k, d, mu, the limits), not of the time step or of a start moved by micrometres. Three settings of
+simulation.yaml: stage 1 on the exact LCP, speculative contacts, every pressing contact seated at the
+merge, unloaded, with elastic friction. Opt-in: it loses the grips that hold by squeezing
+(simcore/README.md)."""
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -27,16 +28,20 @@ def requests(cfg):
 
 def test_seated_model_is_the_default_with_its_three_settings(cfg, seated):
     changed = {k for k in cfg.simulation if cfg.simulation[k] != seated.simulation[k]}
-    assert changed == {"stage1_exact_lcp", "seat_contacts"}
+    assert changed == {"stage1_exact_lcp", "speculative_margin", "seat_contacts"}
     assert seated.strength == cfg.strength
 
 
-@pytest.mark.parametrize("label", TIMESTEP_INPUTS)
-def test_seated_fmax_does_not_depend_on_the_time_step(seated, requests, label):
-    coarse = simcore.evaluate(requests[label], seated)
-    fine = simcore.evaluate(requests[label], simcore.time_step_variant(seated, 2.0))
-    assert coarse.ok and fine.ok, (coarse.status_message, fine.status_message)
-    assert abs(coarse.max_force - fine.max_force) <= 0.03 * max(coarse.max_force, fine.max_force)
+def test_seated_fmax_does_not_depend_on_the_time_step_on_any_benchmark_input(seated, requests):
+    """h and h/2 with Eq. 1's k and d and every duration kept: within 3 % on all 20 inputs (the
+    default model: 18 of 20 over 3 %, worst 49 %)."""
+    fine = simcore.time_step_variant(seated, 2.0)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        pairs = list(pool.map(lambda q: (simcore.evaluate(q, seated), simcore.evaluate(q, fine)),
+                              requests.values()))
+    for label, (coarse, finer) in zip(requests, pairs):
+        assert coarse.ok and finer.ok, (label, coarse.status_message, finer.status_message)
+        assert abs(coarse.max_force - finer.max_force) <= 0.03 * max(coarse.max_force, finer.max_force), label
 
 
 @pytest.mark.parametrize("label", TIMESTEP_INPUTS[:2])
@@ -52,7 +57,7 @@ def test_seated_fmax_does_not_jump_when_the_start_moves_by_micrometres(seated, r
 
 
 def test_seated_fmax_scales_with_strength(cfg, seated):
-    """Torque-limited grip: twice the joint limits hold about twice the force (the first seated
+    """Torque-limited grip: twice the joint limits hold about twice the force (a first seated
     version, a common depth back-off, pushed the weaker fingertips through the handle and F_max
     fell from 78 to 67 N when the strength doubled)."""
     base = simcore.evaluate(simcore.reference_request(seated), seated)
@@ -62,7 +67,7 @@ def test_seated_fmax_scales_with_strength(cfg, seated):
     assert 1.8 <= strong.max_force / base.max_force <= 2.2
 
 
-def test_seated_results_pass_the_certificate(seated, requests):
+def test_seated_results_pass_the_certificate_and_stage1_keeps_its_joints(seated, requests):
     bars = simcore.certificate.settings(seated).acceptance
     for label in TIMESTEP_INPUTS:
         r = simcore.evaluate(requests[label], seated)
@@ -91,9 +96,19 @@ def test_seated_model_file_with_an_unknown_setting_is_refused(cfg, tmp_path):
 
 
 def test_seated_model_holds_every_benchmark_grip_the_default_holds(cfg, seated):
-    """The merge starts the seated hand at rest, balanced by the holding force: with stage 1's own
-    holding force and velocity, sloper_20 pull down tilted 20 deg slid off at the release."""
     for label, req in simcore.benchmark_requests(cfg):
-        default, seated_result = simcore.evaluate(req, cfg), simcore.evaluate(req, seated)
-        if default.ok:
-            assert seated_result.ok, (label, seated_result.status_message)
+        if simcore.evaluate(req, cfg).ok:
+            result = simcore.evaluate(req, seated)
+            assert result.ok, (label, result.status_message)
+
+
+def test_seated_grip_starts_unloaded_and_agrees_with_the_ramp_with_gravity(seated, requests):
+    """Unloaded at the merge, the fixed grip takes the load on its seated springs only: the fast
+    search and the 0.1 N ramp agree within 3 % with gravity too (the default model: 17.7 % apart on
+    incut_20 pull down)."""
+    label = "incut_20/pitch0/pull_down/tilt0"
+    fast = simcore.evaluate(simcore.EvaluationRequest(**{**requests[label].__dict__, "gravity": True}), seated)
+    ramp = simcore.evaluate(simcore.EvaluationRequest(**{**requests[label].__dict__, "gravity": True,
+                                                       "stage2": "ramp"}), seated)
+    assert fast.ok and ramp.ok
+    assert abs(fast.max_force - ramp.max_force) <= 0.03 * max(fast.max_force, ramp.max_force)

@@ -84,6 +84,7 @@ struct HandleGeometry {
   X(int, stage1_exact_lcp) \
   X(double, speculative_margin) \
   X(int, seat_contacts) \
+  X(double, seated_lift_off) \
   X(double, quickstep_sor) \
   X(double, world_erp) \
   X(double, world_cfm) \
