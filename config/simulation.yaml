@@ -3,9 +3,12 @@
 # [est] estimate with the derivation next to it.
 
 # --- contacts and integrator
-time_step: 1.0e-3          # [paper] h = 1e-3 s
-erp: 9.74e-4               # [paper] w_ERP
-cfm: 3.19e-4               # [paper] w_CFM (m/N/s); k = erp/(h cfm) = 3.05 kN/m, d = (1-erp)/cfm = 3.13 kN s/m (Eq. 1)
+time_step: 5.0e-4          # [measured] h = 0.5 ms; the paper's 1 ms is not converged for the light phalanxes' impacts:
+                           # at 1 ms vs 0.5 ms 8 of the 20 benchmark inputs are over 3 % apart (up to 68 %), at 0.5 vs
+                           # 0.25 ms all within 1.5 % (docs/calibration.md `time_step`)
+erp: 4.872372845575796e-4  # [paper] w_ERP = 9.74e-4 at h = 1 ms, recomputed for h so that Eq. 1's k and d stay
+cfm: 3.191554286937739e-4  # [paper] w_CFM = 3.19e-4 at h = 1 ms (m/N/s), recomputed: k = erp/(h cfm) = 3.05 kN/m,
+                           # d = (1-erp)/cfm = 3.13 kN s/m (Eq. 1; simcore.time_step_variant)
 mu: 1.0                    # [paper] friction coefficient, pyramid approximation (dContactApprox1)
 max_contacts_per_pair: 3   # [est] enough for capsule-box (<= 2 per segment) and box-box faces; more costs time only
                            # (at most 16, the collision buffer)
@@ -25,18 +28,18 @@ coulomb_max_solves: 10     # [est] LCP solves per step at most (measured: see si
 coulomb_scale_recovery: 0.01  # [est] per step a contact's friction-coefficient correction relaxes by 1 % towards mu
                            # (back to mu within ~0.1 s once a sliding contact sticks)
 quickstep_sor: 1.3         # [ODE] default over-relaxation
-# --- the seated fixed grip (issue 10's time-step bar): off here, on in config/seated_model.yaml, which also says
-# why it is not the default (simcore/README.md, docs/calibration.md `time_step`)
+# --- issue 10's time-step bar (simcore/README.md, docs/calibration.md `time_step`): the seated fixed grip at
+# h = 0.5 ms; config/overlap_grip.yaml is the fixed grip on the geoms' overlap, the model before it
 stage1_exact_lcp: 0        # [measured] 1: stage 1 steps with ODE's exact LCP (dWorldStep) instead of QuickStep
 speculative_margin: 0.0    # [measured] m: stage 1 gives a hand geom this close to the handle or wall that does not touch it
                            # a contact that stops it at the surface within the step (0: off); else its impact depth
                            # (~v h) stays in the grip
-seat_contacts: 0           # [measured] 1: the merge seats each pressing contact: an unloaded Eq. 1 spring-damper along
+seat_contacts: 1           # [measured] 1: the merge seats each pressing contact: an unloaded Eq. 1 spring-damper along
                            # its normal and in its tangent plane at the contact point, capped by Coulomb (mu n);
                            # 0: the fixed grip's contacts come from the geoms' overlap, with stage 1's depths
 seated_lift_off: 1.0e-9    # [est] m: a seated contact is off the handle once the hand has moved this far from it along
                            # its normal; it starts at zero depth, where round-off of the merge (~1e-17 m) would decide
-world_erp: 0.2             # [ODE] default joint ERP
+world_erp: 0.1             # [ODE] default joint ERP 0.2 at 1 ms, halved with h (the same correction rate per second)
 world_cfm: 1.0e-10         # [ODE] default joint CFM (double precision)
 gravity: 9.81              # m/s^2, applied along -y_wall when a request asks for gravity
 orientation_lock_max_torque: 1.0e4   # [est] N*m for the palm-orientation angular motor: far above any hand torque
@@ -63,17 +66,17 @@ finger_max_speed: 20.0     # [est] rad/s command cap (a fast human finger flexio
 # --- stage 1 settling (delta thresholds of Algorithm 1)
 delta_palm_speed: 0.02     # [est] m/s: creep on the soft contacts is ~F/(n d) ~ 3 mm/s, slip grows past this in ~10 ms
 delta_finger_speed: 0.5    # [est] rad/s: a finger pressing at its torque limit creeps into the soft contact at ~0.2 rad/s (F/(d r) with F ~ 20 N, r ~ 3 cm); free fingers reach this within 0.025 rad of target
-stage1_min_steps: 150      # [est] 0.15 s: fingers need ~0.1 s to close at their torque limit
-stage1_settle_steps: 30    # [est] the settle condition must hold 30 ms in a row
-stage1_max_steps: 3000     # [est] 3 s timeout
+stage1_min_steps: 300      # [est] 0.15 s: fingers need ~0.1 s to close at their torque limit
+stage1_settle_steps: 60    # [est] the settle condition must hold 30 ms in a row
+stage1_max_steps: 6000     # [est] 3 s timeout
 # --- stage 2
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
 start_force: 2.0           # [est] N: "small F" of Algorithm 1 line 8 (with gravity on, plus the weight component against e_force)
-release_steps: 300         # [measured] holding force lowered linearly to 0 over 0.3 s (docs/calibration.md)
+release_steps: 600         # [measured] holding force lowered linearly to 0 over 0.3 s (docs/calibration.md)
 release_alternations: 4    # [measured] Algorithm 1 lines 9-16: a slipping release restores the last held level, raises F
                            # by alternation_growth and continues, at most 4 times, else FAILED (docs/calibration.md)
 torque_tolerance: 0.01     # [est] relative tolerance on the torque limits (1 %)
-torque_violation_steps: 3  # [est] a violation (torque, force residual) must persist 3 steps (filters one-step solver noise)
+torque_violation_steps: 6  # [est] a violation (torque, force residual) must persist 3 ms (filters one-step solver noise)
 equilibrium_force_residual: 0.005  # [est] a judged equilibrium's net force on the hand is at most 0.5 % of its load (m a of
                            # the creep is ~1e-4; a hand that starts to slide below delta_palm_speed has ~1e-2 and more)
 max_palm_travel: 0.05      # [est] m from r_init: beyond it the hand has slid off
@@ -86,10 +89,10 @@ runaway_speed: 50.0        # [est] m/s: any body faster than this = UNSTABLE. A 
 runaway_angular_speed: 5000.0  # [est] rad/s: any body spinning faster = UNSTABLE (light phalanxes jitter at a few
                            # hundred rad/s when trapped between soft contacts, which stage 1 tolerates)
 max_force: 5000.0          # [est] N search cap
-stage2_max_steps: 200000   # [est] "too many iterations" of Algorithm 1 line 16
+stage2_max_steps: 400000   # [est] 200 s: "too many iterations" of Algorithm 1 line 16
 # ramp ("paper-faithful"): F raised by small fixed steps while in equilibrium
 ramp_force_step: 0.1       # [est] N per level (0.15 % of a 70 N grip, 1 % of a 10 N one)
-ramp_hold_steps: 10        # [est] steps of the final equilibrium check of each level
+ramp_hold_steps: 20        # [est] 10 ms: the final equilibrium check of each level
 ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below); without it the
                            # result depends on the loading rate (docs/calibration.md)
 # fast: a coarse ramp from the last equilibrium, then bisection on saved states
@@ -97,12 +100,12 @@ fast_step: 3.0             # [measured] N: coarse levels F + max(fast_step, fast
 fast_step_fraction: 0.05   # [measured] ramp level, then bisection of the last step (benchmark vs the ramp: docs/calibration.md)
 alternation_growth: 2.0    # [measured] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
-fast_probe_steps: 40       # [est] steps of the final check window at the smallest F after the release and of a hold test's
+fast_probe_steps: 80       # [est] 40 ms: the final check window at the smallest F after the release and of a hold test's
                            # force (slip at 1 % overload reaches delta_palm_speed in ~15 ms); fast levels use ramp_hold_steps
 # quasi-static settling of a probe (fast mode, the start-force hold and hold tests): the Eq. 1 contacts are
 # over-damped with tau = d/k = h (1-erp)/erp = 1.03 s, so a load change needs seconds of creep. Each of
 # settle_jumps windows of settle_window_steps steps ends by moving the hand by v*tau (where the creep ends
 # for a fixed contact set) and zeroing its velocity; new contacts are picked up by the next window.
 settle_jumps: 3            # [est] windows per probe
-settle_window_steps: 15    # [est] steps per window (the velocity is established within ~2 steps)
+settle_window_steps: 30    # [est] 15 ms per window (the velocity is established within ~2 ms)
 settle_max_jump: 0.005     # [est] m cap of one jump (5 mm ~ the creep of a 100 N load on 6 contacts)

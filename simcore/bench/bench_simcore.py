@@ -15,9 +15,10 @@ tests at 0.99 and 1.02 x F_max (where the ramp disagrees, this says which of the
 then certificate_<field>: the worst figure of the independent physics certificate of the fast
 results (simcore.certificate, F_static included; off-axis in degrees, separation in mm);
 fmax_timestep_sensitivity_finer (h/2 vs h/4: converged, not only agreeing) and
-fmax_micrometre_sensitivity (the start moved by 10 um along y and z); last, seated_model: the
-seated fixed grip (config/seated_model.yaml) on the same inputs, its time-step sensitivity as the
-value, with h/2 vs h/4, 10 um moves, fast vs ramp (with gravity too), hold bracket and CPU median.
+fmax_micrometre_sensitivity (the start moved by 10 um along y and z); last, overlap_grip: the fixed
+grip on the geoms' overlap (config/overlap_grip.yaml, the model before issue 10's time-step work) on
+the same inputs, its time-step sensitivity as the value, with h/2 vs h/4, 10 um moves, fast vs ramp
+(with gravity too), hold bracket and CPU median, and the same time-step figure at the paper's 1 ms.
 
 Usage: python simcore/bench/bench_simcore.py [--repeat N]
 """
@@ -29,6 +30,9 @@ import math
 import statistics
 import sys
 import time
+
+#: the paper's time step (s), against which the default's h is measured (fmax_timestep_sensitivity_paper_step)
+PAPER_TIME_STEP = 1.0e-3
 
 
 def _percentile(values, q):
@@ -131,8 +135,12 @@ def main(argv=None) -> int:
     emit(**_timestep_sensitivity(simcore, half, inputs, [simcore.evaluate(req, half) for _, req in inputs],
                                  figure="fmax_timestep_sensitivity_finer"))
     emit(**_micrometre_sensitivity(simcore, cfg, inputs, [row["fast"] for row in rows]))
-    # the seated fixed grip (config/seated_model.yaml), opt-in: the same figures that decide
-    emit(**_seated_figures(simcore, cfg, inputs, rows))
+    # the fixed grip on the geoms' overlap (config/overlap_grip.yaml), the model before: the same figures
+    emit(**_overlap_grip_figures(simcore, cfg, inputs, rows))
+    # the default model at the paper's h = 1 ms: why h is 0.5 ms
+    paper = simcore.time_step_variant(cfg, cfg.settings.time_step / PAPER_TIME_STEP)
+    emit(**_timestep_sensitivity(simcore, paper, inputs, [simcore.evaluate(req, paper) for _, req in inputs],
+                                 figure="fmax_timestep_sensitivity_paper_step"))
     return 0
 
 
@@ -175,24 +183,24 @@ def _micrometre_sensitivity(simcore, cfg, inputs, fast, move_m=1e-5) -> dict:
                 moves=len(dev), move_m=move_m)
 
 
-def _seated_figures(simcore, cfg, inputs, default_rows) -> dict:
-    """The seated model on the benchmark: time-step sensitivity (h vs h/2 and h/2 vs h/4), 10 um
+def _overlap_grip_figures(simcore, cfg, inputs, default_rows) -> dict:
+    """The overlap grip on the benchmark: time-step sensitivity (h vs h/2 and h/2 vs h/4), 10 um
     moves, fast vs ramp without and with gravity, hold bracket, CPU (over the default's, same run)."""
-    seated = simcore.seated_model(cfg)
-    rows = [dict(label=label, **_both_modes(simcore, seated, req)) for label, req in inputs]
+    overlap = simcore.overlap_grip_model(cfg)
+    rows = [dict(label=label, **_both_modes(simcore, overlap, req)) for label, req in inputs]
     fast = [row["fast"] for row in rows]
-    step = _timestep_sensitivity(simcore, seated, inputs, fast)
-    half = simcore.time_step_variant(seated, 2.0)
+    step = _timestep_sensitivity(simcore, overlap, inputs, fast)
+    half = simcore.time_step_variant(overlap, 2.0)
     finer = _timestep_sensitivity(simcore, half, inputs, [simcore.evaluate(req, half) for _, req in inputs])
-    moved = _micrometre_sensitivity(simcore, seated, inputs, fast)
+    moved = _micrometre_sensitivity(simcore, overlap, inputs, fast)
     dis = _disagreements(rows)
     worst = max(dis) if dis else (float("nan"), "")
-    grav = [dict(label=label, **_both_modes(simcore, seated, req, gravity=True)) for label, req in inputs]
+    grav = [dict(label=label, **_both_modes(simcore, overlap, req, gravity=True)) for label, req in inputs]
     dis_g = _disagreements(grav)
-    bracket = _hold_bracket(simcore, seated, inputs, rows)
+    bracket = _hold_bracket(simcore, overlap, inputs, rows)
     cpu = statistics.median(r.cpu_time * 1e3 for r in fast)
     cpu_default = statistics.median(row["fast"].cpu_time * 1e3 for row in default_rows)
-    return dict(figure="seated_model", value=step["value"], unit=step["unit"], median=step["median"],
+    return dict(figure="overlap_grip", value=step["value"], unit=step["unit"], median=step["median"],
                 worst_input=step["worst_input"], inputs_over_3pct=step["inputs_over_3pct"],
                 finer_h_worst=finer["value"], finer_h_over_3pct=finer["inputs_over_3pct"],
                 micrometre_worst=moved["value"],
@@ -201,7 +209,7 @@ def _seated_figures(simcore, cfg, inputs, default_rows) -> dict:
                 fast_vs_ramp_gravity_max=round(100 * max(dis_g)[0], 2) if dis_g else None,
                 hold_bracketed=bracket["value"], hold_outside=bracket["outside"],
                 ok=sum(1 for r in fast if r.ok), inputs=len(rows),
-                cpu_ms_median_fast=round(cpu, 3), cpu_over_default=round(cpu / cpu_default, 2))
+                cpu_ms_median_fast=round(cpu, 3), default_cpu_over_overlap=round(cpu_default / cpu, 2))
 
 
 # certificate field -> (unit, conversion from the certificate's SI value)

@@ -117,7 +117,8 @@ def test_phalanx_turned_off_its_hinge_axis(cfg, reference, bars):
     # a turn about the hinge axis itself is the joint's own motion: no drift
     along = cert.certify(variant(reference, poses=turned(reference, "index_2", rotation(axis, 0.3), anchor)),
                          cfg, static=False)
-    assert along.off_axis[i] == pytest.approx(before.off_axis[i], abs=1e-9)
+    # (an angle from arccos near 1 resolves ~sqrt(2 eps) = 2e-8 rad, hence 1e-7)
+    assert along.off_axis[i] == pytest.approx(before.off_axis[i], abs=1e-7)
 
 
 def test_universal_thumb_axes_no_longer_perpendicular(cfg, reference):
@@ -197,8 +198,10 @@ def test_certificate_of_real_evaluations(cfg, bars, real):
 
 def test_static_force_lp_solution_is_admissible(cfg, real):
     """The LP's contact forces at F_static balance F_static e + weight, stay in the pyramid and
-    keep every recomputed torque within its limit."""
-    mu = cfg.settings.mu
+    keep every recomputed torque within its limit (the simulator's own acceptance: mu and the limits
+    with simulation.yaml's coulomb_tolerance and torque_tolerance)."""
+    mu = cfg.settings.mu * (1 + cfg.settings.coulomb_tolerance)
+    tolerance = 1 + cfg.settings.torque_tolerance
     for label, r in real:
         frames = cert.joint_frames(r, cfg)
         tmap = cert.torque_map(r, cfg, frames)
@@ -210,7 +213,7 @@ def test_static_force_lp_solution_is_admissible(cfg, real):
             n = fc @ c.normal
             t1, t2 = cert.plane_space(c.normal)
             assert n >= -1e-7 and max(abs(fc @ t1), abs(fc @ t2)) <= mu * n + 1e-6, label
-        assert np.all(np.abs(tmap.torques(f)) <= r.torque_limits * (1 + 1e-6) + 1e-9), label
+        assert np.all(np.abs(tmap.torques(f)) <= r.torque_limits * tolerance * (1 + 1e-6) + 1e-9), label
 
 
 def test_certificate_attached_without_the_lp_by_default(cfg, reference):
@@ -262,9 +265,10 @@ def test_static_force_of_single_contacts(cfg, reference):
     one = variant(reference, [dataclasses.replace(tip, normal=-e)])
     frames = cert.joint_frames(one, cfg)
     G = cert.torque_map(one, cfg, frames).G[:, 0, :]
-    expected = np.min(one.torque_limits / np.maximum(np.abs(G @ -e), 1e-300))
+    limits = one.torque_limits * (1 + cfg.settings.torque_tolerance)   # the simulator's acceptance
+    expected = np.min(limits / np.maximum(np.abs(G @ -e), 1e-300))
     assert cert.static_force(one, cfg).force == pytest.approx(expected, rel=1e-6)
-    angle = math.atan(cfg.settings.mu * math.sqrt(2)) + 0.1
+    angle = math.atan(cfg.settings.mu * (1 + cfg.settings.coulomb_tolerance) * math.sqrt(2)) + 0.1
     side = np.cross(e, [0.0, 0.0, 1.0])
     side /= np.linalg.norm(side)
     tilted = -math.cos(angle) * e + math.sin(angle) * side

@@ -75,7 +75,10 @@ def test_eq1_contact_stiffness_and_damping(cfg):
     s = cfg.simulation
     k = s["erp"] / (s["time_step"] * s["cfm"])
     d = (1.0 - s["erp"]) / s["cfm"]
-    assert s["time_step"] == pytest.approx(1e-3)
+    # the paper's w_ERP / w_CFM at its h = 1 ms give the same k and d (Eq. 1) as simulation.yaml's at its h
+    paper_h = 1e-3
+    assert 9.74e-4 / (paper_h * 3.19e-4) == pytest.approx(k, rel=1e-3)
+    assert (1.0 - 9.74e-4) / 3.19e-4 == pytest.approx(d, rel=1e-3)
     assert k == pytest.approx(3.05e3, rel=0.01)
     assert d == pytest.approx(3.13e3, rel=0.01)
     assert cfg.settings.erp == s["erp"] and cfg.settings.cfm == s["cfm"] and cfg.settings.mu == 1.0

@@ -198,18 +198,18 @@ def test_joint_torques_are_the_static_moments_of_the_contacts(ref, cfg):
 # stage 1 with finger-finger contacts is sensitive to the exact run (simcore/README.md, Known
 # limitations: a 1 % change of strength flips some), so the physics is asserted on every variant
 # that does, and at least one must (at the benchmark's fixed strength, where the variants were chosen).
-# the first six lock the thumb onto the fingers with QuickStep's stage 1 (its chatter helps), the
-# last three also with the exact LCP of the seated model (config/seated_model.yaml)
+# chosen on QuickStep's stage 1 at 1 ms (the first six) and on the exact LCP (the last three); the
+# test runs on the default and on the overlap grip (config/overlap_grip.yaml)
 _THUMB_LOCK_TARGETS = [(0.0, 1.0, 0.5, 1.0), (0.0, 0.78, 0.5, 1.0), (0.3, 0.78, 0.6, 1.2),
                        (0.5, 0.6, 0.8, 1.3), (0.2, 0.7, 0.9, 1.3), (0.4, 0.78, 0.9, 1.0),
                        (0.5, 0.0, 0.5, 0.5), (1.0, 0.0, 0.5, 0.5), (1.0, 0.0, 1.0, 1.0)]
 
 
-@pytest.mark.parametrize("model", ["default", "seated"])
+@pytest.mark.parametrize("model", ["default", "overlap_grip"])
 def test_thumb_lock_variants_keep_internal_loads_balanced(cfg, model):
     """Thumb flexed onto the fingers: finger-finger contacts are frozen into the fixed grip as
     internal loads; they cancel in the force balance and the torques stay within their limits."""
-    cfg = cfg if model == "default" else simcore.seated_model(cfg)
+    cfg = cfg if model == "default" else simcore.overlap_grip_model(cfg)
     locked = []
     for thumb in _THUMB_LOCK_TARGETS:
         req = simcore.reference_request(cfg, strength=float(cfg.joints["benchmark_strength"]))

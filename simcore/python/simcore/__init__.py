@@ -23,8 +23,8 @@ from ._api import (
     reference_placement,
     reference_request,
     time_step_variant,
-    seated_model,
-    SEATED_MODEL_FILE,
+    overlap_grip_model,
+    OVERLAP_GRIP_FILE,
 )
 from . import rotation
 from .certificate import Certificate, certify, with_static_force
@@ -52,7 +52,7 @@ __all__ = [
     "reference_request",
     "rotation",
     "time_step_variant",
-    "seated_model",
-    "SEATED_MODEL_FILE",
+    "overlap_grip_model",
+    "OVERLAP_GRIP_FILE",
     "with_static_force",
 ]

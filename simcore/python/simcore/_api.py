@@ -236,21 +236,22 @@ def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
                      strength=strength, model=_build_model(hand, joints), settings=_build_settings(sim))
 
 
-SEATED_MODEL_FILE = "seated_model.yaml"
+OVERLAP_GRIP_FILE = "overlap_grip.yaml"
 
 
-def seated_model(cfg: SimConfig) -> SimConfig:
-    """The same config with the seated fixed grip (``seated_model.yaml`` beside simulation.yaml: stage 1
-    on the exact LCP with speculative contacts, every pressing contact seated at the merge, unloaded,
-    with elastic friction). Its keys must be simulation settings; the strength is kept."""
-    path = Path(cfg.directory) / SEATED_MODEL_FILE
+def overlap_grip_model(cfg: SimConfig) -> SimConfig:
+    """The same config with the fixed grip simcore had before issue 10's time-step work
+    (``overlap_grip.yaml`` beside simulation.yaml: the fixed grip's contacts from the geoms' overlap,
+    with stage 1's depths and forces), for comparison. Its keys must be simulation settings; the
+    strength is kept."""
+    path = Path(cfg.directory) / OVERLAP_GRIP_FILE
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: the seated model's settings are missing")
+        raise FileNotFoundError(f"{path}: the overlap grip's settings are missing")
     with open(path) as f:
         changes = yaml.safe_load(f) or {}
     unknown = sorted(set(changes) - set(cfg.simulation))
     if unknown:
-        raise ValueError(f"{SEATED_MODEL_FILE}: unknown setting(s) {', '.join(unknown)}")
+        raise ValueError(f"{OVERLAP_GRIP_FILE}: unknown setting(s) {', '.join(unknown)}")
     return load_config(cfg.directory, overrides={**cfg.simulation, **changes, "strength": cfg.strength})
 
 

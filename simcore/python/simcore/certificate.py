@@ -342,15 +342,18 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
     normal force l_n >= 0 and two pyramid components l_1, l_2 (ODE's t1, t2) with |l_k| <= mu l_n,
     and F >= 0; equalities: the force balance (with the hand's weight); inequalities: the 16 joint
     torques (linear in the contact forces, internal loads and weights constant as in stage 2)
-    within +-limit. Maximise F (scipy.optimize.linprog, HiGHS). An infeasible program (the contacts
-    cannot even hold F = 0) gives 0.0, an unbounded one (no joint limits the load) inf."""
+    within +-limit. mu and the limits are the simulator's own acceptance (simulation.yaml's
+    coulomb_tolerance and torque_tolerance on top): a grip on the boundary of its friction cone,
+    which the simulator holds within them, is otherwise infeasible in the strict program.
+    Maximise F (scipy.optimize.linprog, HiGHS). An infeasible program (the contacts cannot even hold
+    F = 0) gives 0.0, an unbounded one (no joint limits the load) inf."""
     from scipy.optimize import linprog  # noqa: PLC0415 - only when the LP runs
 
     t0 = time.perf_counter()
     model = model or _model(cfg)
     frames = frames or joint_frames(result, cfg, model)
     tmap = tmap or torque_map(result, cfg, frames, model)
-    mu = float(cfg.settings.mu)
+    mu = float(cfg.settings.mu) * (1.0 + float(cfg.settings.coulomb_tolerance))
     m = len(result.contacts)
     nvar = 3 * m + 1
     basis = np.zeros((m, 3, 3))            # rows: normal, t1, t2 of each contact
@@ -365,7 +368,7 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
     t_rows = np.zeros((len(tmap.tau0), nvar))
     if m:
         t_rows[:, :3 * m] = np.einsum("icj,ckj->ick", tmap.G, basis).reshape(len(tmap.tau0), 3 * m)
-    limits = np.asarray(result.torque_limits, float)
+    limits = np.asarray(result.torque_limits, float) * (1.0 + float(cfg.settings.torque_tolerance))
     friction = np.zeros((4 * m, nvar))
     for c in range(m):
         for r, (k, sign) in enumerate(((1, 1.0), (1, -1.0), (2, 1.0), (2, -1.0))):
