@@ -126,9 +126,9 @@ sampler:
   pull_up_probability: 0.5  # estimate: paper got 25 up / 32 down of 57, i.e. ~even
   # Angle of the pull from the wall plane: 0 = along the wall, 90 = straight out of it.
   # Estimate: 0..40 deg. Measured with simcore (CMA-ES, 200 evaluations; the default atlas, twists
-  # -15/0/15 deg, strength 3.9, Coulomb friction): F_max 51-192 N from 0 to 40 deg for both pull
-  # directions, 0-61 N at 50 deg, where the fingers slip off the edge, no grip at 60 deg; the paper's
-  # 57 inputs had no failure, so its range ended before that.
+  # -15/0/15 deg, strength 2.35, the seated grip at h = 0.5 ms): F_max 22-182 N from 0 to 40 deg for
+  # both pull directions, no grip at 50 and 60 deg, where the fingers slip off the edge (the model
+  # before held 0-61 N at 50 deg); the paper's 57 inputs had no failure, so its range ended before that.
   pull_angle_deg: [0.0, 40.0]
   # Twist of the palm about the pull axis (which keeps the pull in the wall's vertical plane).
   # Estimate: +-15 deg, a climber's natural wrist pronation/supination on an edge.

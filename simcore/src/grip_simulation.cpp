@@ -980,9 +980,9 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
 // release removes, and what would remain of them is the self-equilibrated part, which depends on when
 // stage 1 stopped (the Eq. 1 contacts creep with tau = d/k ~ 1 s and the fingers press by their angle
 // error) and on the step: kept, it moved F_max by up to 36 % between h and h/2; unloaded, the load is
-// shared by the contacts' positions, normals and stiffness, and F_max moves by 2.6 % at most
-// (simcore/README.md). Called before the merge (the contacts' geoms are the stage-1 ones), completed
-// after it by locating the points on the rigid hand.
+// shared by the contacts' positions, normals and stiffness, and F_max moves by 1.5 % at most between
+// h = 0.5 and 0.25 ms (simcore/README.md). Called before the merge (the contacts' geoms are the
+// stage-1 ones), completed after it by locating the points on the rigid hand.
 void GripSimulation::seat_contacts() {
   seated_.clear();
   for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
