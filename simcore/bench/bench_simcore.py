@@ -128,12 +128,12 @@ def main(argv=None) -> int:
          max=round(max(solves), 3), coulomb_unconverged_steps=sum(r.coulomb_unconverged for r in fast))
     # time-step convergence (issue 10): F_max at h and h/2 with Eq. 1's k and d, the joint correction
     # rate and every duration kept (simcore.time_step_variant)
-    emit(**_timestep_sensitivity(simcore, cfg, inputs, [row["fast"] for row in rows]))
+    half = simcore.time_step_variant(cfg, 2.0)
+    at_half = [simcore.evaluate(req, half) for _, req in inputs]
+    emit(**_timestep_sensitivity(simcore, cfg, inputs, [row["fast"] for row in rows], fine=at_half))
     for figure in _certificate_figures(simcore, cfg, rows):
         emit(**figure)
-    half = simcore.time_step_variant(cfg, 2.0)
-    emit(**_timestep_sensitivity(simcore, half, inputs, [simcore.evaluate(req, half) for _, req in inputs],
-                                 figure="fmax_timestep_sensitivity_finer"))
+    emit(**_timestep_sensitivity(simcore, half, inputs, at_half, figure="fmax_timestep_sensitivity_finer"))
     emit(**_micrometre_sensitivity(simcore, cfg, inputs, [row["fast"] for row in rows]))
     # the fixed grip on the geoms' overlap (config/overlap_grip.yaml), the model before: the same figures
     emit(**_overlap_grip_figures(simcore, cfg, inputs, rows))
@@ -155,10 +155,13 @@ def _relative_deviations(results, others, inputs) -> list:
     return dev
 
 
-def _timestep_sensitivity(simcore, cfg, inputs, fast, figure="fmax_timestep_sensitivity") -> dict:
-    """F_max at cfg's h (``fast``, one result per input) against h/2."""
-    fine = simcore.time_step_variant(cfg, 2.0)
-    dev = _relative_deviations(fast, [simcore.evaluate(req, fine) for _, req in inputs], inputs)
+def _timestep_sensitivity(simcore, cfg, inputs, fast, figure="fmax_timestep_sensitivity", fine=None) -> dict:
+    """F_max at cfg's h (``fast``, one result per input) against h/2 (``fine``: those results, if the
+    caller has them already)."""
+    if fine is None:
+        half = simcore.time_step_variant(cfg, 2.0)
+        fine = [simcore.evaluate(req, half) for _, req in inputs]
+    dev = _relative_deviations(fast, fine, inputs)
     worst = max(dev) if dev else (float("nan"), "")
     return dict(figure=figure, value=round(100 * worst[0], 2),
                 unit="% (worst |F(h) - F(h/2)| / max)", median=round(100 * statistics.median(d for d, _ in dev), 2),
@@ -189,9 +192,10 @@ def _overlap_grip_figures(simcore, cfg, inputs, default_rows) -> dict:
     overlap = simcore.overlap_grip_model(cfg)
     rows = [dict(label=label, **_both_modes(simcore, overlap, req)) for label, req in inputs]
     fast = [row["fast"] for row in rows]
-    step = _timestep_sensitivity(simcore, overlap, inputs, fast)
     half = simcore.time_step_variant(overlap, 2.0)
-    finer = _timestep_sensitivity(simcore, half, inputs, [simcore.evaluate(req, half) for _, req in inputs])
+    at_half = [simcore.evaluate(req, half) for _, req in inputs]
+    step = _timestep_sensitivity(simcore, overlap, inputs, fast, fine=at_half)
+    finer = _timestep_sensitivity(simcore, half, inputs, at_half)
     moved = _micrometre_sensitivity(simcore, overlap, inputs, fast)
     dis = _disagreements(rows)
     worst = max(dis) if dis else (float("nan"), "")

@@ -988,6 +988,7 @@ void GripSimulation::seat_contacts() {
   for (size_t c = 0; c < data_.contact_geom.size(); ++c) {
     const dContactGeom& g = data_.contact_geom[c];
     const double n = dot(v3(feedback_[c].f1), v3(g.normal));
+    if (data_.contact_speculative[c]) continue;  // a gap closing, not a touch
     if (!(n > 0)) continue;  // not seated (dCollide finds it again unless its pair has a seated contact)
     SeatedContact s;
     s.key = data_.contact_key[c];
