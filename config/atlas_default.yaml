@@ -23,9 +23,9 @@ axes:
   # Pull down and pull up: the paper's two scenarios (section 3, Table 2).
   direction: [down, up]
   # Angle of the pull out of the wall plane (0 = along the wall). config/optimiser.yaml's sampler
-  # measured F_max ~77-158 N from 0 to 40 deg and a collapse to ~11 N at 50 deg (the fingers slip
-  # off the edge; no grip at 60 deg); the atlas spans 0..60 deg so a climber model sees that collapse
-  # as a (small) force instead of "outside the atlas". Estimate: 10 deg steps, 7 values; the paper's Fig. 4 fits
+  # measured F_max 22-182 N from 0 to 40 deg and no grip at 50 and 60 deg (the fingers slip off the
+  # edge; the model before issue 10 reported ~11 N there that was not an equilibrium); the atlas spans
+  # 0..60 deg so a climber model sees that collapse as "no grip" instead of "outside the atlas". Estimate: 10 deg steps, 7 values; the paper's Fig. 4 fits
   # the force against this angle with a straight line, so linear interpolation between 10 deg
   # neighbours follows its trend.
   pull_angle_deg: {from: 0.0, to: 60.0, num: 7}
@@ -37,14 +37,17 @@ axes:
   pull_palmar_deg: [0.0]
   pull_radial_deg: [0.0]
 
-# Independent CMA-ES runs per case: the search's own restarts (config/optimiser.yaml `search:`,
-# 1 by default), so a lookup answers what FindMaxForce would; a `restarts: N` key here overrides them. Every
-# row says how many of them reached its answer (restarts_agreeing, within agreement_tolerance)
-# and their spread (restart_spread), and lists each run's best (restart_forces).
+# Independent CMA-ES runs per case. The node's search is one run of 200 evaluations, whose answer
+# varies from seed to seed by ~25 % (issue 11, hand_grip_node/bench/bench_search.py); the atlas is
+# solved once, in advance, so each case runs that search three times (its runs share the case's
+# max_evaluations below, 200 each) and answers with the best. Every row says how many of them
+# reached its answer (restarts_agreeing, within agreement_tolerance), their spread
+# (restart_spread), and lists each run's best (restart_forces): (max - min) / max of those is the
+# uncertainty the row states (test/unit/test_atlas_shipped.py holds the trend of the pull angle to it).
+restarts: 3
 
 # Algorithm 2 settings per case: keys of config/optimiser.yaml's `search:` section override it;
-# none here, so every case runs the node's default search (one run of 200 evaluations,
-# population 10, stage2 fast). Each case runs on one thread; the sweep runs cases in parallel
-# instead. Measured: 42 cases in 4.6 min on 2 shared cores (bench/bench_atlas.py measures cases
-# per minute).
-search: {}
+# here only the budget (3 runs x 200 evaluations, population 10, stage2 fast, as the node's default
+# run). Each case runs on one thread; the sweep runs cases in parallel instead (bench/bench_atlas.py
+# measures cases per minute).
+search: {max_evaluations: 600}

@@ -62,11 +62,20 @@ search:
   tolfun: 0.1
   tolx: 0.001
   tolstagnation_generations: 30   # estimate: stop after 30 generations without improvement
+  # A run also ends when its best fitness has not improved by tolfun for this many generations
+  # (0: off): it has converged into its basin, and a restart spends the rest of the budget better.
+  # Measured (docs/calibration.md, "Where the seed spread comes from"): a single run of 1000 found
+  # its best at evaluation 163 and still had it after 3000; with `restarts: 0` and 15 generations,
+  # 1000 evaluations gave a seed spread median 11.4 %, worst 26.8 % on 4 hard inputs, against
+  # 5.9 % / 40.8 % for one run of 1000: not better, so off.
+  run_stagnation_generations: 0
   # pycma stops after `tolflatfitness` generations whose fitness values are all equal, which
   # happens when a whole generation fails alike; 10 lets the search walk out of such a region.
   tolflatfitness: 10
   # Restarts (issue 11): independent CMA-ES runs one after the other, each from the placement
-  # rule with its own start posture and random stream (seed, r), sharing the budget equally.
+  # rule with its own start posture and random stream (seed, r), sharing the budget equally;
+  # 0 = as many runs as the budget allows, each given all that is left (with
+  # run_stagnation_generations, a run ends once it has converged).
   # Default 1 (the single run); the measured restart search (restarts 3, replicas 5, 800
   # evaluations) and why it is not the default: docs/calibration.md.
   restarts: 1

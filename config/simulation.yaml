@@ -96,8 +96,9 @@ ramp_hold_steps: 20        # [est] 10 ms: the final equilibrium check of each le
 ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below); without it the
                            # result depends on the loading rate (docs/calibration.md)
 # fast: a coarse ramp from the last equilibrium, then bisection on saved states
-fast_step: 3.0             # [measured] N: coarse levels F + max(fast_step, fast_step_fraction x F), each settled like a
-fast_step_fraction: 0.05   # [measured] ramp level, then bisection of the last step (benchmark vs the ramp: docs/calibration.md)
+fast_step: 5.0             # [measured] N: coarse levels F + max(fast_step, fast_step_fraction x F), each settled like a
+fast_step_fraction: 0.1    # [measured] ramp level, then bisection of the last step (benchmark vs the ramp: docs/calibration.md;
+                           # 3 N / 0.05 before: F_max within 0.26 %, fast vs ramp within 0.2 %, 9 % less CPU)
 alternation_growth: 2.0    # [measured] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
 fast_probe_steps: 80       # [est] 40 ms: the final check window at the smallest F after the release and of a hold test's
@@ -107,5 +108,6 @@ fast_probe_steps: 80       # [est] 40 ms: the final check window at the smallest
 # settle_jumps windows of settle_window_steps steps ends by moving the hand by v*tau (where the creep ends
 # for a fixed contact set) and zeroing its velocity; new contacts are picked up by the next window.
 settle_jumps: 3            # [est] windows per probe
-settle_window_steps: 30    # [est] 15 ms per window (the velocity is established within ~2 ms)
+settle_window_steps: 4     # [measured] 2 ms per window: the seated hand's creep velocity is established within one
+                           # step (m / (n d) ~ 20 us); 30 steps gave bit-identical F_max on the 20 benchmark inputs
 settle_max_jump: 0.005     # [est] m cap of one jump (5 mm ~ the creep of a 100 N load on 6 contacts)

@@ -199,16 +199,21 @@ def test_certificate_of_real_evaluations(cfg, bars, real):
 def test_static_force_lp_solution_is_admissible(cfg, real):
     """The LP's contact forces at F_static balance F_static e + weight, stay in the pyramid and
     keep every recomputed torque within its limit (the simulator's own acceptance: mu and the limits
-    with simulation.yaml's coulomb_tolerance and torque_tolerance)."""
+    with simulation.yaml's coulomb_tolerance and torque_tolerance, the net force within
+    equilibrium_force_residual of F + weight)."""
     mu = cfg.settings.mu * (1 + cfg.settings.coulomb_tolerance)
     tolerance = 1 + cfg.settings.torque_tolerance
+    residual = cfg.settings.equilibrium_force_residual
     for label, r in real:
         frames = cert.joint_frames(r, cfg)
         tmap = cert.torque_map(r, cfg, frames)
         st = cert.static_force(r, cfg, frames, tmap)
         f = st.contact_forces
-        total = f.sum(axis=0) + st.force * r.force_direction + cert.hand_weight(r, cfg)
-        assert np.linalg.norm(total) <= 1e-6 * st.force, label
+        weight = cert.hand_weight(r, cfg)
+        total = f.sum(axis=0) + st.force * r.force_direction + weight
+        load = st.force + np.linalg.norm(weight)
+        assert np.linalg.norm(total) <= residual * load * (1 + 1e-6) + 1e-9, label
+        assert np.linalg.norm(total) > 0.0, label    # the LP uses the tolerance: F_static is an upper bound
         for c, fc in zip(r.contacts, f):
             n = fc @ c.normal
             t1, t2 = cert.plane_space(c.normal)
@@ -267,7 +272,10 @@ def test_static_force_of_single_contacts(cfg, reference):
     G = cert.torque_map(one, cfg, frames).G[:, 0, :]
     limits = one.torque_limits * (1 + cfg.settings.torque_tolerance)   # the simulator's acceptance
     expected = np.min(limits / np.maximum(np.abs(G @ -e), 1e-300))
-    assert cert.static_force(one, cfg).force == pytest.approx(expected, rel=1e-6)
+    # exactly along -e the weakest joint allows `expected`; the balance within the simulator's
+    # residual lets the contact force tilt and shrink by about that residual, no more
+    held = cert.static_force(one, cfg).force
+    assert expected * (1 - 1e-9) <= held <= expected * (1 + 2 * cfg.settings.equilibrium_force_residual)
     angle = math.atan(cfg.settings.mu * (1 + cfg.settings.coulomb_tolerance) * math.sqrt(2)) + 0.1
     side = np.cross(e, [0.0, 0.0, 1.0])
     side /= np.linalg.norm(side)

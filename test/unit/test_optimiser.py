@@ -214,6 +214,27 @@ def test_restarts_run_share_the_budget_and_state_their_agreement(fake):
     assert f"{result.restarts_agreeing} of 3 restarts" in result.message
 
 
+def test_open_ended_restarts_end_each_run_on_stagnation_and_spend_the_budget(fake):
+    # restarts 0: a run ends once its best has not improved by tolfun for
+    # run_stagnation_generations generations, and new runs start until the budget is spent
+    order = []
+    result = run(fake, 2, max_evaluations=400, restarts=0, run_stagnation_generations=4,
+                 restart_postures=("half_crimp",), on_evaluation=lambda req, r, f: order.append(f))
+    runs = result.restarts
+    assert len(runs) >= 3 and result.evaluations == len(order) <= 400
+    assert all(r.stop_reason != "max_evaluations" for r in runs[:-1])
+    assert "run_stagnation" in {r.stop_reason for r in runs}
+    # less than a generation (8) is left when the last run ends or no run would start
+    assert 400 - result.evaluations < 8 or runs[-1].stop_reason == "max_evaluations"
+    assert [r.start_posture for r in runs[:3]] == ["full_crimp", "half_crimp", "half_crimp"]
+    # each stagnated run's best was last improved within its last run_stagnation_generations
+    assert result.best_objective == min(r.best_objective for r in runs)
+    with pytest.raises(ValueError, match="run_stagnation_generations"):
+        SearchSettings.from_config(run_stagnation_generations=-1)
+    with pytest.raises(ValueError, match="restarts"):
+        SearchSettings.from_config(restarts=-1)
+
+
 def test_restarts_are_independent_of_the_worker_count(fake):
     orders = {}
     for workers in (1, 2):

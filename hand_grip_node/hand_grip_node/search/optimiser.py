@@ -65,7 +65,8 @@ class SearchSettings:
     placement_probe_steps: int       # ... at most this many times
     tolflatfitness: int              # generations of flat fitness (all failures) tolerated
     placement_offset_m: tuple[float, float, float]
-    restarts: int                    # independent CMA-ES runs, one after the other
+    restarts: int                    # independent CMA-ES runs, one after the other (0: until the budget is spent)
+    run_stagnation_generations: int  # a run ends after this many generations without a better best (0: off)
     restart_postures: tuple[str, ...]  # start postures of runs 1.. (cycled; () = initial)
     population_growth: float         # run r has population_size * growth**r (IPOP: 2)
     agreement_tolerance: float       # a run "reached the best" within this (relative)
@@ -115,8 +116,10 @@ class SearchSettings:
         for name in ("sigma0", "palm_step_m", "palm_bound_m", "coefficient_bound"):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 raise ValueError(f"{name} must be a positive number")
-        if int(self.restarts) < 1:
-            raise ValueError("restarts must be >= 1")
+        if int(self.restarts) < 0:
+            raise ValueError("restarts must be >= 0 (0: restart until the budget is spent)")
+        if int(self.run_stagnation_generations) < 0:
+            raise ValueError("run_stagnation_generations must be >= 0 (0: off)")
         if not (math.isfinite(self.progress_interval_s) and self.progress_interval_s > 0):
             raise ValueError("progress_interval_s must be a positive number")
         if int(self.replicas) < 1:
@@ -130,6 +133,7 @@ class SearchSettings:
         return replace(self, max_evaluations=int(self.max_evaluations),
                        population_size=int(self.population_size), seed=int(self.seed),
                        workers=int(self.workers), restarts=int(self.restarts),
+                       run_stagnation_generations=int(self.run_stagnation_generations),
                        replicas=int(self.replicas),
                        restart_postures=tuple(str(v) for v in self.restart_postures))
 
@@ -263,7 +267,7 @@ class _Search:
         self.tick = None              # progress report while a batch runs (set per run)
         # candidates verified per run: verify_top, but at most half of a run's share of the
         # budget (a small test budget searches raw); the same for every run of the search
-        share = settings.max_evaluations // settings.restarts
+        share = settings.max_evaluations // max(1, settings.restarts)
         self.n_verify = (min(settings.verify_top, share // (2 * settings.replicas))
                          if settings.replicas > 1 else 0)
         # the replicas' start jitter: drawn in the calling thread, in candidate order
@@ -403,6 +407,8 @@ class _Search:
         used, generation, seen = 0, 0, []
         run_best = (math.inf, None, None)          # (fitness, request, result) of this run
         stop_reason = "max_evaluations"
+        # the run's best raw fitness and the generation that last improved it by more than tolfun
+        best_value, better_at = math.inf, 0
 
         def progress(running=0):
             if on_generation is not None:
@@ -417,6 +423,10 @@ class _Search:
                 break
             if es.stop():
                 stop_reason = ",".join(sorted(es.stop()))
+                break
+            if s.run_stagnation_generations and generation - better_at >= s.run_stagnation_generations:
+                # converged into its basin: the rest of the budget is better spent on a new run
+                stop_reason = "run_stagnation"
                 break
             if stop():
                 self.canceled = True
@@ -447,6 +457,8 @@ class _Search:
                         run_best = (value, request, result)
             used += len(values)
             generation += 1
+            if values and min(values) < best_value - s.tolfun:
+                best_value, better_at = min(values), generation
             self.generations += 1
             if not self.canceled and len(batch) == len(xs):
                 es.tell(xs, values)
@@ -585,17 +597,26 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     runs: list[RestartSummary] = []
     polish = int(round(settings.polish_fraction * settings.max_evaluations))
     with pool:
-        for r in range(settings.restarts):
+        r = 0
+        while settings.restarts == 0 or r < settings.restarts:
             left = settings.max_evaluations - polish - search.evaluations
             if left <= 0 or search.canceled:
                 break
-            budget = left // (settings.restarts - r)
+            # a fixed number of runs shares what is left equally; open-ended restarts (0) give
+            # each run all of it (it ends on stagnation) until less than a generation is left
+            budget = left // (settings.restarts - r) if settings.restarts else left
+            if settings.restarts == 0 and budget < settings.population_size:
+                break
             if budget < 2:
+                r += 1
                 continue
             posture = postures[0] if r == 0 else postures[1 + (r - 1) % (len(postures) - 1)] \
                 if len(postures) > 1 else postures[0]
             runs.append(search.run_cmaes(r, posture, budget, pool, in_processes, stop,
                                          on_evaluation, on_generation))
+            r += 1
+            if settings.restarts == 0 and runs[-1].evaluations == 0:   # pycma stopped at once
+                break
         left = settings.max_evaluations - search.evaluations
         if polish and left >= 2 and search.best_x is not None and not search.canceled:
             runs.append(search.run_cmaes(len(runs), "best", left, pool, in_processes, stop,

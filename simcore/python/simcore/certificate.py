@@ -342,9 +342,12 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
     normal force l_n >= 0 and two pyramid components l_1, l_2 (ODE's t1, t2) with |l_k| <= mu l_n,
     and F >= 0; equalities: the force balance (with the hand's weight); inequalities: the 16 joint
     torques (linear in the contact forces, internal loads and weights constant as in stage 2)
-    within +-limit. mu and the limits are the simulator's own acceptance (simulation.yaml's
-    coulomb_tolerance and torque_tolerance on top): a grip on the boundary of its friction cone,
-    which the simulator holds within them, is otherwise infeasible in the strict program.
+    within +-limit. mu, the limits and the balance are the simulator's own acceptance
+    (simulation.yaml's coulomb_tolerance and torque_tolerance on top, and each component of the net
+    force within equilibrium_force_residual / sqrt(3) of (F + weight), which bounds its norm by the
+    simulator's residual of max(F, weight) at most twice): a grip on the boundary of its friction
+    cone, which the simulator holds within them, is otherwise infeasible in the strict program
+    (measured: a one-fingertip grip held at 2.74 N on its cone with a 0.4 % residual had F_static 0).
     Maximise F (scipy.optimize.linprog, HiGHS). An infeasible program (the contacts cannot even hold
     F = 0) gives 0.0, an unbounded one (no joint limits the load) inf."""
     from scipy.optimize import linprog  # noqa: PLC0415 - only when the LP runs
@@ -360,10 +363,15 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
     for c, contact in enumerate(result.contacts):
         normal = np.asarray(contact.normal, float)
         basis[c] = np.vstack((normal, *plane_space(normal)))
-    a_eq = np.zeros((3, nvar))
-    a_eq[:, :3 * m] = basis.reshape(3 * m, 3).T
-    a_eq[:, -1] = np.asarray(result.force_direction, float)
-    b_eq = -hand_weight(result, cfg, model)
+    # net force = B^T l + F e + weight, each component within eps (F + |weight|)
+    weight = hand_weight(result, cfg, model)
+    eps = float(cfg.settings.equilibrium_force_residual) / math.sqrt(3.0)
+    a_net = np.zeros((3, nvar))
+    a_net[:, :3 * m] = basis.reshape(3 * m, 3).T
+    a_net[:, -1] = np.asarray(result.force_direction, float)
+    slack = np.zeros((3, nvar))
+    slack[:, -1] = eps
+    b_net = eps * float(np.linalg.norm(weight))
     # torques: G_i . (B^T l) = (G_i B^T) . l
     t_rows = np.zeros((len(tmap.tau0), nvar))
     if m:
@@ -374,12 +382,13 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
         for r, (k, sign) in enumerate(((1, 1.0), (1, -1.0), (2, 1.0), (2, -1.0))):
             friction[4 * c + r, 3 * c + k] = sign
             friction[4 * c + r, 3 * c] = -mu
-    a_ub = np.vstack((t_rows, -t_rows, friction))
-    b_ub = np.concatenate((limits - tmap.tau0, limits + tmap.tau0, np.zeros(4 * m)))
+    a_ub = np.vstack((t_rows, -t_rows, friction, a_net - slack, -a_net - slack))
+    b_ub = np.concatenate((limits - tmap.tau0, limits + tmap.tau0, np.zeros(4 * m),
+                           -weight + b_net, weight + b_net))
     bounds = [(0.0, None) if k % 3 == 0 else (None, None) for k in range(3 * m)] + [(0.0, None)]
     objective = np.zeros(nvar)
     objective[-1] = -1.0
-    res = linprog(objective, A_ub=a_ub, b_ub=b_ub, A_eq=a_eq, b_eq=b_eq, bounds=bounds, method="highs")
+    res = linprog(objective, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
     forces = np.full((m, 3), math.nan)
     if res.status == 0:
         force, status = max(0.0, float(res.x[-1])), "optimal"   # HiGHS may return -0.0 or -1e-12

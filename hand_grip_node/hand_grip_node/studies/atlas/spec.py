@@ -270,8 +270,8 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     search_dict["placement_offset_m"] = list(search_dict["placement_offset_m"])
     # independent CMA-ES runs per case (the search's restarts); the spec's top-level key wins
     search_dict["restarts"] = int(raw.get("restarts", search.restarts))
-    if search_dict["restarts"] < 1:
-        raise ValueError("atlas spec: restarts must be >= 1")
+    if search_dict["restarts"] < 0:
+        raise ValueError("atlas spec: restarts must be >= 0 (0: restart until the budget is spent)")
     base_seed = int(raw.get("seed", 1))
     handles = _handle_entries(axes.get("handle", ""), config_dir)
     samples = int(raw.get("samples", 0) or 0)

@@ -1,0 +1,78 @@
+"""The shipped default atlas (issue 11, deliverable 5): is data/atlas_default.parquet a measurement?
+
+Reads the file the node answers LookupMaxForce from (no simulation). Physics (issue 10's certificate
+bars on every OK row), the trend the paper measured (Fig. 4: the force falls as the pull turns out of
+the wall) within the uncertainty each row states, and the cases without a grip.
+"""
+
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+from hand_grip_node.core.config import load_yaml
+from hand_grip_node.studies.atlas import store as atlas_store
+
+ROOT = Path(__file__).resolve().parents[2]
+ATLAS = ROOT / "data" / "atlas_default.parquet"
+ACCEPT = load_yaml("certificate.yaml", ROOT / "config")["acceptance"]
+
+
+@pytest.fixture(scope="module")
+def rows():
+    return atlas_store.read_rows(ATLAS)
+
+
+def run_spread(row) -> float:
+    """The row's stated uncertainty: (best - worst) / best over its independent CMA-ES runs."""
+    forces = [float(f) for f in row["restart_forces"]]
+    return (max(forces) - min(forces)) / max(forces) if max(forces) > 0 else 0.0
+
+
+def test_the_shipped_atlas_is_of_this_config(rows):
+    assert {r["config_hash"] for r in rows} == {atlas_store.config_hash(ROOT / "config")}
+
+
+def test_every_ok_row_is_a_certified_equilibrium(rows):
+    ok = [r for r in rows if r["success"]]
+    assert ok
+    for r in ok:
+        where = f"{r['direction']} {r['pull_angle_deg']} deg twist {r['twist_deg']}"
+        assert r["force_residual"] <= ACCEPT["force_residual"], where
+        assert r["friction_ratio_pyramid"] <= ACCEPT["friction_ratio"], where
+        assert r["max_force"] <= ACCEPT["static_ratio"] * r["static_force"], where
+        assert r["fingertips_in_contact"] >= 1 and r["max_force"] > 0, where
+
+
+@pytest.mark.xfail(strict=True, reason="issue 11 is open: the search's answer depends on the seed "
+                   "(docs/calibration.md, 'Where the seed spread comes from'); shipped atlas: 3 rises")
+def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_spread(rows):
+    # each row's F_max is the best of its runs, a lower bound of the true maximum that may fall short
+    # by about the spread of its runs; the true maximum falls with the pull angle (paper Fig. 4), so a
+    # larger angle may exceed a smaller one's answer by at most that stated uncertainty
+    lines = defaultdict(list)
+    for r in rows:
+        if r["success"]:
+            lines[(r["direction"], r["twist_deg"])].append(r)
+    assert len(lines) == 6
+    rises = []
+    for key, line in lines.items():
+        line.sort(key=lambda r: r["pull_angle_deg"])
+        for a, b in zip(line, line[1:]):
+            if b["max_force"] > a["max_force"] / (1.0 - min(run_spread(a), 0.5)):
+                rises.append(f"{key}: {b['pull_angle_deg']:.0f} deg holds {b['max_force']:.1f} N, "
+                             f"{a['pull_angle_deg']:.0f} deg {a['max_force']:.1f} N with its runs' "
+                             f"spread {run_spread(a):.1%}")
+    assert not rises, "; ".join(rises)
+
+
+def test_the_steep_pulls_report_no_grip_not_a_false_equilibrium(rows):
+    # issue 10 found the six 50 deg cases at exactly 11.0 N with a 12 % force residual; the seated
+    # grip has the fingers slip off the edge there: every search fails, and says why
+    steep = [r for r in rows if r["pull_angle_deg"] >= 50.0]
+    assert len(steep) == 12
+    for r in steep:
+        if r["success"]:
+            assert r["force_residual"] <= ACCEPT["force_residual"]
+        else:
+            assert r["max_force"] == 0.0 and r["status_name"] != "OK" and r["message"]
