@@ -93,6 +93,18 @@ search:
   verify_top: 6
   replica_palm_m: 1.0e-5
   replica_angle_rad: 1.0e-4
+  # Neighbourhood fitness (issue 11): every CMA-ES candidate is simulated candidate_replicas times,
+  # from its own start and from starts jittered by N(0, candidate_jitter_palm_m) per palm coordinate
+  # and N(0, candidate_jitter_angle_rad) per finger target; it counts with the median objective and
+  # the median evaluation. A grip on a cliff edge of stage 1 (a 0.1 mm / 0.1 deg change loses a
+  # fingertip, docs/calibration.md) then is not a maximum. Estimates: 1 mm / 1 deg, what a hand
+  # cannot control; 3 simulations, the smallest count with a median. Measured (1500 evaluations,
+  # 3 seeds): seed spread 6.9 % / 2.5 % / 28.4 % on down/a0/t0, up/a0/t0, up/a10/t-15 (29 % /
+  # 7-41 % / 9.6 % for one plain run of 1000), but 13.2 % / 16.9 % / 84.9 % on down/a20/t-15,
+  # up/a20/t15, up/a25/t-5, at 20-90 s wall: no better than the plain run of 200, so 1 (off).
+  candidate_replicas: 1
+  candidate_jitter_palm_m: 1.0e-3
+  candidate_jitter_angle_rad: 1.745e-2
   # Progress (FindMaxForce feedback) after every generation and, while one runs, at least every
   # progress_interval_s. Estimate: 0.5 s, half the issue's 1 s bar (a generation of 10 takes
   # ~0.3 s on the 2 free cores, measured ~1-3 s under a load average of 5).

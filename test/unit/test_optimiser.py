@@ -235,6 +235,29 @@ def test_open_ended_restarts_end_each_run_on_stagnation_and_spend_the_budget(fak
         SearchSettings.from_config(restarts=-1)
 
 
+def test_candidates_count_with_the_median_of_their_neighbourhood(fake):
+    # candidate_replicas 3: each candidate is simulated from its start and two jittered ones; it
+    # counts with the median objective, and the answer is that median simulation itself
+    evaluations = []
+    result = run(fake, 2, max_evaluations=91, candidate_replicas=3,
+                 on_evaluation=lambda req, res, f: evaluations.append((req, f)))
+    assert result.evaluations == len(evaluations) == 91        # the probe, then 30 candidates x 3
+    groups = [evaluations[i:i + 3] for i in range(1, 91, 3)]
+    best = [g for g in groups if any(req is result.best_request for req, _ in g)]
+    assert len(best) == 1
+    values = sorted(f for _, f in best[0])
+    assert result.best_objective == values[1]                   # the median of the three
+    first = best[0][0][0]
+    for req, _ in best[0][1:]:                                   # jittered by ~1 mm, not more
+        shift = np.abs(np.subtract(req.palm_position_init, first.palm_position_init))
+        assert 0 < np.max(shift) < 6e-3
+    # deterministic whatever the worker count
+    again = run(fake, 1, max_evaluations=91, candidate_replicas=3)
+    assert again.best_objective == result.best_objective
+    with pytest.raises(ValueError, match="candidate_replicas"):
+        SearchSettings.from_config(candidate_replicas=0)
+
+
 def test_restarts_are_independent_of_the_worker_count(fake):
     orders = {}
     for workers in (1, 2):

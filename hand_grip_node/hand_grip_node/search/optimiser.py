@@ -76,6 +76,9 @@ class SearchSettings:
     verify_top: int                  # best candidates of each run that are verified
     replica_palm_m: float            # replica start jitter: palm (m) ...
     replica_angle_rad: float         # ... and finger targets (rad), standard deviations
+    candidate_replicas: int          # simulations per CMA-ES candidate (median counts; 1: one)
+    candidate_jitter_palm_m: float   # their start jitter: palm (m) ...
+    candidate_jitter_angle_rad: float  # ... and finger targets (rad), standard deviations
     progress_interval_s: float       # progress reported at least this often in a batch
     # not a setting of the search but of the request: None = the simulator config's strength
     # (config/joints.yaml); a climber profile overrides it
@@ -124,6 +127,11 @@ class SearchSettings:
             raise ValueError("progress_interval_s must be a positive number")
         if int(self.replicas) < 1:
             raise ValueError("replicas must be >= 1")
+        if int(self.candidate_replicas) < 1:
+            raise ValueError("candidate_replicas must be >= 1")
+        for name in ("candidate_jitter_palm_m", "candidate_jitter_angle_rad"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"{name} must be a number >= 0")
         if not (math.isfinite(self.population_growth) and self.population_growth >= 1.0):
             raise ValueError("population_growth must be >= 1")
         if not (math.isfinite(self.agreement_tolerance) and 0.0 <= self.agreement_tolerance < 1.0):
@@ -134,7 +142,7 @@ class SearchSettings:
                        population_size=int(self.population_size), seed=int(self.seed),
                        workers=int(self.workers), restarts=int(self.restarts),
                        run_stagnation_generations=int(self.run_stagnation_generations),
-                       replicas=int(self.replicas),
+                       replicas=int(self.replicas), candidate_replicas=int(self.candidate_replicas),
                        restart_postures=tuple(str(v) for v in self.restart_postures))
 
     @property
@@ -281,15 +289,14 @@ class _Search:
             x0[N_PALM:] = np.clip(start, 0.9 * self.lower[N_PALM:], 0.9 * self.upper[N_PALM:])
         return x0
 
-    def request_of(self, x: np.ndarray, jitter: bool = False):
-        """The EvaluationRequest of x; ``jitter``: a replica, its start moved by
-        N(0, replica_palm_m) per palm coordinate and N(0, replica_angle_rad) per finger target."""
+    def request_of(self, x: np.ndarray, jitter=None):
+        """The EvaluationRequest of x; ``jitter`` (palm m, angle rad): a replica, its start moved
+        by N(0, palm) per palm coordinate and N(0, angle) per finger target."""
         palm = self.palm0 + np.asarray(x[:N_PALM]) * self.settings.palm_step_m
         angles = self.synergies.angles(np.asarray(x[N_PALM:]))
-        if jitter:
-            palm = palm + self.jitter_rng.normal(0.0, self.settings.replica_palm_m, N_PALM)
-            angles = angles + self.jitter_rng.normal(0.0, self.settings.replica_angle_rad,
-                                                     len(angles))
+        if jitter is not None:
+            palm = palm + self.jitter_rng.normal(0.0, jitter[0], N_PALM)
+            angles = angles + self.jitter_rng.normal(0.0, jitter[1], len(angles))
         kwargs = dict(self.base_request)
         kwargs["palm_position_init"] = tuple(float(v) for v in palm)
         kwargs["finger_angles_target"] = [float(v) for v in angles]
@@ -347,6 +354,33 @@ class _Search:
             return outcomes + [None] * (len(requests) - len(outcomes))
         return [fut.result() for fut in futures]      # results assigned by index
 
+    def evaluate_candidates(self, xs, pool, in_processes, stop, on_evaluation):
+        """[(fitness, request, result) or None (stopped)] of each CMA-ES candidate in ``xs``:
+        ``candidate_replicas`` simulations, the first from x itself, the others from starts
+        jittered by candidate_jitter_*; the fitness is their median objective and the evaluation
+        the median one (the lower middle for an even count). Every simulation is counted."""
+        k = self.settings.candidate_replicas
+        jitter = (self.settings.candidate_jitter_palm_m, self.settings.candidate_jitter_angle_rad)
+        requests = []
+        for x in xs:
+            requests.append(self.request_of(x))
+            requests += [self.request_of(x, jitter) for _ in range(k - 1)]
+        outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
+        out = []
+        for i in range(len(xs)):
+            group = outcomes[i * k:(i + 1) * k]
+            if any(o is None for o in group):
+                out.append(None)
+                continue
+            scored = []
+            for request, result in group:
+                value = self.objective.value(request.palm_position_init, result)
+                self.count(request, result, value, on_evaluation)
+                scored.append((value, request, result))
+            scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
+            out.append(scored[(k - 1) // 2])
+        return out
+
     def verify(self, candidates, pool, in_processes, stop, on_evaluation, progress):
         """[(fitness, request, result)] of each (value, x, request, result) in ``candidates``:
         its own evaluation plus ``replicas`` - 1 copies with a jittered start; the fitness is
@@ -360,8 +394,8 @@ class _Search:
         verified = []
         for c in range(0, len(candidates), chunk):
             part = candidates[c:c + chunk]
-            requests = [self.request_of(x, jitter=True) for _, x, _, _ in part
-                        for _ in range(k - 1)]
+            jitter = (self.settings.replica_palm_m, self.settings.replica_angle_rad)
+            requests = [self.request_of(x, jitter) for _, x, _, _ in part for _ in range(k - 1)]
             outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
             if any(o is None for o in outcomes):
                 self.canceled = True
@@ -387,6 +421,7 @@ class _Search:
         s = self.settings
         verifying = self.n_verify > 0
         reserve = self.n_verify * (s.replicas - 1)
+        k = s.candidate_replicas
         x0 = self.start_of(posture) if x0 is None else np.asarray(x0, dtype=float)
         popsize = max(2, int(round(s.population_size * s.population_growth ** index)))
         # run 0 draws from the search's seed as the single run always did; run r from (seed, r)
@@ -419,7 +454,7 @@ class _Search:
                                              float(es.sigma), restart=index))
         self.tick = progress
         while True:
-            if budget - reserve - used <= 0:
+            if budget - reserve - used < k:
                 break
             if es.stop():
                 stop_reason = ",".join(sorted(es.stop()))
@@ -436,17 +471,15 @@ class _Search:
                 # ranks the known-good region even if the random samples around it fail
                 es.inject([x0], force=True)
             xs = es.ask()
-            batch = xs[:budget - reserve - used]
+            batch = xs[:(budget - reserve - used) // k]
             values = []
-            for x, outcome in zip(batch, self.evaluate_batch(
-                    [self.request_of(x) for x in batch], pool, in_processes, stop)):
-                if outcome is None:
+            for x, group in zip(batch, self.evaluate_candidates(batch, pool, in_processes, stop,
+                                                                on_evaluation)):
+                if group is None:
                     self.canceled = True
                     continue
-                request, result = outcome
-                value = self.objective.value(request.palm_position_init, result)
+                value, request, result = group
                 values.append(value)
-                self.count(request, result, value, on_evaluation)
                 if int(result.status) == STATUS_OK:
                     self.raw_best_force = max(self.raw_best_force, float(result.max_force))
                 if verifying:
@@ -455,7 +488,7 @@ class _Search:
                     self.record(x, request, result, value, counted=True)
                     if value < run_best[0]:
                         run_best = (value, request, result)
-            used += len(values)
+            used += len(values) * k
             generation += 1
             if values and min(values) < best_value - s.tolfun:
                 best_value, better_at = min(values), generation
