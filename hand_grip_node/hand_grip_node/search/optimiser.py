@@ -366,20 +366,21 @@ class _Search:
             requests.append(self.request_of(x))
             requests += [self.request_of(x, jitter) for _ in range(k - 1)]
         outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
-        out = []
-        for i in range(len(xs)):
-            group = outcomes[i * k:(i + 1) * k]
-            if any(o is None for o in group):
-                out.append(None)
-                continue
-            scored = []
-            for request, result in group:
-                value = self.objective.value(request.palm_position_init, result)
-                self.count(request, result, value, on_evaluation)
-                scored.append((value, request, result))
-            scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
-            out.append(scored[(k - 1) // 2])
-        return out
+        groups = [outcomes[i * k:(i + 1) * k] for i in range(len(xs))]
+        return [None if any(o is None for o in group) else self.median_replica([], group, on_evaluation)
+                for group in groups]
+
+    def median_replica(self, scored, outcomes, on_evaluation):
+        """The median (fitness, request, result) of ``scored`` and of ``outcomes``, the
+        (request, result) pairs just simulated, each scored by Eq. 2 and counted in order; the
+        lower middle for an even count."""
+        scored = list(scored)
+        for request, result in outcomes:
+            value = self.objective.value(request.palm_position_init, result)
+            self.count(request, result, value, on_evaluation)
+            scored.append((value, request, result))
+        scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
+        return scored[(len(scored) - 1) // 2]
 
     def verify(self, candidates, pool, in_processes, stop, on_evaluation, progress):
         """[(fitness, request, result)] of each (value, x, request, result) in ``candidates``:
@@ -391,23 +392,19 @@ class _Search:
         generation). Empty if a stop was requested."""
         k = self.settings.replicas
         chunk = max(1, self.settings.population_size // (k - 1))
+        jitter = (self.settings.replica_palm_m, self.settings.replica_angle_rad)
         verified = []
         for c in range(0, len(candidates), chunk):
             part = candidates[c:c + chunk]
-            jitter = (self.settings.replica_palm_m, self.settings.replica_angle_rad)
             requests = [self.request_of(x, jitter) for _, x, _, _ in part for _ in range(k - 1)]
             outcomes = self.evaluate_batch(requests, pool, in_processes, stop)
             if any(o is None for o in outcomes):
                 self.canceled = True
                 return []
             for i, (value, _, request, result) in enumerate(part):
-                scored = [(value, request, result)]
-                for request_j, result_j in outcomes[i * (k - 1):(i + 1) * (k - 1)]:
-                    value_j = self.objective.value(request_j.palm_position_init, result_j)
-                    self.count(request_j, result_j, value_j, on_evaluation)
-                    scored.append((value_j, request_j, result_j))
-                scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
-                verified.append(scored[(k - 1) // 2])
+                verified.append(self.median_replica([(value, request, result)],
+                                                    outcomes[i * (k - 1):(i + 1) * (k - 1)],
+                                                    on_evaluation))
             self.generations += 1             # a verification chunk counts as a generation
             progress()
         return verified
