@@ -38,7 +38,7 @@ axes:
   pull_radial_deg: [0.0]
 
 # Independent CMA-ES runs per case. The node's search is one run of 200 evaluations, whose answer
-# varies from seed to seed by ~25 % (issue 11, hand_grip_node/bench/bench_search.py); the atlas is
+# varies from seed to seed by a median 14 %, worst 39 % (issue 11, hand_grip_node/bench/bench_search.py); the atlas is
 # solved once, in advance, so each case runs that search three times (its runs share the case's
 # max_evaluations below, 200 each) and answers with the best. Every row says how many of them
 # reached its answer (restarts_agreeing, within agreement_tolerance), their spread

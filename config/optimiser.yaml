@@ -128,6 +128,22 @@ placement_probe:
   step_m: 0.005
   max_steps: 8
 
+start_scan:
+  # If the start (placement rule + initial posture, after the placement probe) does not hold,
+  # every palm offset palm_y_m x palm_z_m (palm frame: y towards the fingers, z the palmar normal)
+  # is tried with the initial posture and each of `postures`, in one batch, and the best holding
+  # one by Eq. 2 becomes the start of the search (its centre and its first run's posture). The
+  # scan's evaluations count as evaluations of the search; where the start holds there is none.
+  # Measured (docs/calibration.md, `start_scan`): at pull angles 25-38 deg no database posture
+  # holds at the placement rule, and the grips that searches find lie 15-30 mm back from the edge
+  # (palm -y); on 9 such poses x 3 seeds, searches from this grid's best start found 98-167 N
+  # (mean 117.3 N; from the placement rule 0-112 N, from a grid reaching only 15 mm back 6.5-114 N,
+  # trapped on one-fingertip grips). Estimates: 10 mm steps to palm_bound_m (a finger's width),
+  # +-5 mm out of the wall, 2 postures: 23 evaluations (11.5 % of the default budget).
+  palm_y_m: [0.0, -0.01, -0.02, -0.03]
+  palm_z_m: [-0.005, 0.0, 0.005]
+  postures: [jug_hook]
+
 placement:
   # Initial palm position r_init (CMA-ES mean): palm centre = grip point on the handle +
   # R(hand_orientation) @ offset_palm_frame_m. The grip point is the centre of the handle's outer
@@ -147,9 +163,10 @@ sampler:
   pull_up_probability: 0.5  # estimate: paper got 25 up / 32 down of 57, i.e. ~even
   # Angle of the pull from the wall plane: 0 = along the wall, 90 = straight out of it.
   # Estimate: 0..40 deg. Measured with simcore (CMA-ES, 200 evaluations; the default atlas, twists
-  # -15/0/15 deg, strength 2.35, the seated grip at h = 0.5 ms): F_max 22-182 N from 0 to 40 deg for
-  # both pull directions, no grip at 50 and 60 deg, where the fingers slip off the edge (the model
-  # before held 0-61 N at 50 deg); the paper's 57 inputs had no failure, so its range ended before that.
+  # -15/0/15 deg, strength 1.92, the seated grip at h = 0.5 ms, the start scan): F_max 76-165 N from
+  # 0 to 40 deg for both pull directions, no grip at 50 and 60 deg, where the fingers slip off the
+  # edge (the model before held 0-61 N at 50 deg); the paper's 57 inputs had no failure, so its
+  # range ended before that.
   pull_angle_deg: [0.0, 40.0]
   # Twist of the palm about the pull axis (which keeps the pull in the wall's vertical plane).
   # Estimate: +-15 deg, a climber's natural wrist pronation/supination on an edge.

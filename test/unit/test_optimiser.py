@@ -93,6 +93,10 @@ def test_settings_defaults_from_config():
         SearchSettings.from_config(max_evaluations=0)
     with pytest.raises(ValueError):
         SearchSettings.from_config(no_such_option=1)
+    with pytest.raises(ValueError, match="scan_palm_y_m"):
+        SearchSettings.from_config(scan_palm_y_m=())
+    with pytest.raises(ValueError, match="scan_palm_z_m"):
+        SearchSettings.from_config(scan_palm_z_m=(0.0, 0.5))      # beyond palm_bound_m
 
 
 def test_matrix_quaternion_inverts_quaternion_matrix():
@@ -183,6 +187,55 @@ def test_cancellation_between_evaluations(fake):
 def test_budget_is_respected_with_partial_last_generation(fake):
     result = run(fake, 2, max_evaluations=13)
     assert result.evaluations == 13 and fake.calls == 13
+
+
+class NarrowFake(FakeSimulator):
+    """A grip only within ``radius`` of the palm target: a start far from it does not hold."""
+
+    def __init__(self, synergies, palm_target, radius):
+        super().__init__(synergies, palm_target)
+        self.radius = radius
+
+    def evaluate(self, request, config):
+        result = super().evaluate(request, config)
+        if np.linalg.norm(np.asarray(request.palm_position_init) - self.palm_target) > self.radius:
+            return SimpleNamespace(status=1, status_name="NO_HANDLE_CONTACT", status_message="slid off",
+                                   max_force=0.0, palm_position=request.palm_position_init,
+                                   progress=0.5, fingertips_in_contact=0)
+        return result
+
+
+def test_a_start_that_does_not_hold_moves_to_the_best_holding_start_of_the_scan(synergies):
+    start = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
+    rot = quaternion_matrix(FACING_WALL)
+    settings = SearchSettings.from_config()
+    # the only grip: 20 mm back from the edge and 5 mm out of the wall in the palm frame (a grid point)
+    target = start + rot @ np.array([0.0, -0.02, 0.005])
+    grid = [rot @ np.array([0.0, dy, dz]) for dy in settings.scan_palm_y_m for dz in settings.scan_palm_z_m]
+    n_scan = len(grid) * (1 + len(settings.scan_postures)) - 1
+    seen = {}
+    for workers in (1, 2):
+        fake = NarrowFake(synergies, target, radius=0.004)
+        order = []
+        result = run(fake, workers, max_evaluations=60,
+                     on_evaluation=lambda req, res, f: order.append(req))
+        seen[workers] = (result, order)
+    (r1, o1), (r2, o2) = seen[1], seen[2]
+    with pytest.raises(ValueError, match="no_such_posture"):
+        run(fake, 1, scan_postures=("no_such_posture",))
+    assert [q.palm_position_init for q in o1] == [q.palm_position_init for q in o2]
+    assert r1.best_objective == r2.best_objective and r1.evaluations == 60
+    # the probe (the start: fails), then the scan: every grid offset once per posture but the start
+    scanned = [np.asarray(q.palm_position_init) - start for q in o1[1:1 + n_scan]]
+    assert all(min(np.abs(off - g).max() for g in grid) < 1e-12 for off in scanned)
+    assert not any(np.abs(off).max() < 1e-12 and q.finger_angles_target == o1[0].finger_angles_target
+                   for off, q in zip(scanned, o1[1:1 + n_scan]))
+    # the search is centred on the holding scan point, and CMA-ES found grips around it
+    assert np.allclose(r1.palm_position_start, target, atol=1e-12)
+    assert r1.success and r1.best_result.max_force > 0
+    holding = [q for q in o1[1 + n_scan:]
+               if np.linalg.norm(np.asarray(q.palm_position_init) - target) <= 0.004]
+    assert len(holding) > 10
 
 
 def test_same_seed_same_best_on_real_simcore():

@@ -63,6 +63,9 @@ class SearchSettings:
     initial_posture: str | None      # CMA-ES start posture (None: the database mean)
     placement_probe_step_m: float    # start penetrating? step the palm out of the wall ...
     placement_probe_steps: int       # ... at most this many times
+    scan_palm_y_m: tuple[float, ...]   # start does not hold? palm offsets (palm frame y) ...
+    scan_palm_z_m: tuple[float, ...]   # ... and z tried as starts ...
+    scan_postures: tuple[str, ...]     # ... with these postures besides the initial one
     tolflatfitness: int              # generations of flat fitness (all failures) tolerated
     placement_offset_m: tuple[float, float, float]
     restarts: int                    # independent CMA-ES runs, one after the other (0: until the budget is spent)
@@ -98,6 +101,11 @@ class SearchSettings:
         values["placement_offset_m"] = tuple(float(v) for v in placement["offset_palm_frame_m"])
         values["placement_probe_step_m"] = float(probe["step_m"])
         values["placement_probe_steps"] = int(probe["max_steps"])
+        scan = exact_keys(section(data, "start_scan", "optimiser.yaml"),
+                          ("palm_y_m", "palm_z_m", "postures"), "optimiser.yaml start_scan")
+        values["scan_palm_y_m"] = tuple(float(v) for v in scan["palm_y_m"])
+        values["scan_palm_z_m"] = tuple(float(v) for v in scan["palm_z_m"])
+        values["scan_postures"] = tuple(str(v) for v in scan["postures"] or ())
         unknown = set(overrides) - {f.name for f in fields(cls)}
         if unknown:
             raise ValueError(f"unknown search settings: {sorted(unknown)}")
@@ -136,6 +144,10 @@ class SearchSettings:
             raise ValueError("population_growth must be >= 1")
         if not (math.isfinite(self.agreement_tolerance) and 0.0 <= self.agreement_tolerance < 1.0):
             raise ValueError("agreement_tolerance must be in [0, 1)")
+        for name in ("scan_palm_y_m", "scan_palm_z_m"):
+            offsets = tuple(float(v) for v in getattr(self, name))
+            if not offsets or not all(math.isfinite(v) and abs(v) <= self.palm_bound_m for v in offsets):
+                raise ValueError(f"{name} must list at least one offset within +-palm_bound_m")
         if self.strength is not None and not (math.isfinite(self.strength) and self.strength > 0):
             raise ValueError("strength must be a positive number")
         return replace(self, max_evaluations=int(self.max_evaluations),
@@ -143,7 +155,10 @@ class SearchSettings:
                        workers=int(self.workers), restarts=int(self.restarts),
                        run_stagnation_generations=int(self.run_stagnation_generations),
                        replicas=int(self.replicas), candidate_replicas=int(self.candidate_replicas),
-                       restart_postures=tuple(str(v) for v in self.restart_postures))
+                       restart_postures=tuple(str(v) for v in self.restart_postures),
+                       scan_palm_y_m=tuple(float(v) for v in self.scan_palm_y_m),
+                       scan_palm_z_m=tuple(float(v) for v in self.scan_palm_z_m),
+                       scan_postures=tuple(str(v) for v in self.scan_postures))
 
     @property
     def worker_count(self) -> int:
@@ -153,7 +168,8 @@ class SearchSettings:
 # the fields the ``search:`` section gives (the others come from other sections or requests)
 SEARCH_KEYS = tuple(f.name for f in fields(SearchSettings)
                     if f.name not in ("placement_offset_m", "placement_probe_step_m",
-                                      "placement_probe_steps", "strength"))
+                                      "placement_probe_steps", "scan_palm_y_m", "scan_palm_z_m",
+                                      "scan_postures", "strength"))
 
 
 @dataclass(frozen=True)
@@ -409,6 +425,48 @@ class _Search:
             progress()
         return verified
 
+    def scan_start(self, rotation, posture, pool, in_processes, stop, on_evaluation) -> str:
+        """The start scan, for a start that does not hold: every palm offset of
+        ``scan_palm_y_m`` x ``scan_palm_z_m`` (palm frame, ``rotation`` to the world) with
+        ``posture`` and each of ``scan_postures``, simulated as one batch and counted; the
+        start itself (offset 0 with ``posture``) is not simulated again. The best holding one
+        by Eq. 2 becomes the search's start: ``palm0`` moves to its palm and the posture to use
+        is returned (``posture`` unchanged when none holds)."""
+        s = self.settings
+        names = [posture] + [p for p in s.scan_postures if p != posture]
+        points = [(name, dy, dz) for name in names for dy in s.scan_palm_y_m for dz in s.scan_palm_z_m
+                  if not (name == posture and dy == 0.0 and dz == 0.0)]
+        points = points[:max(0, s.max_evaluations - self.evaluations - 1)]   # leave the search some
+        starts = []
+        for name, dy, dz in points:
+            x = self.start_of(name)
+            x[:N_PALM] = rotation @ np.array([0.0, dy, dz]) / s.palm_step_m
+            starts.append(x)
+        outcomes = self.evaluate_batch([self.request_of(x) for x in starts], pool, in_processes, stop)
+        scored = []
+        for (name, _, _), x, outcome in zip(points, starts, outcomes):
+            if outcome is None:
+                continue
+            request, result = outcome
+            value = self.objective.value(request.palm_position_init, result)
+            self.count(request, result, value, on_evaluation)
+            scored.append((value, name, x, request, result))
+        holding = [t for t in scored if int(t[4].status) == STATUS_OK]
+        self.generations += 1                 # the scan counts as a generation (one feedback)
+        if not holding:
+            return posture
+        _, name, best, _, _ = min(holding, key=lambda t: t[0])
+        shift = best[:N_PALM].copy()
+        self.palm0 = self.palm0 + shift * s.palm_step_m
+        if self.best_x is not None:           # x of the evaluations so far: relative to the new start
+            self.best_x[:N_PALM] -= shift
+        if self.n_verify == 0:                # else only verified candidates can win
+            for value, _, x, request, result in scored:
+                moved = x.copy()
+                moved[:N_PALM] -= shift
+                self.record(moved, request, result, value, counted=True)
+        return name
+
     def run_cmaes(self, index, posture, budget, pool, in_processes, stop, on_evaluation,
                   on_generation, x0=None, sigma0=None) -> RestartSummary:
         """One CMA-ES run (restart ``index``) of at most ``budget`` evaluations: ask -> evaluate
@@ -601,7 +659,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     search = _Search(sim, config, settings, PostureSynergies.from_config(config_dir),
                      Objective.from_config(config_dir), base_request, palm0)
     postures = [settings.initial_posture or ""] + list(settings.restart_postures)
-    for name in postures:
+    for name in postures + list(settings.scan_postures):
         if name and name not in search.synergies.posture_names:
             raise ValueError(f"unknown start posture {name!r} (postures.yaml has "
                              f"{', '.join(search.synergies.posture_names)})")
@@ -611,6 +669,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     # placement probe: a start whose straight fingers or palm penetrate the handle or wall fails
     # before its first step (steps == 0) and gives CMA-ES a flat, all-failing first generation;
     # move the start out of the wall (+z) until the start itself simulates.
+    start_holds = palm_position_start is not None      # a caller's start is taken as it is
     if palm_position_start is None:
         for _ in range(min(settings.placement_probe_steps, settings.max_evaluations)):
             request = search.request_of(x0)
@@ -619,7 +678,8 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             search.count(request, result, value, on_evaluation)
             if search.n_verify == 0:          # else only verified candidates can win
                 search.record(x0, request, result, value, counted=True)
-            if int(result.status) == STATUS_OK or int(getattr(result, "steps", 1)) > 0:
+            start_holds = int(result.status) == STATUS_OK
+            if start_holds or int(getattr(result, "steps", 1)) > 0:
                 break
             search.palm0 = search.palm0 + np.array([0.0, 0.0, settings.placement_probe_step_m])
     stop = should_stop or (lambda: False)
@@ -627,6 +687,15 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     runs: list[RestartSummary] = []
     polish = int(round(settings.polish_fraction * settings.max_evaluations))
     with pool:
+        if not start_holds and not stop():
+            # the start does not hold (steep pulls: the grips lie closer to the edge): CMA-ES
+            # around a failing start spends its budget on failures; start where a grip holds
+            postures[0] = search.scan_start(quaternion_matrix(hand_orientation), postures[0], pool,
+                                            in_processes, stop, on_evaluation)
+            if on_generation is not None:
+                on_generation(SearchProgress(search.generations, search.evaluations,
+                                             settings.max_evaluations, search.best_force,
+                                             search.best_objective, settings.sigma0))
         r = 0
         while settings.restarts == 0 or r < settings.restarts:
             left = settings.max_evaluations - polish - search.evaluations
