@@ -136,7 +136,7 @@ start_scan:
   # scan's evaluations count as evaluations of the search; where the start holds there is none.
   # Measured (docs/calibration.md, `start_scan`): at pull angles 25-38 deg no database posture
   # holds at the placement rule, and the grips that searches find lie 15-30 mm back from the edge
-  # (palm -y); on 9 such poses x 3 seeds, searches from this grid's best start found 98-167 N
+  # (palm -y); on 9 such poses x 3 seeds (strength 2.35), searches from this grid's best start found 98-167 N
   # (mean 117.3 N; from the placement rule 0-112 N, from a grid reaching only 15 mm back 6.5-114 N,
   # trapped on one-fingertip grips). Estimates: 10 mm steps to palm_bound_m (a finger's width),
   # +-5 mm out of the wall, 2 postures: 23 evaluations (11.5 % of the default budget).

@@ -236,6 +236,11 @@ def test_a_start_that_does_not_hold_moves_to_the_best_holding_start_of_the_scan(
     holding = [q for q in o1[1 + n_scan:]
                if np.linalg.norm(np.asarray(q.palm_position_init) - target) <= 0.004]
     assert len(holding) > 10
+    # a stop requested during the scan ends the search there, canceled
+    polls = []
+    stopped = run(NarrowFake(synergies, target, radius=0.004), 1, max_evaluations=60,
+                  should_stop=lambda: polls.append(1) or len(polls) > 5)
+    assert stopped.canceled and stopped.restarts == () and stopped.evaluations < 1 + n_scan
 
 
 def test_same_seed_same_best_on_real_simcore():

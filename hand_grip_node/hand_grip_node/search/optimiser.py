@@ -445,17 +445,18 @@ class _Search:
         outcomes = self.evaluate_batch([self.request_of(x) for x in starts], pool, in_processes, stop)
         scored = []
         for (name, _, _), x, outcome in zip(points, starts, outcomes):
-            if outcome is None:
+            if outcome is None:               # a stop was requested
+                self.canceled = True
                 continue
             request, result = outcome
             value = self.objective.value(request.palm_position_init, result)
             self.count(request, result, value, on_evaluation)
             scored.append((value, name, x, request, result))
-        holding = [t for t in scored if int(t[4].status) == STATUS_OK]
         self.generations += 1                 # the scan counts as a generation (one feedback)
-        if not holding:
+        holding = [t for t in scored if int(t[4].status) == STATUS_OK]
+        if not holding:                       # the search starts as without the scan
             return posture
-        _, name, best, _, _ = min(holding, key=lambda t: t[0])
+        _, posture, best, _, _ = min(holding, key=lambda t: t[0])
         shift = best[:N_PALM].copy()
         self.palm0 = self.palm0 + shift * s.palm_step_m
         if self.best_x is not None:           # x of the evaluations so far: relative to the new start
@@ -465,7 +466,7 @@ class _Search:
                 moved = x.copy()
                 moved[:N_PALM] -= shift
                 self.record(moved, request, result, value, counted=True)
-        return name
+        return posture
 
     def run_cmaes(self, index, posture, budget, pool, in_processes, stop, on_evaluation,
                   on_generation, x0=None, sigma0=None) -> RestartSummary:
@@ -632,7 +633,10 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     ``population_size * population_growth**r`` and its own random stream (seed, r), and gets an
     equal share of the evaluations still left. The start x0 = (placement rule,
     ``initial_posture``) is evaluated first (the placement probe: moved out of the wall while it
-    fails before its first step); each run's start joins its first generation. Every
+    fails before its first step); if it does not hold, the start scan tries the palm offsets of
+    ``scan_palm_y_m`` x ``scan_palm_z_m`` with the initial posture and ``scan_postures``, and the
+    best holding one becomes the start (the placement rule of every run, and run 0's posture);
+    each run's start joins its first generation. Every
     evaluation, probes included, counts against ``max_evaluations``. The answer is the best
     evaluation of all runs; ``SearchResult.restarts_agreeing`` says how many runs reached it
     within ``agreement_tolerance``.
@@ -688,8 +692,8 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     polish = int(round(settings.polish_fraction * settings.max_evaluations))
     with pool:
         if not start_holds and not stop():
-            # the start does not hold (steep pulls: the grips lie closer to the edge): CMA-ES
-            # around a failing start spends its budget on failures; start where a grip holds
+            # the start does not hold (steep pulls: the grips lie further back from the edge):
+            # CMA-ES around a failing start spends its budget on failures; start where one holds
             postures[0] = search.scan_start(quaternion_matrix(hand_orientation), postures[0], pool,
                                             in_processes, stop, on_evaluation)
             if on_generation is not None:
