@@ -386,15 +386,21 @@ class _Search:
         return [None if any(o is None for o in group) else self.median_replica([], group, on_evaluation)
                 for group in groups]
 
-    def median_replica(self, scored, outcomes, on_evaluation):
-        """The median (fitness, request, result) of ``scored`` and of ``outcomes``, the
-        (request, result) pairs just simulated, each scored by Eq. 2 and counted in order; the
-        lower middle for an even count."""
-        scored = list(scored)
+    def score(self, outcomes, on_evaluation):
+        """[(fitness, request, result)] of ``outcomes``, the (request, result) pairs just
+        simulated: each scored by Eq. 2 and counted, in order."""
+        scored = []
         for request, result in outcomes:
             value = self.objective.value(request.palm_position_init, result)
             self.count(request, result, value, on_evaluation)
             scored.append((value, request, result))
+        return scored
+
+    def median_replica(self, scored, outcomes, on_evaluation):
+        """The median (fitness, request, result) of ``scored`` and of ``outcomes``, the
+        (request, result) pairs just simulated (scored and counted); the lower middle for an
+        even count."""
+        scored = list(scored) + self.score(outcomes, on_evaluation)
         scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
         return scored[(len(scored) - 1) // 2]
 
@@ -443,15 +449,12 @@ class _Search:
             x[:N_PALM] = rotation @ np.array([0.0, dy, dz]) / s.palm_step_m
             starts.append(x)
         outcomes = self.evaluate_batch([self.request_of(x) for x in starts], pool, in_processes, stop)
-        scored = []
-        for (name, _, _), x, outcome in zip(points, starts, outcomes):
-            if outcome is None:               # a stop was requested
-                self.canceled = True
-                continue
-            request, result = outcome
-            value = self.objective.value(request.palm_position_init, result)
-            self.count(request, result, value, on_evaluation)
-            scored.append((value, name, x, request, result))
+        ran = [(name, x, outcome) for (name, _, _), x, outcome in zip(points, starts, outcomes)
+               if outcome is not None]
+        if len(ran) < len(points):            # a stop was requested
+            self.canceled = True
+        scored = [(value, name, x, request, result) for (name, x, _), (value, request, result)
+                  in zip(ran, self.score([outcome for _, _, outcome in ran], on_evaluation))]
         self.generations += 1                 # the scan counts as a generation (one feedback)
         holding = [t for t in scored if int(t[4].status) == STATUS_OK]
         if not holding:                       # the search starts as without the scan
@@ -678,8 +681,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
         for _ in range(min(settings.placement_probe_steps, settings.max_evaluations)):
             request = search.request_of(x0)
             result = sim.evaluate(request, config)
-            value = search.objective.value(request.palm_position_init, result)
-            search.count(request, result, value, on_evaluation)
+            value = search.score([(request, result)], on_evaluation)[0][0]
             if search.n_verify == 0:          # else only verified candidates can win
                 search.record(x0, request, result, value, counted=True)
             start_holds = int(result.status) == STATUS_OK
