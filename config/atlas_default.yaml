@@ -23,7 +23,7 @@ axes:
   # Pull down and pull up: the paper's two scenarios (section 3, Table 2).
   direction: [down, up]
   # Angle of the pull out of the wall plane (0 = along the wall). config/optimiser.yaml's sampler
-  # measured F_max 22-182 N from 0 to 40 deg and no grip at 50 and 60 deg (the fingers slip off the
+  # measured F_max 71-153 N from 0 to 40 deg and no grip at 50 and 60 deg (the fingers slip off the
   # edge; the model before issue 10 reported ~11 N there that was not an equilibrium); the atlas spans
   # 0..60 deg so a climber model sees that collapse as "no grip" instead of "outside the atlas". Estimate: 10 deg steps, 7 values; the paper's Fig. 4 fits
   # the force against this angle with a straight line, so linear interpolation between 10 deg
@@ -38,7 +38,7 @@ axes:
   pull_radial_deg: [0.0]
 
 # Independent CMA-ES runs per case. The node's search is one run of 200 evaluations, whose answer
-# varies from seed to seed by a median 14 %, worst 39 % (issue 11, hand_grip_node/bench/bench_search.py); the atlas is
+# varies from seed to seed by a median 9.5 %, worst 40 % (issue 11, hand_grip_node/bench/bench_search.py); the atlas is
 # solved once, in advance, so each case runs that search three times (its runs share the case's
 # max_evaluations below, 200 each) and answers with the best. Every row says how many of them
 # reached its answer (restarts_agreeing, within agreement_tolerance), their spread

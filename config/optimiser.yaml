@@ -163,7 +163,7 @@ sampler:
   pull_up_probability: 0.5  # estimate: paper got 25 up / 32 down of 57, i.e. ~even
   # Angle of the pull from the wall plane: 0 = along the wall, 90 = straight out of it.
   # Estimate: 0..40 deg. Measured with simcore (CMA-ES, 200 evaluations; the default atlas, twists
-  # -15/0/15 deg, strength 1.92, the seated grip at h = 0.5 ms, the start scan): F_max 76-165 N from
+  # -15/0/15 deg, strength 1.92, the seated grip at h = 0.5 ms, the start scan): F_max 71-153 N from
   # 0 to 40 deg for both pull directions, no grip at 50 and 60 deg, where the fingers slip off the
   # edge (the model before held 0-61 N at 50 deg); the paper's 57 inputs had no failure, so its
   # range ended before that.

@@ -68,6 +68,8 @@ delta_palm_speed: 0.02     # [est] m/s: creep on the soft contacts is ~F/(n d) ~
 delta_finger_speed: 0.5    # [est] rad/s: a finger pressing at its torque limit creeps into the soft contact at ~0.2 rad/s (F/(d r) with F ~ 20 N, r ~ 3 cm); free fingers reach this within 0.025 rad of target
 stage1_min_steps: 300      # [est] 0.15 s: fingers need ~0.1 s to close at their torque limit
 stage1_settle_steps: 60    # [est] the settle condition must hold 30 ms in a row
+stage1_settle_check_steps: 20  # [measured] that condition is judged every 10 ms (once per 30 ms window before, which
+                           # ended stage 1 at 360 steps where the hand had settled by 320: docs/calibration.md)
 stage1_max_steps: 6000     # [est] 3 s timeout
 # --- stage 2
 delta_holding_force: 0.1   # [est] N: |F_hand^fix| below this counts as released
@@ -96,9 +98,10 @@ ramp_hold_steps: 20        # [est] 10 ms: the final equilibrium check of each le
 ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below); without it the
                            # result depends on the loading rate (docs/calibration.md)
 # fast: a coarse ramp from the last equilibrium, then bisection on saved states
-fast_step: 5.0             # [measured] N: coarse levels F + max(fast_step, fast_step_fraction x F), each settled like a
+fast_step: 6.0             # [measured] N: coarse levels F + max(fast_step, fast_step_fraction x F), each settled like a
 fast_step_fraction: 0.1    # [measured] ramp level, then bisection of the last step (benchmark vs the ramp: docs/calibration.md;
-                           # 3 N / 0.05 before: F_max within 0.26 %, fast vs ramp within 0.2 %, 9 % less CPU)
+                           # 5 N before: fast vs ramp within 0.8 % at both, the strength-4.0 variant 0.8 %, 7 % fewer
+                           # stage-2 steps; 7 and 8 N put that variant at 3.8 / 2.8 %)
 alternation_growth: 2.0    # [measured] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
 fast_probe_steps: 80       # [est] 40 ms: the final check window at the smallest F after the release and of a hold test's

@@ -60,7 +60,7 @@ def main(argv=None) -> int:
         for mode in ("fast", "ramp"):
             q = simcore.EvaluationRequest(**{**req.__dict__, "stage2": mode})
             best = None
-            for _ in range(max(1, args.repeat if mode == "fast" else 1)):
+            for _ in range(max(1, args.repeat)):
                 r = simcore.evaluate(q, cfg)
                 if best is None or r.cpu_time < best.cpu_time:
                     best = r

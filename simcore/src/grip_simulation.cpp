@@ -6,6 +6,7 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <deque>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -160,7 +161,7 @@ void validate_settings(const SimSettings& sim) {
   // counts of steps, windows and solves: a zero would end a phase before it ran
   const std::pair<const char*, int> at_least_one[] = {
       {"max_contacts_per_step", sim.max_contacts_per_step}, {"coulomb_max_solves", sim.coulomb_max_solves},   {"stage1_settle_steps", sim.stage1_settle_steps},
-      {"stage1_max_steps", sim.stage1_max_steps},       {"release_steps", sim.release_steps},
+      {"stage1_settle_check_steps", sim.stage1_settle_check_steps}, {"stage1_max_steps", sim.stage1_max_steps},       {"release_steps", sim.release_steps},
       {"torque_violation_steps", sim.torque_violation_steps}, {"ramp_hold_steps", sim.ramp_hold_steps},
       {"fast_probe_steps", sim.fast_probe_steps},       {"settle_window_steps", sim.settle_window_steps},
       {"stage2_max_steps", sim.stage2_max_steps}};
@@ -178,6 +179,8 @@ void validate_settings(const SimSettings& sim) {
                                                   {"seat_contacts", sim.seat_contacts}};
   for (const auto& [name, value] : switches)
     if (value != 0 && value != 1) reject(name, "must be 0 or 1");
+  if (sim.stage1_settle_check_steps >= 1 && sim.stage1_settle_steps % sim.stage1_settle_check_steps != 0)
+    reject("stage1_settle_check_steps", "must divide stage1_settle_steps (the window is judged on whole checks)");
 }
 
 void validate_model(const HandModelSpec& model) {
@@ -881,8 +884,16 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
   const double h = sim_.time_step;
   dBodyID palm = hand_->body(0);
   std::string last_diag;
-  std::vector<double> win_angles;
-  Vec3 win_palm{0, 0, 0};
+  // joint angles and palm position at the last checks, oldest first: the window's start is the one
+  // stage1_settle_steps back
+  struct Snapshot {
+    std::vector<double> angles;
+    Vec3 palm;
+  };
+  std::deque<Snapshot> checks;
+  const int win = std::max(1, sim_.stage1_settle_steps);
+  const int every = std::max(1, std::min(win, sim_.stage1_settle_check_steps));
+  const size_t per_window = static_cast<size_t>(win / every);
   bool ever_contact = false;
   for (long k = 0; k < sim_.stage1_max_steps; ++k) {
     // finger PID -> motor velocity command, torque capped at limit x strength
@@ -927,41 +938,41 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
       return Status::UNSTABLE;
     }
     ever_contact = ever_contact || data_.handle_contacts > 0;
-    // settling is judged on the mean rates over a window of stage1_settle_steps (jitter of the light
-    // phalanxes on the soft contacts averages out; a closing finger or a sliding palm does not)
-    const int win = std::max(1, sim_.stage1_settle_steps);
-    if ((k + 1) % win == 0) {
+    // settling is judged on the mean rates over the last stage1_settle_steps (jitter of the light
+    // phalanxes on the soft contacts averages out; a closing finger or a sliding palm does not), every
+    // stage1_settle_check_steps: a hand that settles between two windows' ends stops there
+    if ((k + 1) % every == 0) {
       double sep = hand_->joint_drift().separation;
       if (sep > sim_.max_joint_separation) {
         out.status_message = "stage 1: simulation diverged (joints separated by " + std::to_string(sep * 1000) +
                              " mm)";
         return Status::UNSTABLE;
       }
-      std::vector<double> ang(n);
-      for (int i = 0; i < n; ++i) ang[i] = hand_->angle(i);
-      Vec3 rp = v3(dBodyGetPosition(palm));
-      if (!win_angles.empty() && k + 1 >= sim_.stage1_min_steps) {
+      Snapshot now{std::vector<double>(n), v3(dBodyGetPosition(palm))};
+      for (int i = 0; i < n; ++i) now.angles[i] = hand_->angle(i);
+      if (checks.size() == per_window && k + 1 >= sim_.stage1_min_steps) {
+        const Snapshot& start = checks.front();
         double wmax = 0.0;
         int wax = 0;
         for (int i = 0; i < n; ++i) {
-          double w = std::fabs(ang[i] - win_angles[i]) / (win * h);
+          double w = std::fabs(now.angles[i] - start.angles[i]) / (win * h);
           if (w > wmax) {
             wmax = w;
             wax = i;
           }
         }
-        double vp = norm(sub(rp, win_palm)) / (win * h);
-        last_diag = "fastest joint " + hand_->spec().axes[wax].name + " " + std::to_string(wmax) +
-                    " rad/s, palm " + std::to_string(vp) + " m/s (window means), handle contacts " +
-                    std::to_string(data_.handle_contacts);
+        double vp = norm(sub(now.palm, start.palm)) / (win * h);
         if (wmax < sim_.delta_finger_speed && vp < sim_.delta_palm_speed) {
           if (data_.handle_contacts > 0) return Status::OK;
           out.status_message = "stage 1: the hand settled without touching the handle";
           return Status::NO_HANDLE_CONTACT;
         }
+        last_diag = "fastest joint " + hand_->spec().axes[wax].name + " " + std::to_string(wmax) +
+                    " rad/s, palm " + std::to_string(vp) + " m/s (window means), handle contacts " +
+                    std::to_string(data_.handle_contacts);
       }
-      win_angles = ang;
-      win_palm = rp;
+      checks.push_back(std::move(now));
+      if (checks.size() > per_window) checks.pop_front();
     }
   }
   if (!ever_contact) {

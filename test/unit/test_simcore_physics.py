@@ -30,6 +30,19 @@ def test_reference_grip_is_ok_with_four_fingertips(ref):
     assert r.steps == r.steps_stage1 + r.steps_stage2 and r.steps_stage1 > 0 and r.steps_stage2 > 0
 
 
+def test_stage1_ends_at_the_first_check_whose_window_has_settled(cfg):
+    # judging the same 30 ms window more often changes nothing before the hand settles (the checks
+    # only read the state), so stage 1 ends at the same check or at an earlier one, on a check
+    label, req = simcore.benchmark_requests(cfg)[0]
+    win = int(cfg.simulation["stage1_settle_steps"])
+    per_window = simcore.evaluate(req, simcore.load_config(cfg.directory, overrides={"stage1_settle_check_steps": win}))
+    often = simcore.evaluate(req, cfg)
+    every = int(cfg.simulation["stage1_settle_check_steps"])
+    assert every < win and per_window.ok and often.ok, label
+    assert per_window.steps_stage1 % win == 0 and often.steps_stage1 % every == 0
+    assert cfg.simulation["stage1_min_steps"] <= often.steps_stage1 < per_window.steps_stage1, label
+
+
 def test_stage1_respects_rom(ref, cfg):
     _, r = ref
     desc = simcore.hand_description(cfg)

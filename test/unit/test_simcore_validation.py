@@ -144,6 +144,8 @@ def test_every_setting_is_in_simulation_yaml(cfg):
     ({"release_steps": 0}, "release_steps"),
     ({"release_steps": 2.5}, "release_steps"),
     ({"settle_jumps": -1}, "settle_jumps"),
+    ({"stage1_settle_check_steps": 0}, "stage1_settle_check_steps"),
+    ({"stage1_settle_check_steps": 25}, "stage1_settle_check_steps"),  # 60-step window: whole checks only
 ])
 def test_unusable_setting_raises_naming_it(overrides, field):
     with pytest.raises(ValueError, match=field):

@@ -104,6 +104,7 @@ struct HandleGeometry {
   X(double, delta_finger_speed) \
   X(int, stage1_min_steps) \
   X(int, stage1_settle_steps) \
+  X(int, stage1_settle_check_steps) \
   X(int, stage1_max_steps) \
   X(double, delta_holding_force) \
   X(double, start_force) \
