@@ -160,10 +160,16 @@ void validate_settings(const SimSettings& sim) {
     reject("max_contacts_per_pair", "must be 1.." + std::to_string(kMaxContactsPerPair));
   // counts of steps, windows and solves: a zero would end a phase before it ran
   const std::pair<const char*, int> at_least_one[] = {
-      {"max_contacts_per_step", sim.max_contacts_per_step}, {"coulomb_max_solves", sim.coulomb_max_solves},   {"stage1_settle_steps", sim.stage1_settle_steps},
-      {"stage1_settle_check_steps", sim.stage1_settle_check_steps}, {"stage1_max_steps", sim.stage1_max_steps},       {"release_steps", sim.release_steps},
-      {"torque_violation_steps", sim.torque_violation_steps}, {"ramp_hold_steps", sim.ramp_hold_steps},
-      {"fast_probe_steps", sim.fast_probe_steps},       {"settle_window_steps", sim.settle_window_steps},
+      {"max_contacts_per_step", sim.max_contacts_per_step},
+      {"coulomb_max_solves", sim.coulomb_max_solves},
+      {"stage1_settle_steps", sim.stage1_settle_steps},
+      {"stage1_settle_check_steps", sim.stage1_settle_check_steps},
+      {"stage1_max_steps", sim.stage1_max_steps},
+      {"release_steps", sim.release_steps},
+      {"torque_violation_steps", sim.torque_violation_steps},
+      {"ramp_hold_steps", sim.ramp_hold_steps},
+      {"fast_probe_steps", sim.fast_probe_steps},
+      {"settle_window_steps", sim.settle_window_steps},
       {"stage2_max_steps", sim.stage2_max_steps}};
   for (const auto& [name, value] : at_least_one)
     if (value < 1) reject(name, "must be >= 1");
@@ -892,7 +898,7 @@ Status GripSimulation::stage1(EvaluationOutput& out) {
   };
   std::deque<Snapshot> checks;
   const int win = std::max(1, sim_.stage1_settle_steps);
-  const int every = std::max(1, std::min(win, sim_.stage1_settle_check_steps));
+  const int every = std::max(1, sim_.stage1_settle_check_steps);  // divides win (validate_settings)
   const size_t per_window = static_cast<size_t>(win / every);
   bool ever_contact = false;
   for (long k = 0; k < sim_.stage1_max_steps; ++k) {
