@@ -39,15 +39,17 @@ axes:
 
 # Independent CMA-ES runs per case. The node's search is one run of 200 evaluations, whose answer
 # varies from seed to seed by a median 9.5 %, worst 40 % (issue 11, hand_grip_node/bench/bench_search.py); the atlas is
-# solved once, in advance, so each case runs that search three times (its runs share the case's
-# max_evaluations below, 200 each) and answers with the best. Every row says how many of them
+# solved once, in advance, so each case runs that search five times (its runs share the case's
+# max_evaluations below, 200 each) and answers with the best. Measured (docs/calibration.md, atlas):
+# with three runs the trend test found 5 rises of F_max with the pull angle beyond the rows' spread,
+# with five 1 (the same seeds: runs 1-3 are the three-run atlas), at 508 s instead of 474 s. Every row says how many of them
 # reached its answer (restarts_agreeing, within agreement_tolerance), their spread
 # (restart_spread), and lists each run's best (restart_forces): (max - min) / max of those is the
 # uncertainty the row states (test/unit/test_atlas_shipped.py holds the trend of the pull angle to it).
-restarts: 3
+restarts: 5
 
 # Algorithm 2 settings per case: keys of config/optimiser.yaml's `search:` section override it;
-# here only the budget (3 runs x 200 evaluations, population 10, stage2 fast, as the node's default
+# here only the budget (5 runs x 200 evaluations, population 10, stage2 fast, as the node's default
 # run). Each case runs on one thread; the sweep runs cases in parallel instead (bench/bench_atlas.py
 # measures cases per minute).
-search: {max_evaluations: 600}
+search: {max_evaluations: 1000}

@@ -45,7 +45,7 @@ def test_every_ok_row_is_a_certified_equilibrium(rows):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 11 is open: the search's answer depends on the seed "
-                   "(docs/calibration.md, 'Where the seed spread comes from'); shipped atlas: 5 rises")
+                   "(docs/calibration.md, 'Where the seed spread comes from'); shipped atlas: 1 rise")
 def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_spread(rows):
     # each row's F_max is the best of its runs, a lower bound of the true maximum that may fall short
     # by about the spread of its runs; the true maximum falls with the pull angle (paper Fig. 4), so a
