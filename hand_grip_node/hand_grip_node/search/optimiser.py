@@ -340,6 +340,13 @@ class _Search:
         ok = self.best_result is not None and int(self.best_result.status) == STATUS_OK
         return float(self.best_result.max_force) if ok else 0.0
 
+    def progress(self, sigma: float, restart: int = 0, running: int = 0) -> SearchProgress:
+        """Where the search stands, with ``running`` evaluations of a batch under way. While
+        verification holds the best back (no verified candidate yet), the largest raw F_max."""
+        force = self.best_force if self.best_result is not None else self.raw_best_force
+        return SearchProgress(self.generations, self.evaluations + running, self.settings.max_evaluations,
+                              force, self.best_objective, float(sigma), restart=restart)
+
     def evaluate_batch(self, requests, pool, in_processes, stop):
         """[(request, result) or None (not run: stop requested)] of ``requests``, by index.
 
@@ -506,11 +513,7 @@ class _Search:
 
         def progress(running=0):
             if on_generation is not None:
-                on_generation(SearchProgress(self.generations, self.evaluations + running,
-                                             s.max_evaluations,
-                                             self.best_force if self.best_result is not None
-                                             else self.raw_best_force, self.best_objective,
-                                             float(es.sigma), restart=index))
+                on_generation(self.progress(es.sigma, restart=index, running=running))
         self.tick = progress
         while True:
             if budget - reserve - used < k:
@@ -672,7 +675,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
                              f"{', '.join(search.synergies.posture_names)})")
     x0 = search.start_of(postures[0])
     if on_generation is not None:   # the first feedback: the search has started (generation 0)
-        on_generation(SearchProgress(0, 0, settings.max_evaluations, 0.0, math.inf, settings.sigma0))
+        on_generation(search.progress(settings.sigma0))
     # placement probe: a start whose straight fingers or palm penetrate the handle or wall fails
     # before its first step (steps == 0) and gives CMA-ES a flat, all-failing first generation;
     # move the start out of the wall (+z) until the start itself simulates.
@@ -699,9 +702,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             postures[0] = search.scan_start(quaternion_matrix(hand_orientation), postures[0], pool,
                                             in_processes, stop, on_evaluation)
             if on_generation is not None:
-                on_generation(SearchProgress(search.generations, search.evaluations,
-                                             settings.max_evaluations, search.best_force,
-                                             search.best_objective, settings.sigma0))
+                on_generation(search.progress(settings.sigma0))
         r = 0
         while settings.restarts == 0 or r < settings.restarts:
             left = settings.max_evaluations - polish - search.evaluations
