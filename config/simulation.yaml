@@ -100,7 +100,7 @@ ramp_settle: 1             # [est] 1: each level is settled quasi-statically fir
 # fast: a coarse ramp from the last equilibrium, then bisection on saved states
 fast_step: 6.0             # [measured] N: coarse levels F + max(fast_step, fast_step_fraction x F), each settled like a
 fast_step_fraction: 0.1    # [measured] ramp level, then bisection of the last step (benchmark vs the ramp: docs/calibration.md;
-                           # 5 N before: fast vs ramp within 0.8 % at both, the strength-4.0 variant 0.8 %, 7 % fewer
+                           # 5 N before; at 6 N fast vs ramp within 0.8 %, the strength-4.0 variant 0.8 %, 7 % fewer
                            # stage-2 steps; 7 and 8 N put that variant at 3.8 / 2.8 %)
 alternation_growth: 2.0    # [measured] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width

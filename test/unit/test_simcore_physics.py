@@ -32,10 +32,12 @@ def test_reference_grip_is_ok_with_four_fingertips(ref):
 
 def test_stage1_ends_at_the_first_check_whose_window_has_settled(cfg):
     # judging the same 30 ms window more often changes nothing before the hand settles (the checks
-    # only read the state), so stage 1 ends at the same check or at an earlier one, on a check
+    # only read the state), so stage 1 ends at the same check or at an earlier one, on a check; this
+    # input settles between two window ends (at 320 steps, judged at 360 once per window)
     label, req = simcore.benchmark_requests(cfg)[0]
     win = int(cfg.simulation["stage1_settle_steps"])
-    per_window = simcore.evaluate(req, simcore.load_config(cfg.directory, overrides={"stage1_settle_check_steps": win}))
+    once_per_window = simcore.load_config(cfg.directory, overrides={"stage1_settle_check_steps": win})
+    per_window = simcore.evaluate(req, once_per_window)
     often = simcore.evaluate(req, cfg)
     every = int(cfg.simulation["stage1_settle_check_steps"])
     assert every < win and per_window.ok and often.ok, label
