@@ -185,7 +185,8 @@ void validate_settings(const SimSettings& sim) {
                                                   {"seat_contacts", sim.seat_contacts}};
   for (const auto& [name, value] : switches)
     if (value != 0 && value != 1) reject(name, "must be 0 or 1");
-  if (sim.stage1_settle_check_steps >= 1 && sim.stage1_settle_steps % sim.stage1_settle_check_steps != 0)
+  // both are >= 1 here (at_least_one above)
+  if (sim.stage1_settle_steps % sim.stage1_settle_check_steps != 0)
     reject("stage1_settle_check_steps", "must divide stage1_settle_steps (the window is judged on whole checks)");
 }
 
