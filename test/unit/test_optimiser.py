@@ -243,6 +243,22 @@ def test_a_start_that_does_not_hold_moves_to_the_best_holding_start_of_the_scan(
     assert stopped.canceled and stopped.restarts == () and stopped.evaluations < 1 + n_scan
 
 
+
+def test_a_verifying_search_canceled_before_verifying_answers_with_its_best_raw_grip(synergies):
+    # the start fails (its failure is recorded), the scan finds the only grip (a grip of the scan is
+    # not verified, so it is not recorded); a stop inside the first generation leaves no verified
+    # grip: the answer is the best raw grip of that generation, not the start's failure
+    start = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
+    rot = quaternion_matrix(FACING_WALL)
+    settings = SearchSettings.from_config()
+    n_scan = len(settings.scan_palm_y_m) * len(settings.scan_palm_z_m) * (1 + len(settings.scan_postures)) - 1
+    fake = NarrowFake(synergies, start + rot @ np.array([0.0, -0.02, 0.005]), radius=0.004)
+    polls = []
+    result = run(fake, 1, max_evaluations=200, replicas=5, verify_top=3,
+                 should_stop=lambda: polls.append(1) or len(polls) > n_scan + 1 + 4)
+    assert result.canceled and 1 + n_scan < result.evaluations < 1 + n_scan + 8   # inside generation 1
+    assert result.success and result.max_force > 0.0 and result.best_result.status_name == "OK"
+
 def test_same_seed_same_best_on_real_simcore():
     req = simcore.reference_request()
     results = []
@@ -348,3 +364,29 @@ def test_verification_answers_with_the_median_replica(fake):
                                               best.finger_angles_target))) < 2e-3)
     group = sorted(f for req, f in evaluations if near(req))
     assert len(group) == 5 and result.best_objective == group[2]    # the median of the five
+
+
+class FailingFake(FakeSimulator):
+    """Every evaluation fails, some further than others (progress grows towards the target)."""
+
+    def evaluate(self, request, config):
+        result = super().evaluate(request, config)
+        off = float(np.linalg.norm(np.asarray(request.palm_position_init) - self.palm_target))
+        return SimpleNamespace(status=5, status_name="TORQUE_LIMIT", status_message=f"off {off:.4f} m",
+                               max_force=0.0, palm_position=result.palm_position,
+                               progress=1.0 / (1.0 + 100.0 * off), fingertips_in_contact=0)
+
+
+def test_a_verifying_search_without_any_grip_reports_its_best_failure(synergies):
+    start = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
+    failing = FailingFake(synergies, start + [0.004, -0.006, 0.003])
+    evaluations = []
+    result = run(failing, 2, max_evaluations=60, replicas=5, verify_top=3,
+                 on_evaluation=lambda req, res, f: evaluations.append((req, res, f)))
+    assert not result.success and result.max_force == 0.0
+    assert result.evaluations == len(evaluations) <= 60       # the verification share stays unspent
+    # the answer is the failure that got furthest (smallest Eq. 2 penalty), with its status
+    best_value = min(f for _, _, f in evaluations)
+    assert result.best_objective == best_value and result.best_result is not None
+    assert result.best_result.status_name == "TORQUE_LIMIT"
+    assert "best failure: TORQUE_LIMIT" in result.message and "no evaluation ran" not in result.message

@@ -11,8 +11,9 @@ Issue 11 (a reproducible maximum): one search is ``restarts`` independent CMA-ES
 the other, each a visible ask -> evaluate -> tell loop from its own start posture with its own
 random stream, sharing the budget. F_max is chaotic in the start at the 10 um scale, so the
 ``verify_top`` best candidates of each run are re-simulated ``replicas - 1`` times from jittered
-starts and count with their median objective; only verified candidates can become the answer,
-which is the median replica's evaluation with all its outputs. The result states its own
+starts and count with their median objective; only verified grips can become the answer,
+which is the median replica's evaluation with all its outputs (where no grip is found, the best
+failure is the answer: it ranks below every grip and says why). The result states its own
 uncertainty: how many runs reached the answer within ``agreement_tolerance``, their spread, and
 each run's best (``SearchResult.restarts``). Settings and the measurements behind them:
 ``config/optimiser.yaml``; the seed/budget/time figures: ``hand_grip_node/bench/bench_search.py``.
@@ -335,6 +336,12 @@ class _Search:
             self.best_x = np.array(x, dtype=float)
             self.best_request, self.best_result = request, result
 
+    def unverified_may_count(self, result) -> bool:
+        """Whether an evaluation that was not verified (probe, scan) may become the answer:
+        always without verification; with it only a failure, which ranks below every grip (Eq.
+        2's penalty) and stands where no grip is found, saying why."""
+        return self.n_verify == 0 or int(result.status) != STATUS_OK
+
     @property
     def best_force(self) -> float:
         ok = self.best_result is not None and int(self.best_result.status) == STATUS_OK
@@ -464,15 +471,15 @@ class _Search:
                   in zip(ran, self.score([outcome for _, _, outcome in ran], on_evaluation))]
         self.generations += 1                 # the scan counts as a generation (one feedback)
         holding = [t for t in scored if int(t[4].status) == STATUS_OK]
-        if not holding:                       # the search starts as without the scan
-            return posture
-        _, posture, best, _, _ = min(holding, key=lambda t: t[0])
-        shift = best[:N_PALM].copy()
-        self.palm0 = self.palm0 + shift * s.palm_step_m
-        if self.best_x is not None:           # x of the evaluations so far: relative to the new start
-            self.best_x[:N_PALM] -= shift
-        if self.n_verify == 0:                # else only verified candidates can win
-            for value, _, x, request, result in scored:
+        shift = np.zeros(N_PALM)              # none holds: the search starts as without the scan
+        if holding:
+            _, posture, best, _, _ = min(holding, key=lambda t: t[0])
+            shift = best[:N_PALM].copy()
+            self.palm0 = self.palm0 + shift * s.palm_step_m
+            if self.best_x is not None:       # x of the evaluations so far: relative to the new start
+                self.best_x[:N_PALM] -= shift
+        for value, _, x, request, result in scored:
+            if self.unverified_may_count(result):
                 moved = x.copy()
                 moved[:N_PALM] -= shift
                 self.record(moved, request, result, value, counted=True)
@@ -571,8 +578,14 @@ class _Search:
                 if value < run_best[0]:
                     run_best = (value, request, result)
             used += len(verified) * (s.replicas - 1)
-        if verifying and self.canceled and self.best_result is None and seen:
-            # canceled before any verification: the best so far is the best raw candidate
+            if not top and seen:
+                # no candidate of the run held, so none to verify: its best failure stands (it says
+                # why the run found no grip; every failure ranks below every grip, Eq. 2's penalty)
+                value, _, x, request, result = min(seen, key=lambda t: (t[0], t[1]))
+                self.record(x, request, result, value, counted=True)
+                run_best = (value, request, result)
+        if verifying and self.canceled and not self.best_force > 0.0 and seen:
+            # canceled before any grip was verified: the best so far is the best raw candidate
             value, _, x, request, result = min(seen, key=lambda t: (t[0], t[1]))
             self.record(x, request, result, value, counted=True)
             run_best = (value, request, result)
@@ -596,6 +609,10 @@ class _Search:
                        f"{int(best.fingertips_in_contact)} fingertips after {self.evaluations} "
                        f"evaluations ({self.failed} failed); {agreeing} of {len(runs)} restarts "
                        f"within {100 * s.agreement_tolerance:.0f} % of it")
+        elif best is None and self.evaluations:
+            # the budget ended after the probe and the start scan, whose grips are not verified
+            message = (f"{'canceled: ' if self.canceled else ''}no verified grip: the "
+                       f"{self.evaluations} evaluations went to the placement probe and the start scan")
         elif best is None:
             message = "canceled before any evaluation" if self.canceled else "no evaluation ran"
         else:
@@ -685,7 +702,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
             request = search.request_of(x0)
             result = sim.evaluate(request, config)
             value = search.score([(request, result)], on_evaluation)[0][0]
-            if search.n_verify == 0:          # else only verified candidates can win
+            if search.unverified_may_count(result):
                 search.record(x0, request, result, value, counted=True)
             start_holds = int(result.status) == STATUS_OK
             if start_holds or int(getattr(result, "steps", 1)) > 0:
