@@ -16,6 +16,13 @@ Prints one JSON line per figure:
                                      stated tolerance), of the default searches
   search_feedback_gap_s_median       the longest time between two progress reports of a search
                                      (FindMaxForce feedback), median over the searches (bar 1 s)
+  search_answer_reproduced           share of the default searches' answers that the simulator
+                                     reproduces: the median F_max of ``REPRODUCE_REPLICAS``
+                                     re-simulations from starts jittered by the search's replica
+                                     jitter (``replica_palm_m`` / ``replica_angle_rad``, 10 um /
+                                     1e-4 rad) is within ``agreement_tolerance`` of the answer; an
+                                     answer that is not is a point the chaotic stage 1 reaches only
+                                     from that exact start (docs/calibration.md)
 
 and the same spread/wall figures with the suffix ``_single`` for the paper-faithful search that
 was the default before issue 11 (one CMA-ES run of 200 evaluations, ``SINGLE``), in the same run.
@@ -36,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hand_grip_node.core.config import load_simulator, simulator_config
 from hand_grip_node.studies.atlas.spec import case_pose
 from hand_grip_node.studies.atlas.store import config_hash
 from hand_grip_node.search.optimiser import SearchSettings, find_max_force
@@ -63,6 +71,10 @@ BENCH_SET = (
 #: The search before issue 11: one CMA-ES run of 200 evaluations from the full crimp.
 SINGLE = {"max_evaluations": 200, "restarts": 1, "replicas": 1, "verify_top": 0,
           "polish_fraction": 0.0}
+#: re-simulations of each default answer from jittered starts (search_answer_reproduced).
+#: Estimate: 8, so that a median within the tolerance needs at least half of the copies to hold
+#: (5 of them, as many as the search's own verification, would let 3 lucky copies decide)
+REPRODUCE_REPLICAS = 8
 
 
 def emit(name, value, unit, **extra):
@@ -73,7 +85,26 @@ def emit(name, value, unit, **extra):
           flush=True)
 
 
-def one_search(entry, seed, overrides, records, reuse=None):
+def reproduction(request, settings, seed):
+    """F_max of ``REPRODUCE_REPLICAS`` re-simulations of ``request`` from starts jittered by
+    N(0, replica_palm_m) per palm coordinate and N(0, replica_angle_rad) per finger target (a
+    generator of its own, seeded by the search's seed: the same jitters every run)."""
+    sim = load_simulator()
+    config = simulator_config()
+    rng = np.random.default_rng([seed, 0xB0B])
+    forces = []
+    for _ in range(REPRODUCE_REPLICAS):
+        fields = dict(request.__dict__)
+        fields["palm_position_init"] = tuple(
+            np.asarray(fields["palm_position_init"]) + rng.normal(0.0, settings.replica_palm_m, 3))
+        targets = np.asarray(fields["finger_angles_target"])
+        fields["finger_angles_target"] = list(targets + rng.normal(0.0, settings.replica_angle_rad,
+                                                                   targets.size))
+        forces.append(float(sim.evaluate(sim.EvaluationRequest(**fields), config).max_force))
+    return forces
+
+
+def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
     label, direction, angle, twist, gravity = entry
     key = (label, seed, json.dumps(overrides, sort_keys=True))
     if reuse and key in reuse:
@@ -92,6 +123,8 @@ def one_search(entry, seed, overrides, records, reuse=None):
            "restarts": len(res.restarts), "restarts_agreeing": res.restarts_agreeing,
            "restart_forces": [run.max_force for run in res.restarts],
            "fingertips": int(res.best_result.fingertips_in_contact) if res.success else 0}
+    if reproduce and res.success:
+        rec["reproduced_forces"] = reproduction(res.best_request, settings, seed)
     if records is not None:
         records.write(json.dumps(rec) + "\n")
         records.flush()
@@ -105,10 +138,26 @@ def spread(forces):
     return (top - min(forces)) / top if top > 0 else 0.0
 
 
-def run_variant(entries, seeds, overrides, records, reuse=None):
+def run_variant(entries, seeds, overrides, records, reuse=None, reproduce=False):
     """{input label: [record per seed]}."""
-    return {entry[0]: [one_search(entry, seed, overrides, records, reuse) for seed in seeds]
-            for entry in entries}
+    return {entry[0]: [one_search(entry, seed, overrides, records, reuse, reproduce)
+                       for seed in seeds] for entry in entries}
+
+
+def reproduced_figure(results, tolerance, **extra):
+    """search_answer_reproduced over the answers that carry their re-simulations."""
+    checked = [r for recs in results.values() for r in recs if r.get("reproduced_forces")]
+    if not checked:
+        return
+    ratios = [float(np.median(r["reproduced_forces"])) / r["max_force"] for r in checked]
+    held = [abs(q - 1.0) <= tolerance for q in ratios]
+    worst = min(range(len(checked)), key=lambda i: ratios[i])
+    emit("search_answer_reproduced", float(np.mean(held)), "fraction", answers=len(checked),
+         replicas=REPRODUCE_REPLICAS, tolerance=tolerance,
+         median_ratio=round(float(np.median(ratios)), 4),
+         worst=f"{checked[worst]['input']} seed {checked[worst]['seed']}",
+         worst_forces=[round(checked[worst]["max_force"], 1),
+                       round(float(np.median(checked[worst]["reproduced_forces"])), 1)], **extra)
 
 
 def load_reuse(path):
@@ -167,8 +216,9 @@ def main(argv=None) -> int:
     extra = {"inputs": len(entries), "seeds": len(seeds),
              "max_evaluations": default.max_evaluations,
              "restarts": default.restarts}
-    base = run_variant(entries, seeds, {}, records, reuse)
+    base = run_variant(entries, seeds, {}, records, reuse, reproduce=True)
     spread_figures(base, "", **extra)
+    reproduced_figure(base, default.agreement_tolerance, **extra)
     agreeing = [r["restarts_agreeing"] for recs in base.values() for r in recs]
     emit("search_restarts_agreeing_median", float(np.median(agreeing)), "restarts",
          tolerance=default.agreement_tolerance, **extra)
