@@ -88,8 +88,12 @@ search:
   # finger target) and count with their median objective; only verified candidates can win.
   # Measured: F_max is chaotic in the start at the 10 um scale (docs/calibration.md). Estimates:
   # 5 replicas (a median that survives two outliers), 6 candidates per run, jitter far below
-  # anything a hand controls. Default 1 (no verification).
-  replicas: 1
+  # anything a hand controls. Measured (bench_search.py `search_answer_reproduced`, 16 inputs x 3
+  # seeds, docs/calibration.md "Answers the simulator reproduces"): without verification 25 of 48
+  # answers were reproduced within 3 % by the median of 8 re-simulations from such jittered starts
+  # (one, 151.7 N, exists only within ~1 um of its start: 70.5 N from every start 10 um away); with
+  # 5 replicas 38 of 48, for 5 % more wall time and a mean F_max 6 % lower. Hence 5 (1 before).
+  replicas: 5
   verify_top: 6
   replica_palm_m: 1.0e-5
   replica_angle_rad: 1.0e-4

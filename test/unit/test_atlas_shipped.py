@@ -45,7 +45,7 @@ def test_every_ok_row_is_a_certified_equilibrium(rows):
 
 
 @pytest.mark.xfail(strict=True, reason="issue 11 is open: the search's answer depends on the seed "
-                   "(docs/calibration.md, 'Where the seed spread comes from'); shipped atlas: 1 rise")
+                   "(docs/calibration.md, 'Where the seed spread comes from'); shipped atlas: 2 rises")
 def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_spread(rows):
     # each row's F_max is the best of its runs, a lower bound of the true maximum that may fall short
     # by about the spread of its runs; the true maximum falls with the pull angle (paper Fig. 4), so a
@@ -75,4 +75,7 @@ def test_the_steep_pulls_report_no_grip_not_a_false_equilibrium(rows):
         if r["success"]:
             assert r["force_residual"] <= ACCEPT["force_residual"]
         else:
-            assert r["max_force"] == 0.0 and r["status_name"] != "OK" and r["message"]
+            # the best failure, with why it failed (a search that verifies its candidates once
+            # shipped rows saying "no evaluation ran" after 1000 evaluations)
+            assert r["max_force"] == 0.0 and r["status_name"] not in ("OK", "NONE")
+            assert "best failure" in r["message"], r["message"]
