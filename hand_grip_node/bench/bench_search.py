@@ -43,10 +43,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hand_grip_node.core.config import load_simulator, simulator_config
 from hand_grip_node.studies.atlas.spec import case_pose
 from hand_grip_node.studies.atlas.store import config_hash
-from hand_grip_node.search.optimiser import SearchSettings, find_max_force
+from hand_grip_node.search.optimiser import SearchSettings, find_max_force, reproduced_forces
 
 #: (label, direction, pull angle deg, twist deg, gravity). Without gravity: 6 poses per direction
 #: covering 0-40 deg and -15..+15 deg; with gravity: 2 per direction.
@@ -85,25 +84,6 @@ def emit(name, value, unit, **extra):
           flush=True)
 
 
-def reproduction(request, settings, seed):
-    """F_max of ``REPRODUCE_REPLICAS`` re-simulations of ``request`` from starts jittered by
-    N(0, replica_palm_m) per palm coordinate and N(0, replica_angle_rad) per finger target (a
-    generator of its own, seeded by the search's seed: the same jitters every run)."""
-    sim = load_simulator()
-    config = simulator_config()
-    rng = np.random.default_rng([seed, 0xB0B])
-    forces = []
-    for _ in range(REPRODUCE_REPLICAS):
-        fields = dict(request.__dict__)
-        fields["palm_position_init"] = tuple(
-            np.asarray(fields["palm_position_init"]) + rng.normal(0.0, settings.replica_palm_m, 3))
-        targets = np.asarray(fields["finger_angles_target"])
-        fields["finger_angles_target"] = list(targets + rng.normal(0.0, settings.replica_angle_rad,
-                                                                   targets.size))
-        forces.append(float(sim.evaluate(sim.EvaluationRequest(**fields), config).max_force))
-    return forces
-
-
 def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
     label, direction, angle, twist, gravity = entry
     key = (label, seed, json.dumps(overrides, sort_keys=True))
@@ -124,7 +104,7 @@ def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
            "restart_forces": [run.max_force for run in res.restarts],
            "fingertips": int(res.best_result.fingertips_in_contact) if res.success else 0}
     if reproduce and res.success:
-        rec["reproduced_forces"] = reproduction(res.best_request, settings, seed)
+        rec["reproduced_forces"] = reproduced_forces(res.best_request, REPRODUCE_REPLICAS, settings, seed)
     if records is not None:
         records.write(json.dumps(rec) + "\n")
         records.flush()

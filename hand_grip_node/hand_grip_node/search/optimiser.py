@@ -272,6 +272,35 @@ def agreement(forces: Sequence[float], best: float, tolerance: float) -> tuple[i
     return len(near), (max(near) - min(near)) / max(near)
 
 
+def jittered_start(palm, angles, rng, palm_m: float, angle_rad: float):
+    """(palm, finger targets) moved by N(0, palm_m) per palm coordinate, then N(0, angle_rad) per
+    finger target, drawn from ``rng`` in that order."""
+    palm = np.asarray(palm, dtype=float)
+    angles = np.asarray(angles, dtype=float)
+    return (palm + rng.normal(0.0, palm_m, palm.size),
+            angles + rng.normal(0.0, angle_rad, angles.size))
+
+
+def reproduced_forces(request, count: int, settings: SearchSettings, seed: int,
+                      simulator=None, config=None) -> list[float]:
+    """F_max of ``count`` re-simulations of an answer's ``request`` from starts jittered by the
+    search's replica jitter (``replica_palm_m``, ``replica_angle_rad``), from a generator of their
+    own seeded by ``seed``: whether the simulator reproduces the answer around its start (F_max is
+    chaotic in the start; an answer it does not reproduce holds only from that exact start)."""
+    sim = _load_simulator(simulator)
+    if config is None:
+        config = simulator_config(None, sim)
+    rng = np.random.default_rng([int(seed), 0xB0B])
+    forces = []
+    for _ in range(int(count)):
+        palm, angles = jittered_start(request.palm_position_init, request.finger_angles_target, rng,
+                                      settings.replica_palm_m, settings.replica_angle_rad)
+        fields = dict(vars(request), palm_position_init=tuple(float(v) for v in palm),
+                      finger_angles_target=[float(v) for v in angles])
+        forces.append(float(sim.evaluate(sim.EvaluationRequest(**fields), config).max_force))
+    return forces
+
+
 class _Search:
     """One run of Algorithm 2: its restarts share the evaluation count and the best so far."""
 
@@ -312,8 +341,7 @@ class _Search:
         palm = self.palm0 + np.asarray(x[:N_PALM]) * self.settings.palm_step_m
         angles = self.synergies.angles(np.asarray(x[N_PALM:]))
         if jitter is not None:
-            palm = palm + self.jitter_rng.normal(0.0, jitter[0], N_PALM)
-            angles = angles + self.jitter_rng.normal(0.0, jitter[1], len(angles))
+            palm, angles = jittered_start(palm, angles, self.jitter_rng, *jitter)
         kwargs = dict(self.base_request)
         kwargs["palm_position_init"] = tuple(float(v) for v in palm)
         kwargs["finger_angles_target"] = [float(v) for v in angles]
