@@ -243,7 +243,6 @@ def test_a_start_that_does_not_hold_moves_to_the_best_holding_start_of_the_scan(
     assert stopped.canceled and stopped.restarts == () and stopped.evaluations < 1 + n_scan
 
 
-
 def test_a_verifying_search_canceled_before_verifying_answers_with_its_best_raw_grip(synergies):
     # the start fails (its failure is recorded), the scan finds the only grip (a grip of the scan is
     # not verified, so it is not recorded); a stop inside the first generation leaves no verified
@@ -258,6 +257,7 @@ def test_a_verifying_search_canceled_before_verifying_answers_with_its_best_raw_
                  should_stop=lambda: polls.append(1) or len(polls) > n_scan + 1 + 4)
     assert result.canceled and 1 + n_scan < result.evaluations < 1 + n_scan + 8   # inside generation 1
     assert result.success and result.max_force > 0.0 and result.best_result.status_name == "OK"
+
 
 def test_same_seed_same_best_on_real_simcore():
     req = simcore.reference_request()

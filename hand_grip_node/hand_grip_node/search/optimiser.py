@@ -550,6 +550,12 @@ class _Search:
             if on_generation is not None:
                 on_generation(self.progress(es.sigma, restart=index, running=running))
         self.tick = progress
+
+        def record_best_raw():
+            """The run's best unverified candidate becomes a candidate of the answer."""
+            value, _, x, request, result = min(seen, key=lambda t: (t[0], t[1]))
+            self.record(x, request, result, value, counted=True)
+            return value, request, result
         while True:
             if budget - reserve - used < k:
                 break
@@ -609,14 +615,10 @@ class _Search:
             if not top and seen:
                 # no candidate of the run held, so none to verify: its best failure stands (it says
                 # why the run found no grip; every failure ranks below every grip, Eq. 2's penalty)
-                value, _, x, request, result = min(seen, key=lambda t: (t[0], t[1]))
-                self.record(x, request, result, value, counted=True)
-                run_best = (value, request, result)
+                run_best = record_best_raw()
         if verifying and self.canceled and not self.best_force > 0.0 and seen:
             # canceled before any grip was verified: the best so far is the best raw candidate
-            value, _, x, request, result = min(seen, key=lambda t: (t[0], t[1]))
-            self.record(x, request, result, value, counted=True)
-            run_best = (value, request, result)
+            run_best = record_best_raw()
         best_f, _, result = run_best
         ok = result is not None and int(result.status) == STATUS_OK
         return RestartSummary(index, posture, popsize, used,
