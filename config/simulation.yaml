@@ -104,6 +104,13 @@ fast_step_fraction: 0.1    # [measured] ramp level, then bisection of the last s
                            # stage-2 steps; 7 and 8 N put that variant at 3.8 / 2.8 %)
 alternation_growth: 2.0    # [measured] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
+fast_load_prediction: 1    # [measured] 1: where the last two held levels show an elastic grip (same contacts, none slid), the
+                           # next level goes fast_prediction_fraction of the way to the first torque limit or friction bound
+                           # the line through them predicts, and a torque-limited bracket is closed by probing just below and
+                           # above where its two ends' torques cross the limit; 0: the coarse ramp and bisection only
+                           # (simcore/README.md, docs/calibration.md `fast_load_prediction`)
+fast_prediction_fraction: 0.95  # [measured] of the way to the predicted limit: the line is exact for an elastic grip, and a
+                           # level short of the limit is a held level (its torques give the next, closer prediction)
 fast_probe_steps: 80       # [est] 40 ms: the final check window at the smallest F after the release and of a hold test's
                            # force (slip at 1 % overload reaches delta_palm_speed in ~15 ms); fast levels use ramp_hold_steps
 # quasi-static settling of a probe (fast mode, the start-force hold and hold tests): the Eq. 1 contacts are

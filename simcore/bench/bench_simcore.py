@@ -46,7 +46,8 @@ def _percentile(values, q):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=3, help="evaluations per input and mode (min CPU kept)")
+    ap.add_argument("--repeat", type=int, default=5,
+                    help="evaluations per input and mode, the two modes alternating (min CPU kept)")
     args = ap.parse_args(argv)
 
     import simcore
@@ -56,15 +57,14 @@ def main(argv=None) -> int:
     t_wall = time.perf_counter()
     rows = []
     for label, req in inputs:
-        row = {"label": label}
-        for mode in ("fast", "ramp"):
-            q = simcore.EvaluationRequest(**{**req.__dict__, "stage2": mode})
-            best = None
-            for _ in range(max(1, args.repeat)):
-                r = simcore.evaluate(q, cfg)
-                if best is None or r.cpu_time < best.cpu_time:
-                    best = r
-            row[mode] = best
+        row = {"label": label, "fast": None, "ramp": None}
+        # the modes alternate so that a slow spell of this shared machine (seconds long) falls on both
+        # of an input's modes, not on one; the minimum of each mode is its CPU time without the spell
+        for _ in range(max(1, args.repeat)):
+            for mode in ("fast", "ramp"):
+                r = simcore.evaluate(simcore.EvaluationRequest(**{**req.__dict__, "stage2": mode}), cfg)
+                if row[mode] is None or r.cpu_time < row[mode].cpu_time:
+                    row[mode] = r
         rows.append(row)
 
     def emit(figure, value, unit, **extra):

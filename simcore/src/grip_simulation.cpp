@@ -182,9 +182,13 @@ void validate_settings(const SimSettings& sim) {
   for (const auto& [name, value] : not_negative)
     if (value < 0) reject(name, "must be >= 0");
   const std::pair<const char*, int> switches[] = {{"stage1_exact_lcp", sim.stage1_exact_lcp},
-                                                  {"seat_contacts", sim.seat_contacts}};
+                                                  {"seat_contacts", sim.seat_contacts},
+                                                  {"fast_load_prediction", sim.fast_load_prediction}};
   for (const auto& [name, value] : switches)
     if (value != 0 && value != 1) reject(name, "must be 0 or 1");
+  if (!(sim.fast_prediction_fraction > 0 && sim.fast_prediction_fraction <= 1))
+    reject("fast_prediction_fraction", "must be in (0, 1]");
+  if (!(sim.fast_rel_tolerance > 0 && sim.fast_rel_tolerance < 1)) reject("fast_rel_tolerance", "must be in (0, 1)");
   // both are >= 1 here (at_least_one above)
   if (sim.stage1_settle_steps % sim.stage1_settle_check_steps != 0)
     reject("stage1_settle_check_steps", "must divide stage1_settle_steps (the window is judged on whole checks)");
@@ -1256,6 +1260,76 @@ double GripSimulation::coarse_level(double f) const {
   return f + std::max(sim_.fast_step, sim_.fast_step_fraction * f);
 }
 
+// Between two held levels with the same contacts, none of which slid, the fixed grip is elastic: the
+// seated contacts are Eq. 1 springs, the load spreads over them in proportion, and torques and contact
+// forces are linear in F, whatever path led there. A contact slid where a seated contact's rest point
+// moved (slide_seated_anchors) or a friction coefficient is scaled down (solve_coulomb: a contact at
+// its friction bound); sliding dissipates, and there the grip depends on the loading path.
+bool GripSimulation::sticks_between(const RigidState& a, const RigidState& b) const {
+  if (a.data.contact_key != b.data.contact_key || !a.friction_scale.empty() || !b.friction_scale.empty() ||
+      a.seated.size() != b.seated.size())
+    return false;
+  for (size_t i = 0; i < a.seated.size(); ++i)
+    if (a.seated[i].key != b.seated[i].key || a.seated[i].world != b.seated[i].world) return false;
+  return true;
+}
+
+// The smallest F in (lo, hi) where the line through the readings (fa, a) and (fb, b) puts a joint
+// torque at its limit (x 1 + torque_tolerance, as judged) or, with path_events, ends the elastic grip:
+// a contact's friction at mu x its normal force (per pyramid component: it slides) or its normal force
+// at zero (it lifts off). +inf when the line reaches none there.
+GripSimulation::Crossing GripSimulation::limit_crossing(double fa, const RigidState& a, double fb,
+                                                        const RigidState& b, double lo, double hi,
+                                                        bool path_events) const {
+  Crossing first;
+  const double df = fb - fa;
+  if (!(df > 0)) return first;
+  // where y(F), linear through (fa, ya) and (fb, yb), equals target
+  auto reach = [&](double ya, double yb, double target, bool torque) {
+    const double slope = (yb - ya) / df;
+    if (slope == 0.0) return;
+    const double f = fa + (target - ya) / slope;
+    if (f > lo && f < hi && f < first.force) first = {f, torque};
+  };
+  for (size_t i = 0; i < limits_.size() && i < a.torques.size() && i < b.torques.size(); ++i) {
+    const double bound = limits_[i] * (1.0 + sim_.torque_tolerance);
+    reach(a.torques[i], b.torques[i], bound, true);
+    reach(a.torques[i], b.torques[i], -bound, true);
+  }
+  if (path_events && a.data.contact_key == b.data.contact_key) {
+    for (size_t c = 0; c < a.feedback.size() && c < b.feedback.size(); ++c) {
+      const Vec3 nrm = v3(b.data.contact_geom[c].normal);
+      const Vec3 fa3 = v3(a.feedback[c].f1), fb3 = v3(b.feedback[c].f1);
+      reach(dot(fa3, nrm), dot(fb3, nrm), 0.0, false);
+      const double na = sim_.mu * dot(fa3, nrm), nb = sim_.mu * dot(fb3, nrm);
+      for (const Vec3& t : pyramid_tangents(nrm)) {
+        // mu n - |f.t| = 0 on either side of the pyramid
+        reach(na - dot(fa3, t), nb - dot(fb3, t), 0.0, false);
+        reach(na + dot(fa3, t), nb + dot(fb3, t), 0.0, false);
+      }
+    }
+  }
+  return first;
+}
+
+// The fast search's next level above the last held one: the coarse ramp's level; or, where the last
+// two held levels show an elastic grip (sticks_between), a longer step along the line through them:
+// fast_prediction_fraction of the way to the first torque limit or end of the elastic grip (a contact
+// at its friction bound or unloaded) that the line predicts, never shorter than the coarse level; and
+// just past a torque limit predicted within the coarse level, so that the level expected to fail
+// closes the bracket tightly. No contact slides on the way, so the step skips none of the path
+// dependence the coarse ramp follows; a contact that forms on the way is elastic too.
+double GripSimulation::next_level() const {
+  const double coarse = coarse_level(f_held_);
+  if (!sim_.fast_load_prediction || f_prev_held_ < 0 || !sticks_between(prev_held_, held_)) return coarse;
+  const Crossing event = limit_crossing(f_prev_held_, prev_held_, f_held_, held_, f_held_,
+                                        std::numeric_limits<double>::infinity(), true);
+  if (!std::isfinite(event.force)) return coarse;
+  if (event.force <= coarse)
+    return event.torque ? std::min(coarse, event.force * (1.0 + 0.5 * sim_.fast_rel_tolerance)) : coarse;
+  return std::min(f_held_ + sim_.fast_prediction_fraction * (event.force - f_held_), std::max(coarse, sim_.max_force));
+}
+
 const char* GripSimulation::probe_text(Probe p) {
   switch (p) {
     case Probe::Held: return "held";
@@ -1346,6 +1420,8 @@ GripSimulation::Probe GripSimulation::probe(double force, int final_steps) {
   restore(held_);
   Probe p = in_.fast || sim_.ramp_settle ? settle(force, final_steps) : hold(force, final_steps);
   if (p == Probe::Held) {
+    prev_held_ = std::move(held_);
+    f_prev_held_ = f_held_;
     held_ = save();
     f_held_ = force;
   }
@@ -1434,7 +1510,7 @@ Status GripSimulation::release(EvaluationOutput& out) {
 // contacts, and a stick-slip grip ends where its loading path leads.
 Status GripSimulation::hold_test(EvaluationOutput& out) {
   Probe p = Probe::Held;
-  for (double f = coarse_level(f_held_); f < in_.fixed_force && p == Probe::Held; f = coarse_level(f))
+  for (double f = next_level(); f < in_.fixed_force && p == Probe::Held; f = next_level())
     p = probe(f, sim_.ramp_hold_steps);
   if (p == Probe::Held) p = probe(in_.fixed_force, sim_.fast_probe_steps);
   out.held = p == Probe::Held;
@@ -1452,17 +1528,21 @@ Status GripSimulation::hold_test(EvaluationOutput& out) {
 Status GripSimulation::load_search(EvaluationOutput& out) {
   std::string limit_reason = "none";
   bool capped = false;
-  double f_lost = -1.0;  // the smallest force found not held
+  double f_lost = -1.0;  // the smallest force found not held ...
+  RigidState lost;       // ... the state where its probe failed ...
+  bool lost_torque = false;  // ... on a torque limit
   auto judge = [&](double f) {
     Probe p = probe(f, sim_.ramp_hold_steps);
     if (p != Probe::Held && p != Probe::Unstable) {
       f_lost = f;
       limit_reason = probe_text(p);
+      lost_torque = p == Probe::Torque;
+      if (lost_torque) lost = save();
     }
     return p;
   };
   while (f_lost < 0) {
-    const double f = in_.fast ? coarse_level(f_held_) : f_held_ + sim_.ramp_force_step;
+    const double f = in_.fast ? next_level() : f_held_ + sim_.ramp_force_step;
     if (f > sim_.max_force) {
       capped = true;
       break;
@@ -1470,8 +1550,28 @@ Status GripSimulation::load_search(EvaluationOutput& out) {
     if (judge(f) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
     if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }
+  // the bracket [last held, f_lost]: bisection. With fast_load_prediction, where a torque limit failed
+  // the upper end, the force where the line through the two ends' torques reaches the limit, probed
+  // just below and just above (a bracket of fast_rel_tolerance in two levels where the torques are
+  // linear in F), with a bisection after every such level that did not halve the bracket; and where
+  // the grip is not elastic up to the upper end, no level more than a coarse step above the last held
+  // one (the ramp's path there is not a line)
+  const bool prediction = sim_.fast_load_prediction != 0;
+  bool predict = prediction;
   while (in_.fast && !capped && f_lost - f_held_ > sim_.fast_rel_tolerance * f_lost) {
-    if (judge(0.5 * (f_held_ + f_lost)) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    const double width = f_lost - f_held_, margin = 0.05 * width;
+    double f = 0.5 * (f_held_ + f_lost);
+    const double cross = predict && lost_torque ? limit_crossing(f_held_, held_, f_lost, lost, f_held_, f_lost, false).force
+                                                : std::numeric_limits<double>::infinity();
+    const bool predicted = std::isfinite(cross);
+    if (predicted) {
+      const double half = 0.45 * sim_.fast_rel_tolerance * f_lost;
+      f = cross - half > f_held_ + margin ? cross - half : cross + half;
+      f = std::min(std::max(f, f_held_ + margin), f_lost - margin);
+    }
+    if (prediction && !(lost_torque && sticks_between(held_, lost))) f = std::min(f, coarse_level(f_held_));
+    if (judge(f) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    predict = prediction && (!predicted || f_lost - f_held_ <= 0.5 * width);
     if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }
   // the result is the judged state of the last equilibrium, with its contact solution

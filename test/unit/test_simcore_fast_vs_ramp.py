@@ -24,3 +24,35 @@ def test_fast_agrees_with_ramp(label, req):
     assert fast.max_force == pytest.approx(ramp.max_force, rel=0.03)
     # the ramp raises F in small fixed steps: it needs many more steps
     assert ramp.steps_stage2 > 5 * fast.steps_stage2
+
+
+def test_load_prediction_keeps_fmax_and_shortens_stage2():
+    # fast_load_prediction (simcore/README.md): on an elastic grip the levels follow the line through
+    # the last two held ones and the bracket closes where the torques cross the limit; F_max stays the
+    # coarse ramp's within two bracket widths, in far fewer stage-2 steps
+    plain = simcore.load_config(overrides={"fast_load_prediction": 0})
+    tol = 2 * float(_CFG.simulation["fast_rel_tolerance"])
+    on_steps, off_steps, apart = [], [], []
+    for label, req in _INPUTS:
+        on, off = simcore.evaluate(req, _CFG), simcore.evaluate(req, plain)
+        assert on.status == off.status == 0, (label, on.status_message, off.status_message)
+        on_steps.append(on.steps_stage2)
+        off_steps.append(off.steps_stage2)
+        if abs(on.max_force - off.max_force) > tol * off.max_force:
+            apart.append((label, on.max_force, off.max_force))
+    assert not apart, apart
+    assert sum(on_steps) < 0.8 * sum(off_steps), (on_steps, off_steps)
+
+
+def test_predicted_levels_stop_short_of_where_the_grip_stops_being_elastic():
+    # at strength 4.0 the line through this grip's first held levels reaches a contact's friction
+    # bound or lift-off before any torque limit; a prediction that aimed at the torque limit alone
+    # jumped past it, held 1.02 x the ramp's F_max and answered 4.7 % above the ramp. Stopping there,
+    # the coarse ramp walks through the change and the answer is the ramp's
+    label = "sloper_20/pitch0/pull_up/tilt0"
+    req = simcore.EvaluationRequest(**{**dict(_INPUTS)[label].__dict__, "strength": 4.0})
+    fast = simcore.evaluate(req, _CFG)
+    ramp = simcore.evaluate(simcore.EvaluationRequest(**{**req.__dict__, "stage2": "ramp"}), _CFG)
+    assert fast.status == ramp.status == 0, (fast.status_message, ramp.status_message)
+    assert fast.max_force == pytest.approx(ramp.max_force, rel=0.01)
+    assert not simcore.hold(req, _CFG, 1.02 * ramp.max_force).held

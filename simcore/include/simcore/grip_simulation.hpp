@@ -3,6 +3,7 @@
 
 #include <ode/ode.h>
 
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -181,6 +182,15 @@ class GripSimulation {
   Probe settle(double force, int final_steps);
   // next level of the fast search's coarse ramp above f
   double coarse_level(double f) const;
+  // the fast search's load path (fast_load_prediction): the next level above the last held one
+  struct Crossing {
+    double force = std::numeric_limits<double>::infinity();
+    bool torque = false;  // a joint torque limit (else the end of the elastic grip)
+  };
+  double next_level() const;
+  bool sticks_between(const RigidState& a, const RigidState& b) const;
+  Crossing limit_crossing(double fa, const RigidState& a, double fb, const RigidState& b, double lo, double hi,
+                          bool path_events) const;
   Vec3 creep_velocity() const;
   // stage 2 and its phases
   Status stage2(EvaluationOutput& out);
@@ -208,6 +218,8 @@ class GripSimulation {
   FixedGrip grip_;  // stage 2: the fixed-grip hand (grip_.body is null in stage 1)
   RigidState held_;        // stage 2: the last held state ...
   double f_held_ = 0.0;    // ... and its support force
+  RigidState prev_held_;   // the held level before it (the fast search's linear prediction) ...
+  double f_prev_held_ = -1.0;  // ... and its force (< 0: none yet)
   long s2_start_ = 0;      // step count when stage 2 began
   std::vector<dJointFeedback> feedback_;
   std::vector<dJointFeedback> internal_feedback_;

@@ -126,6 +126,8 @@ struct HandleGeometry {
   X(double, fast_step) \
   X(double, fast_step_fraction) \
   X(double, fast_rel_tolerance) \
+  X(int, fast_load_prediction) \
+  X(double, fast_prediction_fraction) \
   X(int, fast_probe_steps) \
   X(int, settle_jumps) \
   X(int, settle_window_steps) \
