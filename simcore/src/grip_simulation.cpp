@@ -1317,17 +1317,38 @@ GripSimulation::Crossing GripSimulation::limit_crossing(double fa, const RigidSt
 // fast_prediction_fraction of the way to the first torque limit or end of the elastic grip (a contact
 // at its friction bound or unloaded) that the line predicts, never shorter than the coarse level; and
 // just past a torque limit predicted within the coarse level, so that the level expected to fail
-// closes the bracket tightly. No contact slides on the way, so the step skips none of the path
-// dependence the coarse ramp follows; a contact that forms on the way is elastic too.
-double GripSimulation::next_level() const {
+// closes the bracket tightly. `predicted` says which (load_level checks where a predicted one landed).
+double GripSimulation::next_level(bool& predicted) const {
   const double coarse = coarse_level(f_held_);
-  if (!sim_.fast_load_prediction || f_prev_held_ < 0 || !sticks_between(prev_held_, held_)) return coarse;
+  predicted = false;
+  if (!sim_.fast_load_prediction || !predict_levels_ || f_prev_held_ < 0 || !sticks_between(prev_held_, held_))
+    return coarse;
   const Crossing event = limit_crossing(f_prev_held_, prev_held_, f_held_, held_, f_held_,
                                         std::numeric_limits<double>::infinity(), true);
-  if (!std::isfinite(event.force)) return coarse;
-  if (event.force <= coarse)
-    return event.torque ? std::min(coarse, event.force * (1.0 + 0.5 * sim_.fast_rel_tolerance)) : coarse;
+  if (!std::isfinite(event.force) || (event.force <= coarse && !event.torque)) return coarse;
+  predicted = true;
+  if (event.force <= coarse) return std::min(coarse, event.force * (1.0 + 0.5 * sim_.fast_rel_tolerance));
   return std::min(f_held_ + sim_.fast_prediction_fraction * (event.force - f_held_), std::max(coarse, sim_.max_force));
+}
+
+// One level of the fast search's load path (probe). A predicted level that held must have landed in
+// the elastic grip it was predicted from (the same contacts, none slid since the level before):
+// then every force on the way is an equilibrium of that grip, the one the ramp passes through. Where
+// it did not, the jump may have skipped a failure on the way (measured: a search grip that slips at
+// 27.5 N along the coarse ramp and at 24.6 N along the 0.1 N ramp held 122 N after a jump, and the
+// search made it its answer), so the level is undone and the coarse ramp walks on from the level
+// before it, without predictions until one of its own levels has passed a change of the grip.
+GripSimulation::Probe GripSimulation::load_level(double force, int final_steps, bool predicted) {
+  Probe p = probe(force, final_steps);
+  if (p != Probe::Held) return p;
+  if (!predicted && !predict_levels_ && !sticks_between(prev_held_, held_)) predict_levels_ = true;
+  if (predicted && !sticks_between(prev_held_, held_)) {
+    held_ = std::move(prev_held_);
+    f_held_ = f_prev_held_;
+    f_prev_held_ = -1.0;
+    predict_levels_ = false;
+  }
+  return p;
 }
 
 const char* GripSimulation::probe_text(Probe p) {
@@ -1510,8 +1531,9 @@ Status GripSimulation::release(EvaluationOutput& out) {
 // contacts, and a stick-slip grip ends where its loading path leads.
 Status GripSimulation::hold_test(EvaluationOutput& out) {
   Probe p = Probe::Held;
-  for (double f = next_level(); f < in_.fixed_force && p == Probe::Held; f = next_level())
-    p = probe(f, sim_.ramp_hold_steps);
+  bool predicted = false;
+  for (double f = next_level(predicted); f < in_.fixed_force && p == Probe::Held; f = next_level(predicted))
+    p = load_level(f, sim_.ramp_hold_steps, predicted);
   if (p == Probe::Held) p = probe(in_.fixed_force, sim_.fast_probe_steps);
   out.held = p == Probe::Held;
   out.fail_reason = probe_text(p);
@@ -1531,8 +1553,8 @@ Status GripSimulation::load_search(EvaluationOutput& out) {
   double f_lost = -1.0;  // the smallest force found not held ...
   RigidState lost;       // ... the state where its probe failed ...
   bool lost_torque = false;  // ... on a torque limit
-  auto judge = [&](double f) {
-    Probe p = probe(f, sim_.ramp_hold_steps);
+  auto judge = [&](double f, bool predicted) {
+    Probe p = in_.fast ? load_level(f, sim_.ramp_hold_steps, predicted) : probe(f, sim_.ramp_hold_steps);
     if (p != Probe::Held && p != Probe::Unstable) {
       f_lost = f;
       limit_reason = probe_text(p);
@@ -1542,12 +1564,13 @@ Status GripSimulation::load_search(EvaluationOutput& out) {
     return p;
   };
   while (f_lost < 0) {
-    const double f = in_.fast ? next_level() : f_held_ + sim_.ramp_force_step;
+    bool predicted = false;
+    const double f = in_.fast ? next_level(predicted) : f_held_ + sim_.ramp_force_step;
     if (f > sim_.max_force) {
       capped = true;
       break;
     }
-    if (judge(f) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    if (judge(f, predicted) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
     if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }
   // the bracket [last held, f_lost]: bisection. With fast_load_prediction, where a torque limit failed
@@ -1570,7 +1593,7 @@ Status GripSimulation::load_search(EvaluationOutput& out) {
       f = std::min(std::max(f, f_held_ + margin), f_lost - margin);
     }
     if (prediction && !(lost_torque && sticks_between(held_, lost))) f = std::min(f, coarse_level(f_held_));
-    if (judge(f) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    if (judge(f, false) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
     predict = prediction && (!predicted || f_lost - f_held_ <= 0.5 * width);
     if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }

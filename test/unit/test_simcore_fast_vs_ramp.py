@@ -56,3 +56,23 @@ def test_predicted_levels_stop_short_of_where_the_grip_stops_being_elastic():
     assert fast.status == ramp.status == 0, (fast.status_message, ramp.status_message)
     assert fast.max_force == pytest.approx(ramp.max_force, rel=0.01)
     assert not simcore.hold(req, _CFG, 1.02 * ramp.max_force).held
+
+
+def test_a_predicted_level_that_leaves_the_elastic_grip_is_undone():
+    # a grip a seeded search evaluated (down/a0/t0): it slips at 27.5 N along the coarse ramp and at
+    # 24.6 N along the 0.1 N ramp. A predicted level that was kept although the grip had changed on
+    # the way held it at 122 N, and the search made that its answer; undone, the coarse ramp's
+    # answer stands
+    req = simcore.EvaluationRequest(
+        hand_orientation=(0.0, 1.0, 0.0, 0.0), force_direction=(0.0, -1.0, 0.0),
+        palm_position_init=(-0.02621506858805862, -0.10574573800757124, 0.05318318099045206),
+        finger_angles_target=[0.2892240390340853, 1.7452444641589784, -0.23118146185467553, 0.2421154307135423,
+                              1.745360934721345, -0.16764860826872896, 0.26016081855135736, 1.7454720232617607,
+                              -0.1681547396751357, 0.27874047421314707, 1.4495357690655293, -0.08040996754615991,
+                              0.6979902366893836, 0.5290303553998703, 0.959880032523991, 1.0854971797998783])
+    fast = simcore.evaluate(req, _CFG)
+    coarse = simcore.evaluate(req, simcore.load_config(overrides={"fast_load_prediction": 0}))
+    assert fast.status == coarse.status == 0, (fast.status_message, coarse.status_message)
+    assert fast.max_force == pytest.approx(coarse.max_force, rel=0.01)
+    assert fast.max_force < 1.5 * simcore.evaluate(simcore.EvaluationRequest(**{**req.__dict__, "stage2": "ramp"}),
+                                                   _CFG).max_force

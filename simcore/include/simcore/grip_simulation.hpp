@@ -182,12 +182,14 @@ class GripSimulation {
   Probe settle(double force, int final_steps);
   // next level of the fast search's coarse ramp above f
   double coarse_level(double f) const;
-  // the fast search's load path (fast_load_prediction): the next level above the last held one
+  // the fast search's load path (fast_load_prediction): the next level above the last held one, and
+  // one level along it
   struct Crossing {
     double force = std::numeric_limits<double>::infinity();
     bool torque = false;  // a joint torque limit (else the end of the elastic grip)
   };
-  double next_level() const;
+  double next_level(bool& predicted) const;
+  Probe load_level(double force, int final_steps, bool predicted);
   bool sticks_between(const RigidState& a, const RigidState& b) const;
   Crossing limit_crossing(double fa, const RigidState& a, double fb, const RigidState& b, double lo, double hi,
                           bool path_events) const;
@@ -220,6 +222,7 @@ class GripSimulation {
   double f_held_ = 0.0;    // ... and its support force
   RigidState prev_held_;   // the held level before it (the fast search's linear prediction) ...
   double f_prev_held_ = -1.0;  // ... and its force (< 0: none yet)
+  bool predict_levels_ = true;  // false after a predicted level that left the elastic grip
   long s2_start_ = 0;      // step count when stage 2 began
   std::vector<dJointFeedback> feedback_;
   std::vector<dJointFeedback> internal_feedback_;

@@ -507,8 +507,9 @@ def evaluate(req: EvaluationRequest, cfg: Optional[SimConfig] = None) -> Evaluat
 
 def hold(req: EvaluationRequest, cfg: Optional[SimConfig], force: float) -> HoldResult:
     """Stage 1, fix the grip, release the holding force, then load quasi-statically: the support
-    force climbs the fast search's levels (``coarse_level``: each step the larger of fast_step and
-    fast_step_fraction x F, held ramp_hold_steps each) while they stay below ``force``, then
+    force climbs the fast search's levels (each step the larger of fast_step and fast_step_fraction
+    x F, or the predicted level of an elastic grip with fast_load_prediction; held ramp_hold_steps
+    each) while they stay below ``force``, then
     ``force`` (N) itself for fast_probe_steps; ``held`` says whether every level held."""
     cfg = cfg or load_config()
     f = float(force)
