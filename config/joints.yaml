@@ -13,7 +13,7 @@
 # PIP limits 0..100 deg: the straight start pose (0) is the lower stop.
 
 # One global factor on every max_torque (a climber profile).
-strength: 1.92             # measured: Table 2 mean F_max 100.7 N (gravity off, 0 failures) vs the paper's 108.8 (docs/calibration.md)
+strength: 1.92             # measured: Table 2 mean F_max 100.0 N (gravity off, 0 failures) vs the paper's 108.8 (docs/calibration.md)
 benchmark_strength: 2.83   # the benchmark's own, so a recalibration does not move it (docs/calibration.md)
 
 joints:

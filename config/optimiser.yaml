@@ -93,7 +93,7 @@ search:
   # answers were reproduced within 3 % by the median of 8 re-simulations from such jittered starts
   # (one, 151.7 N, exists only within ~1 um of its start: 70.5 N from every start 10 um away); with
   # 5 replicas 38 of 48, for 5 % more wall time and a mean F_max 6 % lower; in the default atlas
-  # 8 of 30 rows hold over 3 % more than such a median, 20 of 30 before. Hence 5 (1 before).
+  # 11 of 30 rows hold over 3 % more than such a median, 20 of 30 before. Hence 5 (1 before).
   replicas: 5
   verify_top: 6
   replica_palm_m: 1.0e-5
