@@ -17,6 +17,16 @@ namespace {
 // a contact's friction coefficient is corrected by at most this factor per re-solve (a contact that
 // pulls, friction ratio infinite, loses its friction over a few re-solves instead of at once)
 constexpr double kMaxFrictionCorrection = 4.0;
+// The fast search's predicted levels (fractions of fast_rel_tolerance): a torque limit predicted
+// within the coarse level is probed this far past it (the level expected to fail closes the bracket
+// within the tolerance of the limit) ...
+constexpr double kPastPredictedLimit = 0.5;
+// ... a bracket is probed this far below and above the limit its ends' torques predict (two levels
+// that close a bracket narrower than the tolerance) ...
+constexpr double kPredictedHalfWidth = 0.45;
+// ... and a predicted bracket level keeps this fraction of the bracket's width from its ends, so that
+// every level shrinks the bracket
+constexpr double kBracketMargin = 0.05;
 
 // ROS (x,y,z,w) <-> ODE (w,x,y,z)
 void to_ode(const Quat& q, dQuaternion out) {
@@ -1327,7 +1337,7 @@ double GripSimulation::next_level(bool& predicted) const {
                                         std::numeric_limits<double>::infinity(), true);
   if (!std::isfinite(event.force) || (event.force <= coarse && !event.torque)) return coarse;
   predicted = true;
-  if (event.force <= coarse) return std::min(coarse, event.force * (1.0 + 0.5 * sim_.fast_rel_tolerance));
+  if (event.force <= coarse) return std::min(coarse, event.force * (1.0 + kPastPredictedLimit * sim_.fast_rel_tolerance));
   return std::min(f_held_ + sim_.fast_prediction_fraction * (event.force - f_held_), std::max(coarse, sim_.max_force));
 }
 
@@ -1526,8 +1536,8 @@ Status GripSimulation::release(EvaluationOutput& out) {
   return Status::OK;
 }
 
-// Hold test at one force: load quasi-statically along the fast search's path (its coarse levels),
-// then F. A sudden jump would load only the contacts that exist before the hand sinks into the soft
+// Hold test at one force: load quasi-statically along the fast search's path (its levels, predicted
+// ones included), then F. A sudden jump would load only the contacts that exist before the hand sinks into the soft
 // contacts, and a stick-slip grip ends where its loading path leads.
 Status GripSimulation::hold_test(EvaluationOutput& out) {
   Probe p = Probe::Held;
@@ -1582,13 +1592,13 @@ Status GripSimulation::load_search(EvaluationOutput& out) {
   const bool prediction = sim_.fast_load_prediction != 0;
   bool predict = prediction;
   while (in_.fast && !capped && f_lost - f_held_ > sim_.fast_rel_tolerance * f_lost) {
-    const double width = f_lost - f_held_, margin = 0.05 * width;
+    const double width = f_lost - f_held_, margin = kBracketMargin * width;
     double f = 0.5 * (f_held_ + f_lost);
     const double cross = predict && lost_torque ? limit_crossing(f_held_, held_, f_lost, lost, f_held_, f_lost, false).force
                                                 : std::numeric_limits<double>::infinity();
     const bool predicted = std::isfinite(cross);
     if (predicted) {
-      const double half = 0.45 * sim_.fast_rel_tolerance * f_lost;
+      const double half = kPredictedHalfWidth * sim_.fast_rel_tolerance * f_lost;
       f = cross - half > f_held_ + margin ? cross - half : cross + half;
       f = std::min(std::max(f, f_held_ + margin), f_lost - margin);
     }
