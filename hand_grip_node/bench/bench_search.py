@@ -23,6 +23,12 @@ Prints one JSON line per figure:
                                      1e-4 rad) is within ``agreement_tolerance`` of the answer; an
                                      answer that is not is a point the chaotic stage 1 reaches only
                                      from that exact start (docs/calibration.md)
+  search_answer_vs_ramp              share of those answers whose own grip, loaded along the
+                                     paper-faithful ramp (stage2 "ramp", 0.1 N levels), holds
+                                     within ``agreement_tolerance`` of the answer: the fast search's
+                                     coarse levels (and their predicted jumps) must not reach a
+                                     force the ramp's path does not (simcore/README.md, Known
+                                     limitations)
 
 and the same spread/wall figures with the suffix ``_single`` for the paper-faithful search that
 was the default before issue 11 (one CMA-ES run of 200 evaluations, ``SINGLE``), in the same run.
@@ -45,6 +51,7 @@ import numpy as np
 
 from hand_grip_node.studies.atlas.spec import case_pose
 from hand_grip_node.studies.atlas.store import config_hash
+from hand_grip_node.core.config import simulator_config
 from hand_grip_node.search.optimiser import SearchSettings, find_max_force, reproduced_forces
 
 #: (label, direction, pull angle deg, twist deg, gravity). Without gravity: 6 poses per direction
@@ -105,6 +112,7 @@ def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
            "fingertips": int(res.best_result.fingertips_in_contact) if res.success else 0}
     if reproduce and res.success:
         rec["reproduced_forces"] = reproduced_forces(res.best_request, REPRODUCE_REPLICAS, settings, seed)
+        rec["ramp_force"] = ramp_force(res.best_request)
     if records is not None:
         records.write(json.dumps(rec) + "\n")
         records.flush()
@@ -138,6 +146,27 @@ def reproduced_figure(results, tolerance, **extra):
          worst=f"{checked[worst]['input']} seed {checked[worst]['seed']}",
          worst_forces=[round(checked[worst]["max_force"], 1),
                        round(float(np.median(checked[worst]["reproduced_forces"])), 1)], **extra)
+
+
+def ramp_force(request):
+    """F_max of a grip along the paper-faithful ramp (0.0 where the ramp finds no equilibrium)."""
+    import simcore
+    result = simcore.evaluate(simcore.EvaluationRequest(**{**request.__dict__, "stage2": "ramp"}),
+                              simulator_config(None, simcore))
+    return float(result.max_force) if result.status == 0 else 0.0
+
+
+def ramp_figure(results, tolerance, **extra):
+    """search_answer_vs_ramp over the answers that carry their ramp's F_max."""
+    checked = [r for recs in results.values() for r in recs if "ramp_force" in r]
+    if not checked:
+        return
+    apart = [abs(r["ramp_force"] - r["max_force"]) / r["max_force"] for r in checked]
+    worst = max(range(len(checked)), key=lambda i: apart[i])
+    emit("search_answer_vs_ramp", float(np.mean([a <= tolerance for a in apart])), "fraction",
+         answers=len(checked), tolerance=tolerance, apart=sum(a > tolerance for a in apart),
+         worst=f"{checked[worst]['input']} seed {checked[worst]['seed']}",
+         worst_forces=[round(checked[worst]["max_force"], 1), round(checked[worst]["ramp_force"], 1)], **extra)
 
 
 def load_reuse(path):
@@ -199,6 +228,7 @@ def main(argv=None) -> int:
     base = run_variant(entries, seeds, {}, records, reuse, reproduce=True)
     spread_figures(base, "", **extra)
     reproduced_figure(base, default.agreement_tolerance, **extra)
+    ramp_figure(base, default.agreement_tolerance, **extra)
     agreeing = [r["restarts_agreeing"] for recs in base.values() for r in recs]
     emit("search_restarts_agreeing_median", float(np.median(agreeing)), "restarts",
          tolerance=default.agreement_tolerance, **extra)
