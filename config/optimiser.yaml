@@ -28,137 +28,51 @@ objective:
   penalty_progress: 5000.0       # per unit of progress (0..1)
 
 search:
-  # Population: pycma's default 4 + floor(3 ln n) = 10 for the n = 10 variables of Algorithm 2
-  # (3 palm coordinates + 7 synergy coefficients); the paper stresses small populations.
-  population_size: 10
-  # Evaluation budget of one search, all restarts, probes and verification replicas included.
-  # measured: the single run strength and the atlas were calibrated with (docs/calibration.md)
-  max_evaluations: 200
-  seed: 1                   # default seed of one search (results depend only on the seed)
+  # Algorithm 2 (CMA-ES over Algorithm 1), grouped as SearchSettings groups it; the measurements
+  # behind these values: docs/calibration.md#search-settings.
+  max_evaluations: 200      # evaluations of one search, every probe and replica included; measured: docs/calibration.md#budget
+  population_size: 10       # CMA-ES population; pycma's default 4 + floor(3 ln n) for the n = 10 variables (3 palm + 7 synergies)
+  seed: 1                   # default seed of one search (a search depends only on its seed)
   workers: 0                # evaluations of a generation run in parallel; 0 = os.cpu_count()
-  # threads: simcore releases the GIL (the contract); processes: spawned workers that load the
-  # config from the same directory (a fallback should threaded simulation be unsafe).
-  parallel: threads
-  stage2: fast              # simcore stage-2 mode: fast (default) or ramp (paper-faithful)
-  # CMA-ES start posture (the mean's 7 coefficients), a posture of postures.yaml or null for the
-  # database mean. Measured: at the placement rule, full_crimp is the database posture that holds
-  # (130-160 N, 4-5 fingertips) for both pull directions, while the mean posture fails there;
-  # starting from the mean left 3 of 57 pull-up searches failing in every evaluation.
-  initial_posture: full_crimp
-  # Search space (normalised for CMA-ES): palm offset / palm_step_m and raw synergy coefficients.
-  # palm_step_m: estimate, 1 cm = a finger's width, the scale at which a grip changes.
-  palm_step_m: 0.01
-  # Palm offset bounds: +-3 cm around the placement rule (estimate: beyond that the palm is off
-  # the handle or inside the wall; stage 1's PI holding force keeps it near r_init).
-  palm_bound_m: 0.03
-  # Synergy coefficient bounds: +-2.5 standard deviations (estimate: covers every database
-  # posture, whose coefficients lie within +-1.85 (measured), while the ROM clip guards the rest).
-  coefficient_bound: 2.5
-  # sigma0 in normalised units: 0.5 = 5 mm of palm and half a standard deviation of posture
-  # (estimate: a fifth of the bound, pycma's advice of ~1/4-1/5 of the search range).
-  sigma0: 0.5
-  # pycma tolerances (pycma option names). tolfun: 0.1 in objective units = 0.1 N of force;
-  # tolx: 1e-3 normalised = 10 um of palm. Estimates well below what the simulation resolves.
-  tolfun: 0.1
-  tolx: 0.001
-  tolstagnation_generations: 30   # estimate: stop after 30 generations without improvement
-  # A run also ends when its best fitness has not improved by tolfun for this many generations
-  # (0: off): it has converged into its basin, and a restart spends the rest of the budget better.
-  # Measured (docs/calibration.md, "Where the seed spread comes from"): a single run of 1000 found
-  # its best at evaluation 163 and still had it after 3000; with `restarts: 0` and 15 generations,
-  # 1000 evaluations gave a seed spread median 11.4 %, worst 26.8 % on 4 hard inputs, against
-  # 5.9 % / 40.8 % for one run of 1000: not better, so off.
-  run_stagnation_generations: 0
-  # pycma stops after `tolflatfitness` generations whose fitness values are all equal, which
-  # happens when a whole generation fails alike; 10 lets the search walk out of such a region.
-  tolflatfitness: 10
-  # Restarts (issue 11): independent CMA-ES runs one after the other, each from the placement
-  # rule with its own start posture and random stream (seed, r), sharing the budget equally;
-  # 0 = as many runs as the budget allows, each given all that is left (with
-  # run_stagnation_generations, a run ends once it has converged).
-  # Default 1 (the single run); the measured restart search (restarts 3, replicas 5, 800
-  # evaluations) and why it is not the default: docs/calibration.md.
-  restarts: 1
-  restart_postures: [half_crimp, half_crimp]
-  # pycma's IPOP factor: run r has population_size * population_growth**r. Estimate: 1 (equal
-  # populations): with ~270 evaluations per run a doubled population leaves too few generations.
-  population_growth: 1.0
-  # Verification: the verify_top best candidates of each run are re-simulated replicas - 1 times
-  # from jittered starts (N(0, replica_palm_m) per palm coordinate, N(0, replica_angle_rad) per
-  # finger target) and count with their median objective; only verified candidates can win.
-  # Measured: F_max is chaotic in the start at the 10 um scale (docs/calibration.md). Estimates:
-  # 5 replicas (a median that survives two outliers), 6 candidates per run, jitter far below
-  # anything a hand controls. Measured (bench_search.py `search_answer_reproduced`, 16 inputs x 3
-  # seeds, docs/calibration.md "Answers the simulator reproduces"): without verification 25 of 48
-  # answers were reproduced within 3 % by the median of 8 re-simulations from such jittered starts
-  # (one, 151.7 N, exists only within ~1 um of its start: 70.5 N from every start 10 um away); with
-  # 5 replicas 38 of 48, for 5 % more wall time and a mean F_max 6 % lower; in the default atlas
-  # 11 of 30 rows hold over 3 % more than such a median, 20 of 30 before. Hence 5 (1 before).
-  replicas: 5
-  verify_top: 6
-  replica_palm_m: 1.0e-5
-  replica_angle_rad: 1.0e-4
-  # Neighbourhood fitness (issue 11): every CMA-ES candidate is simulated candidate_replicas times,
-  # from its own start and from starts jittered by N(0, candidate_jitter_palm_m) per palm coordinate
-  # and N(0, candidate_jitter_angle_rad) per finger target; it counts with the median objective and
-  # the median evaluation. A grip on a cliff edge of stage 1 (a 0.1 mm / 0.1 deg change loses a
-  # fingertip, docs/calibration.md) then is not a maximum. Estimates: 1 mm / 1 deg, what a hand
-  # cannot control; 3 simulations, the smallest count with a median. Measured (1500 evaluations,
-  # 3 seeds): seed spread 6.9 % / 2.5 % / 28.4 % on down/a0/t0, up/a0/t0, up/a10/t-15 (29 % /
-  # 7-41 % / 9.6 % for one plain run of 1000), but 13.2 % / 16.9 % / 84.9 % on down/a20/t-15,
-  # up/a20/t15, up/a25/t-5, at 20-90 s wall: no better than the plain run of 200, so 1 (off).
-  candidate_replicas: 1
-  candidate_jitter_palm_m: 1.0e-3
-  candidate_jitter_angle_rad: 1.745e-2
-  # Progress (FindMaxForce feedback) after every generation and, while one runs, at least every
-  # progress_interval_s. Estimate: 0.5 s, half the issue's 1 s bar (a generation of 10 takes
-  # ~0.3 s on the 2 free cores, measured ~1-3 s under a load average of 5).
-  progress_interval_s: 0.5
-  # A run "reached the answer" when its best verified F_max is within this of the answer's.
-  # Estimate: 3 %, issue 11's bar for the seed-to-seed spread.
-  agreement_tolerance: 0.03
-  # A last run from the best x with a small sigma (share of the budget); measured on the old
-  # physics: it raised one seed from 125 to 152 N and another not at all, i.e. it chases the
-  # chaotic outliers that verification now removes. Off.
-  polish_fraction: 0.0
-  polish_sigma: 0.1
-
-placement_probe:
-  # If the start (placement rule + initial posture) fails before its first simulation step
-  # (simcore: "the initial placement penetrates the handle or wall", e.g. straight fingers of a
-  # tilted, twisted hand reaching into the wall), the start moves 5 mm out of the wall, at most
-  # 8 times (4 cm). Measured: 2 of 57 sampled starts (pull angle ~38-40 deg, twist -6..-14 deg)
-  # penetrated and left CMA-ES a flat, all-failing first generation; from 5-25 mm out they simulate.
-  # The probe evaluations count as evaluations of the search.
-  step_m: 0.005
-  max_steps: 8
-
-start_scan:
-  # If the start (placement rule + initial posture, after the placement probe) does not hold,
-  # every palm offset palm_y_m x palm_z_m (palm frame: y towards the fingers, z the palmar normal)
-  # is tried with the initial posture and each of `postures`, in one batch, and the best holding
-  # one by Eq. 2 becomes the start of the search (its centre and its first run's posture). The
-  # scan's evaluations count as evaluations of the search; where the start holds there is none.
-  # Measured (docs/calibration.md, `start_scan`): at pull angles 25-38 deg no database posture
-  # holds at the placement rule, and the grips that searches find lie 15-30 mm back from the edge
-  # (palm -y); on 9 such poses x 3 seeds (strength 2.35), searches from this grid's best start found 98-167 N
-  # (mean 117.3 N; from the placement rule 0-112 N, from a grid reaching only 15 mm back 6.5-114 N,
-  # trapped on one-fingertip grips). Estimates: 10 mm steps to palm_bound_m (a finger's width),
-  # +-5 mm out of the wall, 2 postures: 23 evaluations (11.5 % of the default budget).
-  palm_y_m: [0.0, -0.01, -0.02, -0.03]
-  palm_z_m: [-0.005, 0.0, 0.005]
-  postures: [jug_hook]
-
-placement:
-  # Initial palm position r_init (CMA-ES mean): palm centre = grip point on the handle +
-  # R(hand_orientation) @ offset_palm_frame_m. The grip point is the centre of the handle's outer
-  # edge that the fingers wrap: its top edge for a pull down, its bottom edge for a pull up.
-  # Offset in the palm frame (x across, y towards the fingers, z palmar normal), taken from
-  # simcore's known-good reference grip (simcore.reference_placement: the MCP line, i.e. the palm's
-  # top edge, 38.5 mm below the handle's top face; the palmar face on the handle's outer face):
-  # y = -(0.1046/2 + 0.0385), z = -0.040/2. The same rule, mirrored by the orientation, serves a
-  # pull up (fingers down, wrapping the bottom edge).
-  offset_palm_frame_m: [0.0, -0.0908, -0.020]
+  parallel: threads         # threads (simcore releases the GIL) or processes (spawned, same config folder)
+  stage2: fast              # simcore stage-2 mode: fast or ramp (paper-faithful)
+  initial_posture: full_crimp   # start posture of postures.yaml (null: database mean); measured: docs/calibration.md#initial-posture
+  progress_interval_s: 0.5  # s, FindMaxForce feedback at least this often; estimate: half the issue's 1 s bar
+  cmaes:
+    sigma0: 0.5             # normalised, 5 mm of palm / half a standard deviation of posture; estimate: 1/5 of the bound (pycma's advice)
+    tolfun: 0.1             # objective units (0.1 N); pycma option; estimate: below what the simulation resolves
+    tolx: 0.001             # normalised (10 um of palm); pycma option; estimate: below what the simulation resolves
+    tolstagnation_generations: 30   # generations; pycma's tolstagnation; estimate
+    tolflatfitness: 10      # generations of equal fitness (a generation failing alike) before pycma stops; estimate
+  space:
+    palm_step_m: 0.01       # m per normalised palm unit; estimate: a finger's width, the scale at which a grip changes
+    palm_bound_m: 0.03      # m, palm offset bound around the placement rule; estimate: beyond it the palm is off the handle or in the wall
+    coefficient_bound: 2.5  # synergy standard deviations; estimate: database postures lie within +-1.85 (measured), the ROM clip guards the rest
+  restarts:
+    count: 1                # independent CMA-ES runs sharing the budget (0: each run all that is left); measured: docs/calibration.md#restarts
+    postures: [half_crimp, half_crimp]   # start postures of runs 1.. (cycled); estimate
+    population_growth: 1.0  # run r has population_size * growth**r (IPOP: 2); estimate: ~270 evaluations per run leave too few generations doubled
+    agreement_tolerance: 0.03   # relative; a run "reached the answer" within it; issue 11's bar for the seed spread
+  verification:
+    replicas: 5             # simulations per verified candidate (its median counts); measured: docs/calibration.md#verification
+    top: 6                  # best candidates of each run verified; estimate
+    jitter_palm_m: 1.0e-5   # m, standard deviation of a replica's palm start; measured: F_max is chaotic at this scale (docs/calibration.md#verification)
+    jitter_angle_rad: 1.0e-4   # rad, standard deviation of a replica's finger targets; estimate: far below what a hand controls
+  candidates:
+    replicas: 1             # simulations per CMA-ES candidate, median counts (1: one); measured: docs/calibration.md#candidate-replicas
+    jitter_palm_m: 1.0e-3   # m, their palm start jitter (standard deviation); estimate: what a hand cannot control
+    jitter_angle_rad: 1.745e-2   # rad (1 deg), their finger target jitter; estimate: what a hand cannot control
+  placement:
+    # palm centre = grip point + R(hand_orientation) @ offset: y = -(palm height / 2 + MCP line
+    # below the handle top), z = -palm depth / 2, from simcore.reference_placement
+    offset_palm_frame_m: [0.0, -0.0908, -0.020]
+  placement_probe:
+    step_m: 0.005           # m out of the wall per step while the start penetrates; measured: docs/calibration.md#placement-probe
+    max_steps: 8            # steps at most (4 cm); measured: docs/calibration.md#placement-probe
+  start_scan:
+    palm_y_m: [0.0, -0.01, -0.02, -0.03]   # m, palm-frame y offsets tried when the start does not hold; measured: docs/calibration.md#start-scan
+    palm_z_m: [-0.005, 0.0, 0.005]          # m, palm-frame z offsets tried with them; estimate: +-5 mm out of the wall
+    postures: [jug_hook]    # postures tried besides the initial one; measured: docs/calibration.md#start-scan
 
 sampler:
   # Table 2 inputs: N random hand orientations, pull up or pull down, never sideways

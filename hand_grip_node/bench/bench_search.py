@@ -19,7 +19,7 @@ Prints one JSON line per figure:
   search_answer_reproduced           share of the default searches' answers that the simulator
                                      reproduces: the median F_max of ``REPRODUCE_REPLICAS``
                                      re-simulations from starts jittered by the search's replica
-                                     jitter (``replica_palm_m`` / ``replica_angle_rad``, 10 um /
+                                     jitter (``verification.jitter_palm_m`` / ``_angle_rad``, 10 um /
                                      1e-4 rad) is within ``agreement_tolerance`` of the answer; an
                                      answer that is not is a point the chaotic stage 1 reaches only
                                      from that exact start (docs/calibration.md)
@@ -75,8 +75,8 @@ BENCH_SET = (
     ("up/a30/t-8/g", "up", 30.0, -7.5, True),
 )
 #: The search before issue 11: one CMA-ES run of 200 evaluations from the full crimp.
-SINGLE = {"max_evaluations": 200, "restarts": 1, "replicas": 1, "verify_top": 0,
-          "polish_fraction": 0.0}
+SINGLE = {"max_evaluations": 200, "restarts": {"count": 1},
+          "verification": {"replicas": 1, "top": 0}}
 #: re-simulations of each default answer from jittered starts (search_answer_reproduced).
 #: Estimate: 8, so that a median within the tolerance needs at least half of the copies to hold
 #: (5 of them, as many as the search's own verification, would let 3 lucky copies decide)
@@ -224,14 +224,14 @@ def main(argv=None) -> int:
     default = SearchSettings.from_config()
     extra = {"inputs": len(entries), "seeds": len(seeds),
              "max_evaluations": default.max_evaluations,
-             "restarts": default.restarts}
+             "restarts": default.restarts.count}
     base = run_variant(entries, seeds, {}, records, reuse, reproduce=True)
     spread_figures(base, "", **extra)
-    reproduced_figure(base, default.agreement_tolerance, **extra)
-    ramp_figure(base, default.agreement_tolerance, **extra)
+    reproduced_figure(base, default.restarts.agreement_tolerance, **extra)
+    ramp_figure(base, default.restarts.agreement_tolerance, **extra)
     agreeing = [r["restarts_agreeing"] for recs in base.values() for r in recs]
     emit("search_restarts_agreeing_median", float(np.median(agreeing)), "restarts",
-         tolerance=default.agreement_tolerance, **extra)
+         tolerance=default.restarts.agreement_tolerance, **extra)
     if not args.no_budget:
         some = entries[:args.budget_inputs]
         double = run_variant(some, seeds, {"max_evaluations": 2 * default.max_evaluations},
@@ -244,8 +244,8 @@ def main(argv=None) -> int:
              **dict(extra, inputs=len(some)))
     if not args.no_single:
         single = run_variant(entries, seeds, SINGLE, records, reuse)
-        spread_figures(single, "_single", **dict(extra, **{k: SINGLE[k] for k in
-                                                          ("max_evaluations", "restarts")}))
+        spread_figures(single, "_single", **dict(extra, max_evaluations=SINGLE["max_evaluations"],
+                                                 restarts=SINGLE["restarts"]["count"]))
     if records is not None:
         records.close()
     return 0

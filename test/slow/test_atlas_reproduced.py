@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[2]
 ATLAS = ROOT / "data" / "atlas_default.parquet"
 #: re-simulations per row; the tolerance is the search's own (a run "reached" an answer within it)
 COPIES = 8
-TOLERANCE = load_yaml("optimiser.yaml", ROOT / "config")["search"]["agreement_tolerance"]
+TOLERANCE = load_yaml("optimiser.yaml", ROOT / "config")["search"]["restarts"]["agreement_tolerance"]
 
 
 @pytest.fixture(scope="module")

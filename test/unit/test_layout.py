@@ -12,7 +12,9 @@ import hand_grip_node.core
 import simcore
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_node.search.objective import Objective
+from hand_grip_node.core.config import SettingsError
 from hand_grip_node.search.optimiser import SearchSettings
+from hand_grip_node.studies.sampling import SamplerSettings
 
 PACKAGE = Path(hand_grip_node.core.__file__).resolve().parents[1]
 # each layer may import only the layers before it
@@ -96,16 +98,30 @@ def _config_copy(tmp_path, edit):
     return folder
 
 
+def _group(data, dotted):
+    for name in dotted.split("."):
+        data = data[name]
+    return data
+
+
 @pytest.mark.parametrize("settings, section, key, field", [
-    (SearchSettings, "search", "tolfun", "tolfun"),
-    (SearchSettings, "placement_probe", "max_steps", "placement_probe_steps"),
-    (Objective, "objective", "penalty_base", "penalty_base")])
+    (SearchSettings, "search.cmaes", "tolfun", "cmaes.tolfun"),
+    (SearchSettings, "search.placement_probe", "max_steps", "placement_probe.max_steps"),
+    (SearchSettings, "search", "max_evaluations", "max_evaluations"),
+    (Objective, "objective", "penalty_base", "penalty_base"),
+    (SamplerSettings, "sampler", "cases", "cases")])
 def test_a_missing_or_unknown_config_key_is_named(tmp_path, settings, section, key, field):
-    missing = _config_copy(tmp_path / "missing", lambda d: d[section].pop(key))
-    with pytest.raises(ValueError, match=f"missing {key}"):
+    # every settings type is loaded the same way: a key missing from or unknown to its group is
+    # a SettingsError naming the group by its full name, and the file's value is the one used
+    missing = _config_copy(tmp_path / "missing", lambda d: _group(d, section).pop(key))
+    with pytest.raises(SettingsError, match=f"missing {key}") as error:
         settings.from_config(missing)
-    unknown = _config_copy(tmp_path / "unknown", lambda d: d[section].update(tolfn=0.1))
-    with pytest.raises(ValueError, match="unknown tolfn"):
+    assert error.value.field == section
+    unknown = _config_copy(tmp_path / "unknown", lambda d: _group(d, section).update(tolfn=0.1))
+    with pytest.raises(SettingsError, match="unknown tolfn"):
         settings.from_config(unknown)
-    changed = _config_copy(tmp_path / "changed", lambda d: d[section].update({key: 7}))
-    assert getattr(settings.from_config(changed), field) == 7   # the file's value, no other
+    changed = _config_copy(tmp_path / "changed", lambda d: _group(d, section).update({key: 7}))
+    value = settings.from_config(changed)
+    for name in field.split("."):
+        value = getattr(value, name)
+    assert value == 7   # the file's value, no other

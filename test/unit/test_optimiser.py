@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import simcore
 
+from hand_grip_node.core.config import SettingsError, resolve_config_dir
 from hand_grip_node.core.geometry import matrix_quaternion, quaternion_matrix
 from hand_grip_node.search.optimiser import (SearchProgress, SearchSettings, find_max_force,
                                              initial_palm_position)
@@ -40,10 +41,11 @@ class FakeSimulator:
 
     @staticmethod
     def load_config(config_dir=None):
-        return {"fake": True}
+        # what production needs of a config: the folder its postures and objective come from
+        return SimpleNamespace(directory=resolve_config_dir(config_dir), fake=True)
 
     def evaluate(self, request, config):
-        assert config == {"fake": True}
+        assert config.fake
         with self.lock:
             self.calls += 1
         time.sleep(random.uniform(0.0, 0.003))   # threads finish out of order
@@ -53,12 +55,12 @@ class FakeSimulator:
         if off > 0.02:
             return SimpleNamespace(status=1, status_name="NO_HANDLE_CONTACT", status_message="far",
                                    max_force=0.0, palm_position=tuple(palm + 0.01), progress=0.3,
-                                   fingertips_in_contact=0)
+                                   fingertips_in_contact=0, steps=10)
         force = 150.0 - 2000.0 * off - 20.0 * posture ** 2
         tips = 5 if posture < 0.4 else 3
         return SimpleNamespace(status=0, status_name="OK", status_message="", max_force=force,
                                palm_position=tuple(palm + [0.0, 0.001, 0.0]), progress=1.0,
-                               fingertips_in_contact=tips)
+                               fingertips_in_contact=tips, steps=10)
 
 
 @pytest.fixture(scope="module")
@@ -74,11 +76,13 @@ def fake(synergies):
 
 def run(fake, workers, seed=3, max_evaluations=80, restarts=1, **kw):
     names = {f.name for f in fields(SearchSettings)}
-    # raw single-evaluation candidates unless a test asks for verification
-    chosen = dict({"polish_fraction": 0.0, "replicas": 1},
+    # raw single-evaluation candidates unless a test asks for verification; a group's settings
+    # as a mapping (restart={"postures": ...}: the restarts group besides its count)
+    chosen = dict({"verification": {"replicas": 1}},
                   **{k: v for k, v in kw.items() if k in names})
+    chosen["restarts"] = dict(kw.pop("restart", {}), count=restarts)
     settings = SearchSettings.from_config(max_evaluations=max_evaluations, population_size=8,
-                                          seed=seed, workers=workers, restarts=restarts, **chosen)
+                                          seed=seed, workers=workers, **chosen)
     kw = {k: v for k, v in kw.items() if k not in names}
     return find_max_force(FACING_WALL, (0, 0, 0), handle=HANDLE, settings=settings,
                           simulator=fake, **kw)
@@ -93,10 +97,11 @@ def test_settings_defaults_from_config():
         SearchSettings.from_config(max_evaluations=0)
     with pytest.raises(ValueError):
         SearchSettings.from_config(no_such_option=1)
-    with pytest.raises(ValueError, match="scan_palm_y_m"):
-        SearchSettings.from_config(scan_palm_y_m=())
-    with pytest.raises(ValueError, match="scan_palm_z_m"):
-        SearchSettings.from_config(scan_palm_z_m=(0.0, 0.5))      # beyond palm_bound_m
+    with pytest.raises(SettingsError, match="start_scan.palm_y_m") as error:
+        SearchSettings.from_config(start_scan={"palm_y_m": ()})
+    assert error.value.field == "search.start_scan.palm_y_m"      # the field's full name
+    with pytest.raises(SettingsError, match="start_scan.palm_z_m"):
+        SearchSettings.from_config(start_scan={"palm_z_m": (0.0, 0.5)})   # beyond palm_bound_m
 
 
 def test_matrix_quaternion_inverts_quaternion_matrix():
@@ -201,7 +206,7 @@ class NarrowFake(FakeSimulator):
         if np.linalg.norm(np.asarray(request.palm_position_init) - self.palm_target) > self.radius:
             return SimpleNamespace(status=1, status_name="NO_HANDLE_CONTACT", status_message="slid off",
                                    max_force=0.0, palm_position=request.palm_position_init,
-                                   progress=0.5, fingertips_in_contact=0)
+                                   progress=0.5, fingertips_in_contact=0, steps=10)
         return result
 
 
@@ -211,8 +216,9 @@ def test_a_start_that_does_not_hold_moves_to_the_best_holding_start_of_the_scan(
     settings = SearchSettings.from_config()
     # the only grip: 20 mm back from the edge and 5 mm out of the wall in the palm frame (a grid point)
     target = start + rot @ np.array([0.0, -0.02, 0.005])
-    grid = [rot @ np.array([0.0, dy, dz]) for dy in settings.scan_palm_y_m for dz in settings.scan_palm_z_m]
-    n_scan = len(grid) * (1 + len(settings.scan_postures)) - 1
+    scan = settings.start_scan
+    grid = [rot @ np.array([0.0, dy, dz]) for dy in scan.palm_y_m for dz in scan.palm_z_m]
+    n_scan = len(grid) * (1 + len(scan.postures)) - 1
     seen = {}
     for workers in (1, 2):
         fake = NarrowFake(synergies, target, radius=0.004)
@@ -222,7 +228,7 @@ def test_a_start_that_does_not_hold_moves_to_the_best_holding_start_of_the_scan(
         seen[workers] = (result, order)
     (r1, o1), (r2, o2) = seen[1], seen[2]
     with pytest.raises(ValueError, match="no_such_posture"):
-        run(fake, 1, scan_postures=("no_such_posture",))
+        run(fake, 1, start_scan={"postures": ("no_such_posture",)})
     assert [q.palm_position_init for q in o1] == [q.palm_position_init for q in o2]
     assert r1.best_objective == r2.best_objective and r1.evaluations == 60
     # the probe (the start: fails), then the scan: every grid offset once per posture but the start
@@ -250,10 +256,11 @@ def test_a_verifying_search_canceled_before_verifying_answers_with_its_best_raw_
     start = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
     rot = quaternion_matrix(FACING_WALL)
     settings = SearchSettings.from_config()
-    n_scan = len(settings.scan_palm_y_m) * len(settings.scan_palm_z_m) * (1 + len(settings.scan_postures)) - 1
+    scan = settings.start_scan
+    n_scan = len(scan.palm_y_m) * len(scan.palm_z_m) * (1 + len(scan.postures)) - 1
     fake = NarrowFake(synergies, start + rot @ np.array([0.0, -0.02, 0.005]), radius=0.004)
     polls = []
-    result = run(fake, 1, max_evaluations=200, replicas=5, verify_top=3,
+    result = run(fake, 1, max_evaluations=200, verification={"replicas": 5, "top": 3},
                  should_stop=lambda: polls.append(1) or len(polls) > n_scan + 1 + 4)
     assert result.canceled and 1 + n_scan < result.evaluations < 1 + n_scan + 8   # inside generation 1
     assert result.success and result.max_force > 0.0 and result.best_result.status_name == "OK"
@@ -274,7 +281,7 @@ def test_same_seed_same_best_on_real_simcore():
 
 def test_restarts_run_share_the_budget_and_state_their_agreement(fake):
     postures = ("half_crimp", "open_hand")
-    result = run(fake, 2, max_evaluations=120, restarts=3, restart_postures=postures)
+    result = run(fake, 2, max_evaluations=120, restarts=3, restart={"postures": postures})
     runs = result.restarts
     assert [r.index for r in runs] == [0, 1, 2]
     assert [r.start_posture for r in runs] == ["full_crimp", "half_crimp", "open_hand"]
@@ -288,32 +295,41 @@ def test_restarts_run_share_the_budget_and_state_their_agreement(fake):
     assert f"{result.restarts_agreeing} of 3 restarts" in result.message
 
 
-def test_open_ended_restarts_end_each_run_on_stagnation_and_spend_the_budget(fake):
-    # restarts 0: a run ends once its best has not improved by tolfun for
-    # run_stagnation_generations generations, and new runs start until the budget is spent
+class FlatFake(FakeSimulator):
+    """Every grip holds 100 N and moves the palm alike: a flat fitness, where pycma stops."""
+
+    def evaluate(self, request, config):
+        super().evaluate(request, config)
+        return SimpleNamespace(status=0, status_name="OK", status_message="", max_force=100.0,
+                               palm_position=tuple(np.asarray(request.palm_position_init)
+                                                   + [0.0, 0.001, 0.0]),
+                               progress=1.0, fingertips_in_contact=5, steps=10)
+
+
+def test_open_ended_restarts_end_each_run_where_pycma_stops_and_spend_the_budget(synergies):
+    # restarts 0: each run is given all that is left and ends where pycma stops (a flat fitness
+    # stops it on tolfun), and new runs start until less than a generation is left
     order = []
-    result = run(fake, 2, max_evaluations=400, restarts=0, run_stagnation_generations=4,
-                 restart_postures=("half_crimp",), on_evaluation=lambda req, r, f: order.append(f))
+    flat = FlatFake(synergies, initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE))
+    result = run(flat, 2, max_evaluations=400, restarts=0, restart={"postures": ("half_crimp",)},
+                 on_evaluation=lambda req, r, f: order.append(f))
     runs = result.restarts
     assert len(runs) >= 3 and result.evaluations == len(order) <= 400
     assert all(r.stop_reason != "max_evaluations" for r in runs[:-1])
-    assert "run_stagnation" in {r.stop_reason for r in runs}
+    assert all("tolfun" in r.stop_reason for r in runs[:-1]) and len(runs) == flat.calls // 8
     # less than a generation (8) is left when the last run ends or no run would start
     assert 400 - result.evaluations < 8 or runs[-1].stop_reason == "max_evaluations"
     assert [r.start_posture for r in runs[:3]] == ["full_crimp", "half_crimp", "half_crimp"]
-    # each stagnated run's best was last improved within its last run_stagnation_generations
     assert result.best_objective == min(r.best_objective for r in runs)
-    with pytest.raises(ValueError, match="run_stagnation_generations"):
-        SearchSettings.from_config(run_stagnation_generations=-1)
-    with pytest.raises(ValueError, match="restarts"):
-        SearchSettings.from_config(restarts=-1)
+    with pytest.raises(SettingsError, match="restarts.count"):
+        SearchSettings.from_config(restarts={"count": -1})
 
 
 def test_candidates_count_with_the_median_of_their_neighbourhood(fake):
     # candidate_replicas 3: each candidate is simulated from its start and two jittered ones; it
     # counts with the median objective, and the answer is that median simulation itself
     evaluations = []
-    result = run(fake, 2, max_evaluations=91, candidate_replicas=3,
+    result = run(fake, 2, max_evaluations=91, candidates={"replicas": 3},
                  on_evaluation=lambda req, res, f: evaluations.append((req, f)))
     assert result.evaluations == len(evaluations) == 91        # the probe, then 30 candidates x 3
     groups = [evaluations[i:i + 3] for i in range(1, 91, 3)]
@@ -326,21 +342,21 @@ def test_candidates_count_with_the_median_of_their_neighbourhood(fake):
         shift = np.abs(np.subtract(req.palm_position_init, first.palm_position_init))
         assert 0 < np.max(shift) < 6e-3
     # deterministic whatever the worker count
-    again = run(fake, 1, max_evaluations=91, candidate_replicas=3)
+    again = run(fake, 1, max_evaluations=91, candidates={"replicas": 3})
     assert again.best_objective == result.best_objective
-    with pytest.raises(ValueError, match="candidate_replicas"):
-        SearchSettings.from_config(candidate_replicas=0)
+    with pytest.raises(SettingsError, match="candidates.replicas"):
+        SearchSettings.from_config(candidates={"replicas": 0})
 
 
 def test_restarts_are_independent_of_the_worker_count(fake):
     orders = {}
     for workers in (1, 2):
         order = []
-        res = run(fake, workers, max_evaluations=90, restarts=3, population_growth=2.0,
-                  polish_fraction=0.2, on_evaluation=lambda req, r, f: order.append(f))
+        res = run(fake, workers, max_evaluations=90, restarts=3, restart={"population_growth": 2.0},
+                  on_evaluation=lambda req, r, f: order.append(f))
         orders[workers] = (order, res.best_objective, [r.population_size for r in res.restarts])
     assert orders[1] == orders[2]
-    assert orders[1][2][:3] == [8, 16, 32] and len(orders[1][2]) == 4   # IPOP, then the polish
+    assert orders[1][2] == [8, 16, 32]                                   # IPOP
 
 
 def test_agreement_counts_runs_within_the_tolerance():
@@ -351,7 +367,7 @@ def test_agreement_counts_runs_within_the_tolerance():
 
 def test_verification_answers_with_the_median_replica(fake):
     evaluations = []
-    result = run(fake, 2, max_evaluations=100, restarts=2, replicas=5, verify_top=3,
+    result = run(fake, 2, max_evaluations=100, restarts=2, verification={"replicas": 5, "top": 3},
                  on_evaluation=lambda req, res, f: evaluations.append((req, f)))
     assert result.evaluations == len(evaluations) == 100
     assert [r.evaluations for r in result.restarts] == [49, 50]     # + the placement probe
@@ -374,14 +390,15 @@ class FailingFake(FakeSimulator):
         off = float(np.linalg.norm(np.asarray(request.palm_position_init) - self.palm_target))
         return SimpleNamespace(status=5, status_name="TORQUE_LIMIT", status_message=f"off {off:.4f} m",
                                max_force=0.0, palm_position=result.palm_position,
-                               progress=1.0 / (1.0 + 100.0 * off), fingertips_in_contact=0)
+                               progress=1.0 / (1.0 + 100.0 * off), fingertips_in_contact=0,
+                               steps=10)
 
 
 def test_a_verifying_search_without_any_grip_reports_its_best_failure(synergies):
     start = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
     failing = FailingFake(synergies, start + [0.004, -0.006, 0.003])
     evaluations = []
-    result = run(failing, 2, max_evaluations=60, replicas=5, verify_top=3,
+    result = run(failing, 2, max_evaluations=60, verification={"replicas": 5, "top": 3},
                  on_evaluation=lambda req, res, f: evaluations.append((req, res, f)))
     assert not result.success and result.max_force == 0.0
     assert result.evaluations == len(evaluations) <= 60       # the verification share stays unspent

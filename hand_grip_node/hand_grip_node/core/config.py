@@ -5,17 +5,21 @@ takes the folder this module found. The order: the caller's argument, ``$HAND_GR
 (``scripts/env.sh`` sets it to the checkout's ``config/``), the checkout this package runs from,
 the checkout simcore was built from, the copy packaged with simcore.
 
-Settings types (``SearchSettings``, ``Objective``, ``Limits``, ...) carry no numbers of their own:
-:func:`exact_keys` makes a section of a YAML file give every field and nothing else, so a
-deleted or misspelt key is a ``ValueError`` naming it instead of a silent built-in value.
-Pure Python: no ROS, no simcore at import.
+Settings types (``SearchSettings``, ``Objective``, ``SamplerSettings``, ...) carry no numbers of
+their own: :func:`load_settings` builds one from its section of a YAML file, a nested dataclass
+field from the nested mapping of the same name, and :func:`exact_keys` makes every mapping give
+every field and nothing else, so a deleted or misspelt key is a :class:`SettingsError` naming it
+instead of a silent built-in value. Pure Python: no ROS, no simcore at import.
 """
 from __future__ import annotations
 
 import copy
+import dataclasses
+import math
 import os
+import typing
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, Iterable, Mapping
 
 import yaml
 
@@ -88,31 +92,169 @@ def section(data: Mapping, name: str, where: str) -> dict:
     return dict(value)
 
 
+class SettingsError(ValueError):
+    """A setting that is missing, unknown or out of its range. ``field`` is its full name in the
+    file (``search.verification.replicas``), so a caller maps it without reading the text."""
+
+    def __init__(self, field: str, message: str):
+        super().__init__(f"{field} {message}")
+        self.field = field
+        self.reason = message
+
+
+def _key_problems(values: Mapping[str, Any], expected: Iterable[str]) -> str:
+    """"missing a, b; unknown c" for the keys of ``values`` that are not exactly ``expected``."""
+    expected = set(expected)
+    missing, unknown = sorted(expected - set(values)), sorted(set(values) - expected)
+    return "; ".join(([f"missing {', '.join(missing)}"] if missing else []) +
+                     ([f"unknown {', '.join(unknown)}"] if unknown else []))
+
+
 def exact_keys(values: Mapping[str, Any], expected: Iterable[str], where: str) -> dict:
     """``values`` unchanged when its keys are exactly ``expected``; else a ValueError that names
     every missing and every unknown key (``where`` says which file and section)."""
-    expected = set(expected)
-    missing, unknown = sorted(expected - set(values)), sorted(set(values) - expected)
-    problems = ([f"missing {', '.join(missing)}"] if missing else []) + \
-               ([f"unknown {', '.join(unknown)}"] if unknown else [])
+    problems = _key_problems(values, expected)
     if problems:
-        raise ValueError(f"{where}: {'; '.join(problems)}")
+        raise ValueError(f"{where}: {problems}")
     return dict(values)
 
 
-def settings_values(names: Iterable[str], file: str, name: str, folder=None,
-                    overrides: Mapping[str, Any] | None = None) -> dict:
-    """Section ``name`` of ``file`` with exactly the keys ``names`` (a settings type's fields),
-    then ``overrides`` (None values ignored); a missing, unknown or unknown-override key is a
-    ValueError naming it."""
-    names = list(names)
-    values = exact_keys(section(load_yaml(file, folder), name, file), names, f"{file} {name}")
+Rule = tuple  # (convert, valid, expected): how check_fields converts, tests and explains a field
+
+
+def check_fields(settings, **rules: Rule) -> None:
+    """Each field ``name=(convert, valid, expected)`` of a (frozen) settings dataclass converted
+    by ``convert`` and tested by ``valid``: a value that fails either is a
+    :class:`SettingsError` saying what was ``expected``. For ``__post_init__``;
+    :func:`build_settings` puts the group's name in front of the field's."""
+    for name, (convert, valid, expected) in rules.items():
+        value = getattr(settings, name)
+        try:
+            converted = convert(value)
+        except (TypeError, ValueError):
+            raise SettingsError(name, f"must be {expected}, got {value!r}") from None
+        if not valid(converted):
+            raise SettingsError(name, f"must be {expected}, got {value!r}")
+        object.__setattr__(settings, name, converted)
+
+
+def finite(low: float = -math.inf, high: float = math.inf, low_open: bool = False):
+    """A test for a rule: a finite number in [low, high] (low excluded with ``low_open``)."""
+    return lambda v: math.isfinite(v) and (v > low if low_open else v >= low) and v <= high
+
+
+def count_rule(minimum: int, note: str = "") -> Rule:
+    """An integer >= ``minimum``."""
+    return int, lambda v: v >= minimum, f"an integer >= {minimum}{note}"
+
+
+def list_rule(convert, expected: str, nonempty: bool = False,
+              item: Callable[[Any], bool] = lambda v: True) -> Rule:
+    """A list whose items ``convert`` converts and ``item`` accepts, as a tuple (at least one
+    item with ``nonempty``)."""
+    return ((lambda values: tuple(convert(v) for v in values or ())),
+            lambda values: (bool(values) or not nonempty) and all(map(item, values)), expected)
+
+
+POSITIVE: Rule = (float, finite(0.0, low_open=True), "a positive number")
+NON_NEGATIVE: Rule = (float, finite(0.0), "a number >= 0")
+FINITE: Rule = (float, finite(), "a finite number")
+INTEGER: Rule = (int, lambda v: True, "an integer")
+NAMES: Rule = list_rule(str, "a list of names")
+
+
+NAME_OR_NONE: Rule = (lambda v: None if v is None else str(v), lambda v: True, "a name or null")
+
+
+def one_of(*choices: str) -> Rule:
+    return str, lambda v: v in choices, " or ".join(repr(c) for c in choices)
+
+
+_RULE = "settings_rule"
+
+
+def rule(spec: Rule | None = None):
+    """A field of a :class:`Settings` type, checked by ``spec`` (convert, valid, expected) when
+    the settings are built (None: a nested settings group, checked by its own type). No
+    default: the value comes from the config file."""
+    return dataclasses.field(metadata={_RULE: spec})
+
+
+@dataclasses.dataclass(frozen=True)
+class Settings:
+    """Base of the settings types: every field declared with :func:`rule` is converted and
+    checked when an instance is made (by :func:`build_settings` or directly)."""
+
+    FILE: typing.ClassVar[str]       # the config file (``optimiser.yaml``) ...
+    SECTION: typing.ClassVar[str]    # ... and its top-level section the type reads
+
+    def __post_init__(self):
+        check_fields(self, **{f.name: f.metadata[_RULE] for f in dataclasses.fields(self)
+                              if f.metadata.get(_RULE) is not None})
+
+    @classmethod
+    def from_config(cls, config_dir=None, **overrides):
+        """Every field from ``SECTION`` of ``FILE`` in the config folder; keyword overrides win
+        (None values are ignored; a nested group's overrides as a mapping, e.g.
+        ``verification={"replicas": 1}``). A missing, unknown or invalid setting is a
+        :class:`SettingsError` naming it (``search.cmaes.tolfun``)."""
+        return load_settings(cls, config_dir, overrides)
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]):
+        """Settings from the nested mapping :func:`settings_dict` gave (e.g. an atlas spec's)."""
+        return build_settings(cls, values, cls.SECTION)
+
+
+def build_settings(cls, values: Mapping[str, Any], where: str,
+                   overrides: Mapping[str, Any] | None = None):
+    """A settings dataclass ``cls`` from ``values``, which must give exactly its fields; a field
+    whose type is itself a settings dataclass comes from the nested mapping of the same name.
+    ``overrides`` has the same shape (a group's overrides as a mapping) and wins; None values
+    are ignored. Every problem is a :class:`SettingsError` with the field's full name
+    (``where`` + the path, e.g. ``search.verification.replicas``)."""
+    if not isinstance(values, Mapping):
+        raise SettingsError(where, f"must be a mapping, got {values!r}")
+    hints = typing.get_type_hints(cls)
+    names = [f.name for f in dataclasses.fields(cls) if f.init]
+    problems = _key_problems(values, names)
+    if problems:
+        raise SettingsError(where, problems)
     overrides = {k: v for k, v in (overrides or {}).items() if v is not None}
     unknown = sorted(set(overrides) - set(names))
     if unknown:
-        raise ValueError(f"unknown {name} settings: {unknown}")
-    values.update(overrides)
-    return values
+        raise SettingsError(where, f"has no settings {', '.join(unknown)}")
+    given = {}
+    for name in names:
+        if dataclasses.is_dataclass(hints[name]):
+            given[name] = build_settings(hints[name], values[name], f"{where}.{name}",
+                                         overrides.get(name))
+        else:
+            given[name] = overrides.get(name, values[name])
+    try:
+        return cls(**given)
+    except SettingsError as exc:
+        raise SettingsError(f"{where}.{exc.field}", exc.reason) from None
+
+
+def load_settings(cls, folder=None, overrides: Mapping[str, Any] | None = None):
+    """``cls`` from section ``cls.SECTION`` of ``config/cls.FILE`` (see :func:`build_settings`)."""
+    data = load_yaml(cls.FILE, folder)
+    if not isinstance(data.get(cls.SECTION), Mapping):
+        raise SettingsError(cls.SECTION, f"section missing from {cls.FILE}")
+    return build_settings(cls, data[cls.SECTION], cls.SECTION, overrides)
+
+
+def settings_dict(settings) -> dict:
+    """A settings dataclass as the nested mapping :func:`build_settings` takes back (tuples as
+    lists: the form a YAML or JSON file gives)."""
+    def plain(value):
+        if isinstance(value, (tuple, list)):
+            return [plain(v) for v in value]
+        if isinstance(value, Mapping):
+            return {k: plain(v) for k, v in value.items()}
+        return value
+    return plain(dataclasses.asdict(settings))
 
 
 _SIMULATOR_CONFIGS: dict = {}

@@ -12,36 +12,31 @@ so CMA-ES can climb out of failing regions. All constants live in ``config/optim
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Any, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
-from ..core.config import settings_values
+from ..core.config import FINITE, Settings, rule
 
 STATUS_OK = 0
 
 
 @dataclass(frozen=True)
-class Objective:
+class Objective(Settings):
     """Eq. 2 with its constants (all from ``objective:`` of ``config/optimiser.yaml``); call
     ``value(request_palm_init, result)``."""
 
-    travel_scale: float
-    fingertip_weight: Mapping[int, float]
-    penalty_base: float
-    penalty_travel_scale: float
-    penalty_progress: float
+    FILE: ClassVar[str] = "optimiser.yaml"
+    SECTION: ClassVar[str] = "objective"
 
-    @classmethod
-    def from_config(cls, config_dir=None, **overrides) -> "Objective":
-        """The ``objective:`` section; a missing or unknown key is a ValueError naming it."""
-        data = settings_values((f.name for f in fields(cls)), "optimiser.yaml", "objective",
-                               config_dir, overrides)
-        weights = {int(k): float(v) for k, v in data.pop("fingertip_weight").items()}
-        if not weights:
-            raise ValueError("optimiser.yaml objective: fingertip_weight is empty")
-        return cls(fingertip_weight=weights, **{k: float(v) for k, v in data.items()})
+    travel_scale: float = rule(FINITE)               # N per m of palm travel
+    fingertip_weight: Mapping[int, float] = rule((
+        lambda w: {int(k): float(v) for k, v in dict(w).items()}, lambda w: len(w) > 0,
+        "a non-empty {fingertips: weight} table"))
+    penalty_base: float = rule(FINITE)
+    penalty_travel_scale: float = rule(FINITE)       # per m
+    penalty_progress: float = rule(FINITE)           # per unit of progress (0..1)
 
     def weight(self, fingertips: int) -> float:
         """w_fingertips for ``fingertips`` in contact (clamped to the table's range)."""

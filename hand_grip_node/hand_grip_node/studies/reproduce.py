@@ -116,9 +116,10 @@ def main(argv=None) -> int:
 # ----------------------------------------------------------------------------- run
 def _optimise(task) -> Outcome:
     """One Algorithm-2 run (module level so worker processes can run it)."""
-    case, gravity, settings, handle, config_dir = task
+    case, gravity, settings, strength, handle, config_dir = task
     result = find_max_force(case.hand_orientation, case.force_direction, gravity=gravity,
-                            handle=handle, settings=settings, config=simulator_config(config_dir))
+                            handle=handle, settings=settings, config=simulator_config(config_dir),
+                            strength=strength)
     return Outcome(case, gravity, result)
 
 
@@ -160,8 +161,7 @@ def run(args: argparse.Namespace) -> int:
     cases = sample_cases(args.cases, SamplerSettings.from_config(seed=args.seed))
     base = SearchSettings.from_config(max_evaluations=args.max_evaluations,
                                       population_size=args.population, stage2=args.stage2,
-                                      strength=args.strength, initial_posture=args.initial_posture,
-                                      workers=1)
+                                      initial_posture=args.initial_posture, workers=1)
     seed0 = base.seed if args.search_seed is None else args.search_seed
     gravities = {"off": (False,), "on": (True,), "both": (False, True)}[args.gravity]
     handle = args.handle          # "preset": the default, as find_max_force and render take it
@@ -170,7 +170,8 @@ def run(args: argparse.Namespace) -> int:
     progress = _Progress(len(jobs), args.quiet)
     t0 = time.monotonic()
     outcomes: list[Outcome] = []
-    tasks = [(case, g, replace(base, seed=seed0 + case.index), handle, str(config.directory))
+    tasks = [(case, g, replace(base, seed=seed0 + case.index), args.strength, handle,
+              str(config.directory))
              for case, g in jobs]
     if n_jobs == 1:
         for task in tasks:

@@ -14,11 +14,12 @@ only on (seed, i), so ``--cases K`` is exactly the first K cases of the full set
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
-from ..core.config import settings_values
+from ..core.config import INTEGER, Settings, count_rule, finite, rule
 from .atlas.spec import case_pose
 
 
@@ -36,24 +37,23 @@ class Case:
         return "up" if self.pull_up else "down"
 
 
+_DEGREES = (lambda r: tuple(float(v) for v in r),
+            lambda r: len(r) == 2 and all(map(math.isfinite, r)) and r[0] <= r[1],
+            "a range [low, high] (deg)")
+
+
 @dataclass(frozen=True)
-class SamplerSettings:
+class SamplerSettings(Settings):
     """The Table 2 sampler; every field from ``sampler:`` of ``config/optimiser.yaml``."""
 
-    cases: int
-    seed: int
-    pull_up_probability: float
-    pull_angle_deg: tuple
-    twist_deg: tuple
+    FILE: ClassVar[str] = "optimiser.yaml"
+    SECTION: ClassVar[str] = "sampler"
 
-    @classmethod
-    def from_config(cls, config_dir=None, **overrides) -> "SamplerSettings":
-        data = settings_values((f.name for f in fields(cls)), "optimiser.yaml", "sampler",
-                               config_dir, overrides)
-        for key in ("pull_angle_deg", "twist_deg"):
-            if key in data:
-                data[key] = tuple(float(v) for v in data[key])
-        return cls(**data)
+    cases: int = rule(count_rule(0))
+    seed: int = rule(INTEGER)
+    pull_up_probability: float = rule((float, finite(0.0, 1.0), "in [0, 1]"))
+    pull_angle_deg: tuple = rule(_DEGREES)   # [low, high] of the pull out of the wall plane
+    twist_deg: tuple = rule(_DEGREES)        # [low, high] of the palm's twist about the pull
 
 
 def sample_case(index: int, settings: SamplerSettings) -> Case:

@@ -80,9 +80,7 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
 
     sim = load_simulator(simulator)
     config = simulator_config(config_dir, sim)
-    settings = dict(search, strength=case.strength, seed=case.seed)
-    settings["placement_offset_m"] = tuple(settings["placement_offset_m"])
-    settings["restart_postures"] = tuple(settings.get("restart_postures", ()))
+    settings = SearchSettings.from_dict(dict(search, seed=case.seed))
     cpu = [0.0]
 
     def on_evaluation(request, result, value):
@@ -90,7 +88,7 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
 
     t0 = time.process_time()
     res = find_max_force(case.hand_orientation, case.force_direction, gravity=case.gravity,
-                         handle=case.handle_arg, settings=SearchSettings(**settings).validated(),
+                         handle=case.handle_arg, settings=settings, strength=case.strength,
                          on_evaluation=on_evaluation, config=config, simulator=sim)
     # the run (restart) whose best is the answer
     restart = next((run.index for run in res.restarts

@@ -50,7 +50,7 @@ import itertools
 import json
 import math
 import os
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -58,7 +58,7 @@ import numpy as np
 import yaml
 from simcore import DIRECTION_NORM_MIN
 
-from ...core.config import load_yaml, simulator_config
+from ...core.config import load_yaml, settings_dict, simulator_config
 from ...core.geometry import matrix_quaternion, principal, scaled_norm
 from ...core.handles import handle_geometry
 
@@ -191,7 +191,7 @@ class Case:
 class AtlasSpec:
     name: str
     cases: tuple                         # tuple[Case, ...]
-    search: dict                         # resolved SearchSettings fields (workers = 1)
+    search: dict                         # resolved SearchSettings (settings_dict; workers = 1)
     default_handle: str
     raw: dict                            # the spec as loaded (goes into the file metadata)
     output: str | None = None
@@ -264,14 +264,13 @@ def load_spec(spec: str | os.PathLike | Mapping, config_dir=None) -> AtlasSpec:
     if unknown:
         raise ValueError(f"atlas spec: unknown axes {sorted(unknown)}; known: "
                          f"{list(CATEGORICAL_AXES + CONTINUOUS_AXES)}")
-    search = SearchSettings.from_config(config_dir, **dict(raw.get("search") or {}))
-    search_dict = {f.name: getattr(search, f.name) for f in fields(search)}
-    search_dict["workers"] = 1                 # one thread per case: Dask runs cases in parallel
-    search_dict["placement_offset_m"] = list(search_dict["placement_offset_m"])
-    # independent CMA-ES runs per case (the search's restarts); the spec's top-level key wins
-    search_dict["restarts"] = int(raw.get("restarts", search.restarts))
-    if search_dict["restarts"] < 0:
-        raise ValueError("atlas spec: restarts must be >= 0 (0: restart until the budget is spent)")
+    # one thread per case (Dask runs cases in parallel); the spec's top-level `restarts:` is the
+    # number of independent CMA-ES runs per case
+    overrides = dict(raw.get("search") or {})
+    overrides["workers"] = 1
+    if "restarts" in raw:
+        overrides["restarts"] = dict(overrides.get("restarts") or {}, count=raw["restarts"])
+    search_dict = settings_dict(SearchSettings.from_config(config_dir, **overrides))
     base_seed = int(raw.get("seed", 1))
     handles = _handle_entries(axes.get("handle", ""), config_dir)
     samples = int(raw.get("samples", 0) or 0)
