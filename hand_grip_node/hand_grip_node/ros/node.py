@@ -49,7 +49,7 @@ from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation, SearchOutcome, SearchProgress
 from hand_grip_msgs.srv import EvaluateGrip
 
-from ..core.config import exact_keys, resolve_config_dir, simulator_config
+from ..core.config import SettingsError, exact_keys, resolve_config_dir, simulator_config
 from ..core.handles import handle_presets
 from ..core.text import echo, printable
 from ..core.urdf import generate_urdf, kinematic_tree
@@ -196,17 +196,15 @@ class FifoLock:
 
 
 class Simulator:
-    """simcore as the optimiser and the service use it; with ``serialize`` one evaluation runs
-    at a time (FIFO), for simcore builds whose evaluations must not overlap."""
+    """simcore's evaluation as the optimiser and the service use it (the simulator of
+    find_max_force: its request type and ``evaluate``; the node passes the config itself); with
+    ``serialize`` one evaluation runs at a time (FIFO), for simcore builds whose evaluations must
+    not overlap."""
 
     EvaluationRequest = simcore.EvaluationRequest
 
     def __init__(self, serialize: bool):
         self._gate = FifoLock() if serialize else None
-
-    @staticmethod
-    def load_config(*args, **kwargs):
-        return simcore.load_config(*args, **kwargs)
 
     def evaluate(self, request, config):
         if self._gate is None:
@@ -465,28 +463,38 @@ class HandGripNode(Node):
             goal_handle.abort()
         return result
 
+    # ------------------------------------------------------------ a goal's settings
+    def goal_settings(self, goal) -> SearchSettings:
+        """A goal's search settings, resolved here and nowhere else (NODE.md, "Search settings"):
+        each of ``max_evaluations`` and ``population_size`` is the goal's field if set (non-zero),
+        else the node parameter ``search.<field>`` if set (non-zero), else
+        config/optimiser.yaml; ``workers`` the node parameter, else optimiser.yaml; ``seed`` the
+        goal's. The resolved value must lie within its cap (``search.<field>_cap``), whichever
+        source gave it, and pass the search's own checks: a SettingsError comes back as the
+        InvalidInput of the goal field it names (``goal`` for a setting without one)."""
+        def first_set(name):
+            return int(getattr(goal, name)) or self.p(f"search.{name}") or None
+
+        try:
+            settings = SearchSettings.from_config(
+                max_evaluations=first_set("max_evaluations"),
+                population_size=first_set("population_size"),
+                workers=self.p("search.workers") or None, seed=int(goal.seed))
+        except SettingsError as exc:
+            name = exc.field.removeprefix(f"{SearchSettings.SECTION}.")
+            raise m.InvalidInput(name if name in type(goal).get_fields_and_field_types()
+                                 else "goal", exc.reason) from exc
+        limits = self.limits()
+        m.count(settings.max_evaluations, limits.max_evaluations_cap, "max_evaluations")
+        m.count(settings.population_size, limits.population_size_cap, "population_size")
+        return settings
+
     def search_arguments(self, goal) -> dict:
         limits = self.limits()
-        overrides = dict(
-            max_evaluations=m.count(goal.max_evaluations or self.p("search.max_evaluations"),
-                                    limits.max_evaluations_cap, "max_evaluations") or None,
-            population_size=m.count(goal.population_size or self.p("search.population_size"),
-                                    limits.population_size_cap, "population_size",
-                                    minimum=2) or None,   # CMA-ES needs two samples
-            workers=self.p("search.workers") or None, seed=int(goal.seed))
-        try:
-            settings = SearchSettings.from_config(**overrides)
-        except ValueError as exc:   # the optimiser's own checks start with the setting's name
-            named = str(exc).split(" ", 1)[0]
-            raise m.InvalidInput(named if named in type(goal).get_fields_and_field_types()
-                                 else "goal", str(exc)) from exc
-        if settings.max_evaluations > limits.max_evaluations_cap:
-            raise m.InvalidInput("max_evaluations", f"the default {settings.max_evaluations} "
-                                                    "exceeds the cap")
         return dict(hand_orientation=m.quaternion(goal.hand_orientation, limits),
                     force_direction=m.force_direction(goal.force_direction, limits),
                     gravity=bool(goal.gravity or self.p("gravity")),
-                    handle=self.request_handle(goal.handle), settings=settings)
+                    handle=self.request_handle(goal.handle), settings=self.goal_settings(goal))
 
     def run_goal(self, goal_handle):
         try:
@@ -511,13 +519,13 @@ class HandGripNode(Node):
             if bag is not None:
                 bag.write(TOPIC_PROGRESS, msg)
 
-        # every published evaluation by its result, to find the optimiser's answer afterwards (with
-        # verification the answer is a median replica, not the smallest objective)
-        published = {}
+        # every published message with the result it was published for: the optimiser's answer
+        # is one of those results (with verification a median replica, not the smallest objective)
+        published = []
 
         def on_evaluation(request, result, objective):
-            evaluation = self.publish_evaluation(request, result, objective, bag, static_force=False)
-            published[id(result)] = (result, evaluation)
+            published.append((result, self.publish_evaluation(request, result, objective, bag,
+                                                              static_force=False)))
 
         def should_stop():
             return (goal_handle.is_cancel_requested or not goal_handle.is_active
@@ -532,9 +540,9 @@ class HandGripNode(Node):
                 max_force=float(outcome.max_force), evaluations=int(outcome.evaluations),
                 failed_evaluations=int(outcome.failed_evaluations), bag_path=bag_path,
                 **m.search_uncertainty(outcome))
-            answer = published.get(id(outcome.best_result))
-            if answer is not None:   # the published message of the best grip, with its F_static
-                msg = answer[1]
+            msg = next((sent for evaluated, sent in published if evaluated is outcome.best_result),
+                       None)
+            if msg is not None:   # the published message of the best grip, with its F_static
                 result.best = m.evaluation_msg(outcome.best_request, outcome.best_result, msg.id, 0,
                                                msg.handle, outcome.best_objective,
                                                config=self._sim_config)
