@@ -62,10 +62,6 @@ search:
     replicas: 1             # simulations per CMA-ES candidate, median counts (1: one); measured: docs/calibration.md#candidate-replicas
     jitter_palm_m: 1.0e-3   # m, their palm start jitter (standard deviation); estimate: what a hand cannot control
     jitter_angle_rad: 1.745e-2   # rad (1 deg), their finger target jitter; estimate: what a hand cannot control
-  placement:
-    # palm centre = grip point + R(hand_orientation) @ offset: y = -(palm height / 2 + MCP line
-    # below the handle top), z = -palm depth / 2, from simcore.reference_placement
-    offset_palm_frame_m: [0.0, -0.0908, -0.020]
   placement_probe:
     step_m: 0.005           # m out of the wall per step while the start penetrates; measured: docs/calibration.md#placement-probe
     max_steps: 8            # steps at most (4 cm); measured: docs/calibration.md#placement-probe

@@ -30,13 +30,13 @@ coulomb_scale_recovery: 0.01  # [est] per step a contact's friction-coefficient 
 quickstep_sor: 1.3         # [ODE] default over-relaxation
 # --- issue 10's time-step bar (simcore/README.md, docs/calibration.md `time_step`): the seated fixed grip at
 # h = 0.5 ms; config/overlap_grip.yaml is the fixed grip on the geoms' overlap, the model before it
-stage1_exact_lcp: 0        # [measured] 1: stage 1 steps with ODE's exact LCP (dWorldStep) instead of QuickStep
+stage1_exact_lcp: false    # [measured] true: stage 1 steps with ODE's exact LCP (dWorldStep) instead of QuickStep
 speculative_margin: 0.0    # [measured] m: stage 1 gives a hand geom this close to the handle or wall that does not touch it
                            # a contact that stops it at the surface within the step (0: off); else its impact depth
                            # (~v h) stays in the grip
-seat_contacts: 1           # [measured] 1: the merge seats each pressing contact: an unloaded Eq. 1 spring-damper along
+seat_contacts: true        # [measured] true: the merge seats each pressing contact: an unloaded Eq. 1 spring-damper along
                            # its normal and in its tangent plane at the contact point, capped by Coulomb (mu n);
-                           # 0: the fixed grip's contacts come from the geoms' overlap, with stage 1's depths
+                           # false: the fixed grip's contacts come from the geoms' overlap, with stage 1's depths
 seated_lift_off: 1.0e-9    # [est] m: a seated contact is off the handle once the hand has moved this far from it along
                            # its normal; it starts at zero depth, where round-off of the merge (~1e-17 m) would decide
 world_erp: 0.1             # [ODE] default joint ERP 0.2 at 1 ms, halved with h (the same correction rate per second)
@@ -95,7 +95,7 @@ stage2_max_steps: 400000   # [est] 200 s: "too many iterations" of Algorithm 1 l
 # ramp ("paper-faithful"): F raised by small fixed steps while in equilibrium
 ramp_force_step: 0.1       # [est] N per level (0.15 % of a 70 N grip, 1 % of a 10 N one)
 ramp_hold_steps: 20        # [est] 10 ms: the final equilibrium check of each level
-ramp_settle: 1             # [est] 1: each level is settled quasi-statically first (settle_* below); without it the
+ramp_settle: true          # [est] true: each level is settled quasi-statically first (settle_* below); without it the
                            # result depends on the loading rate (docs/calibration.md)
 # fast: a coarse ramp from the last equilibrium, then bisection on saved states
 fast_step: 6.0             # [measured] N: coarse levels F + max(fast_step, fast_step_fraction x F), each settled like a
@@ -104,10 +104,10 @@ fast_step_fraction: 0.1    # [measured] ramp level, then bisection of the last s
                            # stage-2 steps; 7 and 8 N put that variant at 3.8 / 2.8 %)
 alternation_growth: 2.0    # [measured] factor on F of one release alternation (release_alternations)
 fast_rel_tolerance: 0.004  # [est] bisection stops at 0.4 % bracket width
-fast_load_prediction: 1    # [measured] 1: where the last two held levels show an elastic grip (same contacts, none slid), the
+fast_load_prediction: true # [measured] true: where the last two held levels show an elastic grip (same contacts, none slid), the
                            # next level goes fast_prediction_fraction of the way to the first torque limit or friction bound
                            # the line through them predicts, and a torque-limited bracket is closed by probing just below and
-                           # above where its two ends' torques cross the limit; 0: the coarse ramp and bisection only
+                           # above where its two ends' torques cross the limit; false: the coarse ramp and bisection only
                            # (simcore/README.md, docs/calibration.md `fast_load_prediction`)
 fast_prediction_fraction: 0.95  # [measured] of the way to the predicted limit: the line is exact for an elastic grip, and a
                            # level short of the limit is a held level (its torques give the next, closer prediction)

@@ -35,7 +35,8 @@ class CpuStandIn:
 
     @staticmethod
     def load_config(config_dir=None):
-        return {}
+        import simcore  # noqa: PLC0415 - the real config: what the search needs of one
+        return simcore.load_config(config_dir)
 
     def evaluate(self, request, config):
         t0 = time.process_time()

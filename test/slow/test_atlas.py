@@ -17,6 +17,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import simcore
 
 from hand_grip_node.studies.atlas import run as atlas_run
 from hand_grip_node.studies.atlas import spec as atlas_spec
@@ -44,7 +45,7 @@ class FakeSimulator:
 
     @staticmethod
     def load_config(config_dir=None):
-        return {"fake": True}
+        return simcore.load_config(config_dir)     # what production needs: the real config
 
     def evaluate(self, request, config):
         if self.sleep:
@@ -240,7 +241,7 @@ def test_cases_run_with_the_config_folder_their_rows_name(tmp_path, config_copy)
         @staticmethod
         def load_config(config_dir=None):
             loaded.append(str(config_dir))
-            return {"fake": True}
+            return simcore.load_config(config_dir)
 
     atlas_run._SIMULATORS["spy-config"] = Spy()
     try:

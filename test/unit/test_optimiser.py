@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import simcore
 
-from hand_grip_node.core.config import SettingsError, resolve_config_dir
+from hand_grip_node.core.config import SettingsError
 from hand_grip_node.core.geometry import matrix_quaternion, quaternion_matrix
 from hand_grip_node.search.optimiser import (SearchProgress, SearchSettings, find_max_force,
                                              initial_palm_position)
@@ -41,11 +41,10 @@ class FakeSimulator:
 
     @staticmethod
     def load_config(config_dir=None):
-        # what production needs of a config: the folder its postures and objective come from
-        return SimpleNamespace(directory=resolve_config_dir(config_dir), fake=True)
+        return simcore.load_config(config_dir)     # the real config: what production needs
 
     def evaluate(self, request, config):
-        assert config.fake
+        assert isinstance(config, simcore.SimConfig)
         with self.lock:
             self.calls += 1
         time.sleep(random.uniform(0.0, 0.003))   # threads finish out of order

@@ -30,7 +30,7 @@ def test_load_prediction_keeps_fmax_and_shortens_stage2():
     # fast_load_prediction (simcore/README.md): on an elastic grip the levels follow the line through
     # the last two held ones and the bracket closes where the torques cross the limit; F_max stays the
     # coarse ramp's within two bracket widths, in far fewer stage-2 steps
-    plain = simcore.load_config(overrides={"fast_load_prediction": 0})
+    plain = simcore.load_config(overrides={"fast_load_prediction": False})
     tol = 2 * float(_CFG.simulation["fast_rel_tolerance"])
     on_steps, off_steps, apart = [], [], []
     for label, req in _INPUTS:
@@ -71,7 +71,7 @@ def test_a_predicted_level_that_leaves_the_elastic_grip_is_undone():
                               -0.1681547396751357, 0.27874047421314707, 1.4495357690655293, -0.08040996754615991,
                               0.6979902366893836, 0.5290303553998703, 0.959880032523991, 1.0854971797998783])
     fast = simcore.evaluate(req, _CFG)
-    coarse = simcore.evaluate(req, simcore.load_config(overrides={"fast_load_prediction": 0}))
+    coarse = simcore.evaluate(req, simcore.load_config(overrides={"fast_load_prediction": False}))
     assert fast.status == coarse.status == 0, (fast.status_message, coarse.status_message)
     assert fast.max_force == pytest.approx(coarse.max_force, rel=0.01)
     assert fast.max_force < 1.5 * simcore.evaluate(simcore.EvaluationRequest(**{**req.__dict__, "stage2": "ramp"}),

@@ -82,7 +82,7 @@ def test_threaded_equals_serial_bit_for_bit(cfg, requests):
 def test_overlap_grip_file_with_an_unknown_setting_is_refused(cfg, tmp_path):
     for f in cfg.directory.glob("*.yaml"):
         (tmp_path / f.name).write_text(f.read_text())
-    (tmp_path / simcore.OVERLAP_GRIP_FILE).write_text(yaml.safe_dump({"seat_contacts": 0, "seat_depth": 0.001}))
+    (tmp_path / simcore.OVERLAP_GRIP_FILE).write_text(yaml.safe_dump({"seat_contacts": False, "seat_depth": 0.001}))
     with pytest.raises(ValueError, match="seat_depth"):
         simcore.overlap_grip_model(simcore.load_config(tmp_path))
 
@@ -111,7 +111,7 @@ def test_exact_stage1_with_speculative_contacts_keeps_the_joints_and_the_bar(cfg
     multibody stays on its joints to round-off before the projection, and F_max keeps the bar."""
     paper_step = simcore.time_step_variant(cfg, 0.5)
     exact = simcore.load_config(cfg.directory, overrides={**paper_step.simulation, "strength": cfg.strength,
-                                                          "stage1_exact_lcp": 1, "speculative_margin": 0.003})
+                                                          "stage1_exact_lcp": True, "speculative_margin": 0.003})
     for label in TIMESTEP_INPUTS:
         a = simcore.evaluate(requests[label], exact)
         b = simcore.evaluate(requests[label], simcore.time_step_variant(exact, 2.0))

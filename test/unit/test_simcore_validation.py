@@ -147,6 +147,8 @@ def test_every_setting_is_in_simulation_yaml(cfg):
     ({"stage1_settle_check_steps": 0}, "stage1_settle_check_steps"),
     ({"stage1_settle_check_steps": 25}, "stage1_settle_check_steps"),  # 60-step window: whole checks only
     ({"fast_load_prediction": 2}, "fast_load_prediction"),  # a switch
+    ({"fast_load_prediction": 1}, "fast_load_prediction"),  # a switch is true or false, not 1
+    ({"release_steps": True}, "release_steps"),             # and a count is no switch
     ({"fast_prediction_fraction": 0.0}, "fast_prediction_fraction"),  # a level must move
     ({"fast_prediction_fraction": 1.5}, "fast_prediction_fraction"),  # never past the predicted limit
     ({"fast_rel_tolerance": 0.0}, "fast_rel_tolerance"),  # the bracket would never close

@@ -20,6 +20,7 @@ import sys
 from typing import Sequence
 
 import numpy as np
+from simcore import force_direction as simcore_force_direction
 from simcore.rotation import axis_matrix, principal, rpy  # noqa: F401 - re-exported
 from simcore.rotation import from_matrix as matrix_quaternion
 from simcore.rotation import matrix as quaternion_matrix
@@ -32,11 +33,9 @@ def norm_text(norm: float) -> str:
 
 
 def effective_force_direction(hand_orientation, force_direction) -> np.ndarray:
-    """e_force as a unit vector; all-zero means -y_palm ("along the palm, pulling")."""
-    e = np.asarray(force_direction, dtype=float)
-    if e.shape != (3,) or not np.all(np.isfinite(e)):
-        raise ValueError("force_direction must be 3 finite numbers")
-    n = float(np.linalg.norm(e))
-    if n == 0.0:
-        return -quaternion_matrix(hand_orientation)[:, 1]
-    return e / n
+    """e_force as a unit vector; all-zero means -y_palm ("along the palm, pulling"). The check
+    is simcore's (``simcore.force_direction``), the boundary every request crosses; the
+    orientation must be a finite, non-zero quaternion (:func:`quaternion_matrix`)."""
+    quaternion_matrix(hand_orientation)
+    q = np.asarray(hand_orientation, dtype=float)
+    return simcore_force_direction(force_direction, q / np.linalg.norm(q))

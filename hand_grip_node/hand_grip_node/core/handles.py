@@ -27,14 +27,13 @@ def handle_geometry(handle, config=None) -> dict:
 
     A mapping is taken as it is (request convention: metres, radians); a preset name (or the
     default, see :func:`simcore_handle`) is looked up by the simcore config's
-    ``handle_geometry``; a stand-in config without one (or None) means the default folder's.
+    ``handle_geometry`` (None: the default folder's config).
     """
     handle = simcore_handle(handle)
     if isinstance(handle, Mapping):
         return {"width": float(handle["width"]), "height": float(handle["height"]),
                 "depth": float(handle["depth"]), "inclination": float(handle.get("inclination", 0.0))}
-    if not hasattr(config, "handle_geometry"):
-        config = simulator_config()
+    config = config if config is not None else simulator_config()
     return dict(config.handle_geometry(handle))
 
 

@@ -134,18 +134,11 @@ READ_ONLY = frozenset(
 
 
 def load_defaults() -> dict:
-    """Flat {dotted name: value} of config/hand_grip_node.yaml (checkout, then installed copy)."""
-    candidates = [resolve_config_dir() / CONFIG_FILE]
-    try:
-        from ament_index_python.packages import get_package_share_directory
-        candidates.append(Path(get_package_share_directory("hand_grip_node")) / "config" / CONFIG_FILE)
-    except (ImportError, LookupError):
-        pass
-    for path in candidates:
-        if path.exists():
-            data = yaml.safe_load(path.read_text())["hand_grip"]["ros__parameters"]
-            return exact_keys(_flatten(data), PARAMETERS, str(path))
-    raise FileNotFoundError(f"{CONFIG_FILE} not found in {[str(c) for c in candidates]}")
+    """Flat {dotted name: value} of hand_grip_node.yaml in the config folder (the one
+    ``core.config.resolve_config_dir`` finds, as for every other config file)."""
+    path = resolve_config_dir() / CONFIG_FILE
+    data = yaml.safe_load(path.read_text())["hand_grip"]["ros__parameters"]
+    return exact_keys(_flatten(data), PARAMETERS, str(path))
 
 
 def _flatten(data: dict, prefix: str = "") -> dict:

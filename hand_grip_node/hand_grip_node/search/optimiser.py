@@ -91,10 +91,12 @@ def initial_palm_position(hand_orientation, force_direction=(0.0, 0.0, 0.0), han
     """The placement rule: the CMA-ES start for r_init.
 
     palm centre = grip_point(handle, pull up?) + R(hand_orientation) @ offset, with ``offset``
-    in the palm frame (``placement.offset_palm_frame_m`` of optimiser.yaml by default).
+    in the palm frame (default: the simulator config's reference grip,
+    ``reference_palm_offset_m`` of handles.yaml: the same rule, mirrored by the orientation,
+    serves a pull up, fingers down wrapping the bottom edge).
     """
-    if offset is None:
-        offset = SearchSettings.from_config().placement.offset_palm_frame_m
+    config = config if config is not None else simulator_config()
+    offset = config.reference_palm_offset if offset is None else offset
     rot = quaternion_matrix(hand_orientation)
     e = effective_force_direction(hand_orientation, force_direction)
     geom = handle_geometry(handle, config)
@@ -683,8 +685,7 @@ def _prepare(sim, config, settings, hand_orientation, force_direction, gravity, 
         raise ValueError(f"strength must be a positive number, got {strength!r}")
     handle = simcore_handle(handle)
     if palm_position_start is None:
-        palm0 = initial_palm_position(hand_orientation, force_direction, handle,
-                                      settings.placement.offset_palm_frame_m, config)
+        palm0 = initial_palm_position(hand_orientation, force_direction, handle, None, config)
     else:
         palm0 = np.asarray(palm_position_start, dtype=float)
     base_request = dict(hand_orientation=hand_orientation, force_direction=force_direction,

@@ -17,7 +17,6 @@ from ..core.config import (INTEGER, NAME_OR_NONE, NAMES, NON_NEGATIVE, POSITIVE,
                            SettingsError, count_rule, finite, list_rule, one_of, rule)
 
 _OFFSETS = list_rule(float, "a list of at least one offset (m)", nonempty=True, item=math.isfinite)
-_THREE = (_OFFSETS[0], lambda v: len(v) == 3 and _OFFSETS[1](v), "three finite numbers (m)")
 
 
 @dataclass(frozen=True)
@@ -74,13 +73,6 @@ class Verification(Replicas):
 
 
 @dataclass(frozen=True)
-class Placement(Settings):
-    """The placement rule's offset of the palm centre from the grip point (palm frame, m)."""
-
-    offset_palm_frame_m: tuple = rule(_THREE)
-
-
-@dataclass(frozen=True)
 class PlacementProbe(Settings):
     """A start that penetrates the handle or wall steps ``step_m`` out of the wall (+z), at most
     ``max_steps`` times."""
@@ -118,7 +110,6 @@ class SearchSettings(Settings):
     restarts: Restarts = rule()
     verification: Verification = rule()
     candidates: Replicas = rule()
-    placement: Placement = rule()
     placement_probe: PlacementProbe = rule()
     start_scan: StartScan = rule()
 

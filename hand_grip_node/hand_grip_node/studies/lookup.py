@@ -11,7 +11,7 @@ strength) and the force is interpolated there:
   multilinear interpolation between the 2^k surrounding cases; exact at every atlas point,
   linear between two neighbours, never outside their forces;
 * **scattered atlases** (``samples:`` specs): inverse-distance weighting (power 2) over the
-  8 nearest cases, exact at atlas points.
+  ``idw_neighbours`` nearest cases (config/lookup.yaml), exact at atlas points.
 
 Cases whose search failed carry no force: they are left out and the weights of the others
 renormalised (the message says so). A query outside the sampled ranges of its cases (or with a
@@ -30,23 +30,26 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any, ClassVar, Mapping, Sequence
 
 import numpy as np
 
-from ..core.config import load_yaml, resolve_config_dir
+from ..core.config import (NON_NEGATIVE, Settings, count_rule, finite, load_yaml,
+                           resolve_config_dir, rule)
 from .atlas.spec import CONTINUOUS_AXES, NOMINAL_SPAN, NOMINAL_SPAN_DEG, pose_coordinates
 from .atlas.store import read_metadata, read_rows
 
-#: Default tolerance of the inside test, in normalised units (1e-4 of 90 deg = 0.009 deg): far
-#: above float32 round-off of a quaternion (~1e-5 deg), far below any atlas spacing.
-TOLERANCE = 1e-4
-IDW_NEIGHBOURS = 8
-#: A query inside the atlas gets a force only when the successful cases carry at least this share
-#: of its interpolation weights (estimate: a majority; nearer to failed cases = no grip known).
-MIN_SUCCESS_SHARE = 0.5
-#: Interpolation weights below this are dropped (round-off of a query on an atlas point).
-WEIGHT_EPS = 1e-9
+@dataclass(frozen=True)
+class LookupSettings(Settings):
+    """How a query is interpolated: ``lookup:`` of ``config/lookup.yaml`` (sources there)."""
+
+    FILE: ClassVar[str] = "lookup.yaml"
+    SECTION: ClassVar[str] = "lookup"
+
+    tolerance: float = rule(NON_NEGATIVE)       # normalised units, the inside test's slack
+    idw_neighbours: int = rule(count_rule(1))
+    min_success_share: float = rule((float, finite(0.0, 1.0), "in [0, 1]"))
+    weight_eps: float = rule(NON_NEGATIVE)
 
 
 def default_atlas_path() -> Path:
@@ -105,13 +108,14 @@ class GripAtlas:
     """An atlas loaded for lookups. ``GripAtlas.load(path)`` or ``GripAtlas(rows, metadata)``."""
 
     def __init__(self, rows: Sequence[Mapping], metadata: Mapping | None = None,
-                 tolerance: float = TOLERANCE, path: str | os.PathLike | None = None):
+                 settings: LookupSettings | None = None, path: str | os.PathLike | None = None):
         if not rows:
             raise ValueError("the atlas has no cases")
         self.rows = [dict(r) for r in rows]
         self.metadata = dict(metadata or {})
         self.path = Path(path) if path else None
-        self.tolerance = float(tolerance)
+        self.settings = settings or LookupSettings.from_config()
+        self.tolerance = self.settings.tolerance
         x = np.array([[float(r.get(k, 0.0)) for k in CONTINUOUS_AXES] for r in self.rows])
         span = x.max(axis=0) - x.min(axis=0)
         nominal = np.array([NOMINAL_SPAN.get(k, NOMINAL_SPAN_DEG) for k in CONTINUOUS_AXES])
@@ -136,13 +140,14 @@ class GripAtlas:
         return (str(handle), bool(gravity), str(direction))
 
     @classmethod
-    def load(cls, path: str | os.PathLike | None = None, tolerance: float = TOLERANCE) -> "GripAtlas":
+    def load(cls, path: str | os.PathLike | None = None,
+             settings: LookupSettings | None = None) -> "GripAtlas":
         path = Path(path) if path else default_atlas_path()
         if not path.exists():
             raise FileNotFoundError(
                 f"{path}: no atlas there; build one with "
                 f"`hand-grip atlas config/atlas_default.yaml --out {path}`")
-        return cls(read_rows(path), read_metadata(path), tolerance, path)
+        return cls(read_rows(path), read_metadata(path), settings, path)
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -175,11 +180,12 @@ class GripAtlas:
         for d, (v, lo, hi) in enumerate(zip(u, group.lo_list, group.hi_list)):
             if v < lo - tol or v > hi + tol:
                 return self._outside(d, q[d], group, key, dist, grip_i, coords)
-        weights = self._grid_weights(group, u) if group.grid is not None else self._idw(group, d2)
+        weights = (self._grid_weights(group, u, self.settings.weight_eps) if group.grid is not None
+                   else self._idw(group, d2, self.settings.idw_neighbours))
         used = [(i, w) for i, w in weights if group.ok[i]]
         total = sum(w for _, w in used)
         share = total / sum(w for _, w in weights)
-        if share < MIN_SUCCESS_SHARE:
+        if share < self.settings.min_success_share:
             return LookupResult(False, "inside the atlas, but nearer to cases whose search failed "
                                 f"(successful share of the weights {share:.2f}): no grip known "
                                 "here", 0.0, True, dist, self.rows[grip_i], coords,
@@ -219,16 +225,16 @@ class GripAtlas:
                             0.0, False, float(math.sqrt(d2[i])), self.rows[i], coords)
 
     @staticmethod
-    def _grid_weights(group: _Group, u: np.ndarray) -> list[tuple[int, float]]:
+    def _grid_weights(group: _Group, u: np.ndarray, eps: float) -> list[tuple[int, float]]:
         per_dim = []
         for j, d in enumerate(group.varying):
             vals = group.values[j]
             v = min(max(u[d], vals[0]), vals[-1])      # inside by tolerance: clamp
             k = min(max(bisect.bisect_right(vals, v) - 1, 0), len(vals) - 2)
             t = (v - vals[k]) / (vals[k + 1] - vals[k])
-            if t <= WEIGHT_EPS:
+            if t <= eps:
                 per_dim.append(((k, 1.0),))
-            elif t >= 1.0 - WEIGHT_EPS:
+            elif t >= 1.0 - eps:
                 per_dim.append(((k + 1, 1.0),))
             else:
                 per_dim.append(((k, 1.0 - t), (k + 1, t)))
@@ -238,10 +244,10 @@ class GripAtlas:
         return [(group.grid[idx], w) for idx, w in out if w > 0.0]
 
     @staticmethod
-    def _idw(group: _Group, d2: np.ndarray) -> list[tuple[int, float]]:
-        n = min(IDW_NEIGHBOURS, len(d2))
+    def _idw(group: _Group, d2: np.ndarray, neighbours: int) -> list[tuple[int, float]]:
+        n = min(neighbours, len(d2))
         near = np.argpartition(d2, n - 1)[:n] if n < len(d2) else np.arange(len(d2))
-        if d2[near].min() < 1e-24:
+        if d2[near].min() < 1e-24:            # on an atlas point (to round-off): its own force
             return [(int(near[np.argmin(d2[near])]), 1.0)]
         return [(int(i), float(1.0 / d2[i])) for i in near]
 

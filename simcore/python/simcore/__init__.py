@@ -1,7 +1,7 @@
 """simcore: the ODE hand-to-handle simulation (Algorithm 1 of Orzechowski et al. 2020).
 
 Public API (see simcore/README.md): load_config, EvaluationRequest, evaluate, hold,
-hand_description, reference_request, certify, JOINT_NAMES, BODY_NAMES, STATUS_NAMES.
+hand_description, reference_request, certify, force_direction, JOINT_NAMES, BODY_NAMES, STATUS_NAMES.
 """
 from ._bench_inputs import benchmark_requests
 from ._api import (
@@ -17,6 +17,7 @@ from ._api import (
     HoldResult,
     SimConfig,
     evaluate,
+    force_direction,
     hand_description,
     hold,
     load_config,
@@ -45,6 +46,7 @@ __all__ = [
     "HoldResult",
     "SimConfig",
     "evaluate",
+    "force_direction",
     "hand_description",
     "hold",
     "load_config",

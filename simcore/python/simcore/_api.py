@@ -11,6 +11,7 @@ import numpy as np
 import yaml
 
 from . import _simcore, rotation
+from .certificate import certify
 
 JOINT_NAMES: Tuple[str, ...] = (
     "index_mcp", "index_pip", "index_dip",
@@ -65,6 +66,12 @@ class SimConfig:
     strength: float
     model: Any = field(repr=False)      # _simcore.HandModelSpec
     settings: Any = field(repr=False)   # _simcore.SimSettings
+
+    @property
+    def reference_palm_offset(self) -> Tuple[float, float, float]:
+        """handles.yaml ``reference_palm_offset_m``: the reference grip's palm centre from the
+        grip point, palm frame (m)."""
+        return tuple(float(v) for v in self.handles["reference_palm_offset_m"])
 
     def handle_geometry(self, name: Optional[str] = None) -> Dict[str, float]:
         name = name or self.handles["default"]
@@ -188,9 +195,14 @@ def _build_model(hand: Dict[str, Any], joints: Dict[str, Any]):
     return m
 
 
+# The settings that switch a behaviour on or off: YAML booleans (the C++ side takes them as 0 / 1).
+SWITCHES: Tuple[str, ...] = ("stage1_exact_lcp", "seat_contacts", "ramp_settle", "fast_load_prediction")
+
+
 def _build_settings(sim: Dict[str, Any]):
     """simulation.yaml -> SimSettings. Every setting must be there (the C++ side has no defaults to
-    fall back on) and nothing else; values the simulation cannot run with raise ValueError."""
+    fall back on) and nothing else, a switch (SWITCHES) as true / false and every other as a
+    number; values the simulation cannot run with raise ValueError."""
     s = _simcore.SimSettings()
     missing = [k for k in _simcore.SETTING_NAMES if k not in sim]
     if missing:
@@ -200,6 +212,9 @@ def _build_settings(sim: Dict[str, Any]):
             raise ValueError(f"simulation.yaml: unknown setting {k!r} (a typo, or the installed simcore module is "
                              "older than config/: reinstall with `make setup` or "
                              "`pip install --no-build-isolation ./simcore`)")
+        if (k in SWITCHES) != isinstance(v, bool):
+            raise ValueError(f"simulation.{k}: " + ("a switch: true or false" if k in SWITCHES
+                                                    else "a number, not a switch") + f", got {v!r}")
         cur = getattr(s, k)
         try:
             val = int(v) if isinstance(cur, int) and not isinstance(cur, bool) else float(v)
@@ -232,6 +247,7 @@ def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
         raise ValueError("strength must be a positive finite number")
     if "default" not in handles or handles["default"] not in handles.get("presets", {}):
         raise ValueError("handles.yaml: 'default' must name one of 'presets'")
+    _vec("handles.yaml reference_palm_offset_m", handles.get("reference_palm_offset_m"), 3)
     return SimConfig(directory=d, hand_model=hand, joints=joints, simulation=sim, handles=handles,
                      strength=strength, model=_build_model(hand, joints), settings=_build_settings(sim))
 
@@ -300,6 +316,26 @@ def _vec(name: str, v: Any, n: int) -> np.ndarray:
     return a
 
 
+def force_direction(direction: Any, unit_quaternion: Sequence[float]) -> np.ndarray:
+    """e_force of a request: the unit vector of ``direction`` (3 finite numbers), or, where it is
+    all zero, -y_palm of the palm orientation ``unit_quaternion`` (the paper's "along the palm,
+    pulling"). A non-zero vector shorter than DIRECTION_NORM_MIN gives no direction: ValueError.
+    The one check of a force direction below the ROS messages (hand_grip_node's geometry and
+    atlas lookup call it)."""
+    f = _vec("force_direction", direction, 3)
+    nf, unit = rotation.scaled_norm(f)
+    if 0.0 < nf < DIRECTION_NORM_MIN:
+        raise ValueError(f"force_direction: has norm {nf:.3g}: too short to give a direction (at "
+                         f"least {DIRECTION_NORM_MIN:g}; use all zero for the default -y_palm)")
+    if nf == 0.0:
+        return rotation.rotate(np.asarray(unit_quaternion, dtype=float), np.array([0.0, -1.0, 0.0]))
+    # f / |f| as numpy computes it wherever that norm is finite: a direction one ulp apart moves
+    # F_max of a chaotic grip by several per cent, so results (the atlas, the calibration) stay
+    # bit-identical; the scaled unit vector only where numpy's norm overflows
+    n2 = float(np.linalg.norm(f))
+    return f / n2 if math.isfinite(n2) else np.array(unit)
+
+
 def _to_input(req: EvaluationRequest, cfg: SimConfig, fixed_force: float = -1.0):
     if not isinstance(req, EvaluationRequest):
         raise ValueError("request: expected simcore.EvaluationRequest")
@@ -310,19 +346,7 @@ def _to_input(req: EvaluationRequest, cfg: SimConfig, fixed_force: float = -1.0)
     if abs(nq - 1.0) > QUATERNION_TOLERANCE:
         raise ValueError(f"hand_orientation: |q| = {nq:.6g} is not 1 (tolerance {QUATERNION_TOLERANCE})")
     q = q / nq
-    f = _vec("force_direction", req.force_direction, 3)
-    nf, unit = rotation.scaled_norm(f)
-    if 0.0 < nf < DIRECTION_NORM_MIN:
-        raise ValueError(f"force_direction: norm {nf:.3g} is too short to give a direction (at least "
-                         f"{DIRECTION_NORM_MIN:g}; all zero means -y_palm)")
-    if nf == 0.0:
-        e = rotation.rotate(q, np.array([0.0, -1.0, 0.0]))
-    else:
-        # f / |f| as numpy computes it wherever that norm is finite: a direction one ulp apart moves
-        # F_max of a chaotic grip by several per cent, so results (the atlas, the calibration) stay
-        # bit-identical; the scaled unit vector only where numpy's norm overflows
-        n2 = float(np.linalg.norm(f))
-        e = f / n2 if math.isfinite(n2) else np.array(unit)
+    e = force_direction(req.force_direction, q)
     r = _vec("palm_position_init", req.palm_position_init, 3)
     th = _vec("finger_angles_target", req.finger_angles_target, len(JOINT_NAMES))
     if req.handle is None or isinstance(req.handle, str):
@@ -490,8 +514,6 @@ def _to_result(o, e: np.ndarray, gravity: bool) -> EvaluationResult:
 
 def _certified(res: EvaluationResult, cfg: SimConfig) -> EvaluationResult:
     """Attach the physics certificate to an OK result (there is no F_max to certify otherwise)."""
-    from .certificate import certify  # noqa: PLC0415 - certificate imports this module
-
     if res.ok:
         res.certificate = certify(res, cfg)
     return res
@@ -555,9 +577,9 @@ def hand_description(cfg: Optional[SimConfig] = None) -> Dict[str, List[Dict[str
 # fingers up (palm frame x = -x_wall, y = +y_wall, z = -z_wall), the palm below the handle with its
 # palmar face in the plane of the handle's front face; the fingers hook over the top edge (PIP ~75 deg,
 # DIP ~75 deg) and the fingertips press on the top face next to the wall. Placement rule, for an
-# upright handle of height H and depth D (palm height Hp = 0.1046 m, depth Dp = 0.040 m):
-#   palm_position_init = (0,  H/2 + REF_MCP_BELOW_TOP - Hp/2,  D + Dp/2)
-REF_MCP_BELOW_TOP = -0.0385   # MCP line (palm top edge) 38.5 mm below the handle's top face
+# upright handle of height H and depth D: the grip point (0, H/2, D) plus the palm-frame offset
+# handles.yaml reference_palm_offset_m (o) turned into the wall frame:
+#   palm_position_init = (-o_x,  H/2 + o_y,  D - o_z)
 REF_FINGER_TARGET = (0.0, 1.6, 1.4)          # MCP, PIP, DIP targets (rad), each finger
 REF_THUMB_TARGET = (0.0, -0.4, 0.0, 0.0)     # thumb abducted away from the wall, out of the way
 
@@ -565,9 +587,8 @@ REF_THUMB_TARGET = (0.0, -0.4, 0.0, 0.0)     # thumb abducted away from the wall
 def reference_placement(handle: Mapping[str, float], cfg: Optional[SimConfig] = None) -> np.ndarray:
     """palm_position_init of the reference pull-down grip for an upright handle (see README)."""
     cfg = cfg or load_config()
-    hp = float(cfg.hand_model["palm"]["height"])
-    dp = float(cfg.hand_model["palm"]["depth"])
-    return np.array([0.0, handle["height"] / 2 + REF_MCP_BELOW_TOP - hp / 2, handle["depth"] + dp / 2])
+    ox, oy, oz = cfg.reference_palm_offset
+    return np.array([0.0 - ox, handle["height"] / 2 + oy, handle["depth"] - oz])   # 0.0 - 0.0: +0.0
 
 
 def reference_request(cfg: Optional[SimConfig] = None, **changes: Any) -> EvaluationRequest:

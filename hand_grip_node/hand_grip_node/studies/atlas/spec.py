@@ -56,10 +56,11 @@ from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
+import simcore
 from simcore import DIRECTION_NORM_MIN
 
 from ...core.config import load_yaml, settings_dict, simulator_config
-from ...core.geometry import matrix_quaternion, principal, scaled_norm
+from ...core.geometry import matrix_quaternion, principal, quaternion_matrix, scaled_norm
 from ...core.handles import handle_geometry
 
 #: Continuous axes (interpolated by the lookup), in the order of the normalised input space.
@@ -118,25 +119,16 @@ def pose_coordinates(hand_orientation: Sequence[float], force_direction: Sequenc
 
     ``force_direction`` all zero means -y_palm (docs/design.md). Returns direction, pull_angle_deg,
     pull_side_deg, twist_deg, pull_palmar_deg, pull_radial_deg (angles in (-180, 180]).
-    Norms are scaled first (:func:`vectors.scaled_norm`), so extreme finite inputs work.
+    Norms are scaled first (:func:`hand_grip_node.core.geometry.scaled_norm`), so extreme
+    finite inputs work; the force direction is checked by simcore (``simcore.force_direction``).
     """
     q = [float(v) for v in hand_orientation]
     n, unit = scaled_norm(q) if all(math.isfinite(v) for v in q) else (math.nan, None)
     if not n >= MIN_NORM:
         raise ValueError("hand_orientation: must be a finite, non-zero quaternion (x, y, z, w)")
-    qx, qy, qz, qw = (float(v) for v in unit)
     # palm axes in the wall frame (columns of the rotation matrix)
-    px = (1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy + qz * qw), 2 * (qx * qz - qy * qw))
-    py = (2 * (qx * qy - qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz + qx * qw))
-    pz = (2 * (qx * qz + qy * qw), 2 * (qy * qz - qx * qw), 1 - 2 * (qx * qx + qy * qy))
-    e = [float(v) for v in force_direction]
-    if not all(math.isfinite(v) for v in e):
-        raise ValueError("force_direction: must be 3 finite numbers")
-    en, unit = scaled_norm(e)
-    if 0.0 < en < MIN_NORM:
-        raise ValueError(f"force_direction: has norm {en:.3g}: too short to give a direction "
-                         "(use all zero for the default -y_palm)")
-    ex, ey, ez = (-py[0], -py[1], -py[2]) if en == 0.0 else (float(v) for v in unit)
+    px, py, pz = (tuple(float(v) for v in column) for column in quaternion_matrix(unit).T)
+    ex, ey, ez = (float(v) for v in simcore.force_direction(force_direction, unit))
     direction = "up" if ey > 0.0 else "down"
     a = math.degrees(math.asin(max(-1.0, min(1.0, ez))))
     s = math.degrees(math.atan2(ex, abs(ey))) if (ex or ey) else 0.0

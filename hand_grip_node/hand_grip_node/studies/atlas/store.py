@@ -26,9 +26,14 @@ METADATA_KEY = b"hand_grip_atlas"
 _CONFIG_HASHES: dict[str, str] = {}
 
 
+#: config files that decide no case's result: the node's parameters, the physics certificate's
+#: bars, the lookup's interpolation (and atlas specs, by their name)
+NOT_HASHED = ("hand_grip_node.yaml", "certificate.yaml", "lookup.yaml")
+
+
 def config_hash(config_dir=None, cached: bool = False) -> str:
     """sha256 over the content of the config files that decide a case's result (every top-level
-    *.yaml but the node parameters, the physics certificate's and atlas specs), parsed: comments and layout do not count, so
+    *.yaml but :data:`NOT_HASHED` and atlas specs), parsed: comments and layout do not count, so
     documenting a number does not mark an atlas stale. ``cached``: once per process and folder
     (workers: their simulator config is loaded once, too)."""
     root = resolve_config_dir(config_dir)
@@ -36,7 +41,7 @@ def config_hash(config_dir=None, cached: bool = False) -> str:
         return _CONFIG_HASHES[str(root)]
     h = hashlib.sha256()
     for path in sorted(root.glob("*.yaml")):
-        if path.name in ("hand_grip_node.yaml", "certificate.yaml") or path.name.startswith("atlas"):
+        if path.name in NOT_HASHED or path.name.startswith("atlas"):
             continue
         content = json.dumps(yaml.safe_load(path.read_text()), sort_keys=True)
         h.update(path.name.encode() + b"\0" + content.encode() + b"\0")

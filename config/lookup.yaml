@@ -1,0 +1,7 @@
+# Grip atlas lookup (hand_grip_node/studies/lookup.py): how a query is interpolated from an atlas.
+# Not part of an atlas' config hash: it decides no case's result.
+lookup:
+  tolerance: 1.0e-4         # normalised units (of 90 deg: 0.009 deg) a query may lie outside its cases' range; estimate: far above float32 round-off of a quaternion (~1e-5 deg), far below any atlas spacing
+  idw_neighbours: 8         # nearest cases of a scattered atlas' inverse-distance weighting (power 2); estimate: the 2^3 corners of a cell in three varying axes
+  min_success_share: 0.5    # share of the interpolation weights successful cases must carry for a force; estimate: a majority (nearer to failed cases: no grip known)
+  weight_eps: 1.0e-9        # interpolation weights below this are dropped; estimate: round-off of a query on an atlas point
