@@ -5,12 +5,13 @@ SHELL := /bin/bash
 IN_ENV := source scripts/env.sh &&
 PYTEST_ARGS ?=
 
-.PHONY: help setup demo test test-fast bench reproduce clean
+.PHONY: help setup demo test test-fast bench bench-full reproduce clean
 
 help:
 	@echo "make demo    set up on first use, start the node, run one FindMaxForce goal, show the result"
 	@echo "make test    set up if needed, run the whole test suite"
-	@echo "make bench   benchmarks, one JSON line per figure"
+	@echo "make bench   benchmarks, one JSON line per figure (the search's on its quick subset)"
+	@echo "make bench-full  the search's figures on the full bench set"
 	@echo "make setup   only the setup (idempotent; HAND_GRIP_FORCE=1 redoes every step)"
 	@echo "make clean   remove build output (.venv, build/, install/, log/, .stamps/)"
 
@@ -27,9 +28,15 @@ test: setup
 test-fast: setup
 	@$(IN_ENV) python -m pytest test/unit -m "not slow" $(PYTEST_ARGS)
 
+# Every benchmark, the search's on its quick subset (every figure; minutes, README "Benchmarks").
 bench: setup
-	@$(IN_ENV) for b in simcore/bench/bench_simcore.py hand_grip_node/bench/*.py; do \
-	  python "$$b" || exit 1; done
+	@$(IN_ENV) for b in simcore/bench/bench_simcore.py hand_grip_node/bench/bench_atlas.py \
+	  hand_grip_node/bench/bench_node.py "hand_grip_node/bench/bench_search.py --quick"; do \
+	  python $$b || exit 1; done
+
+# The search's figures on the full bench set (16 inputs x 3 seeds): the ones calibration.md records.
+bench-full: setup
+	@$(IN_ENV) python hand_grip_node/bench/bench_search.py
 
 reproduce: setup
 	@$(IN_ENV) hand-grip reproduce $(ARGS)

@@ -33,10 +33,11 @@ Prints one JSON line per figure:
 and the same spread/wall figures with the suffix ``_single`` for the paper-faithful search that
 was the default before issue 11 (one CMA-ES run of 200 evaluations, ``SINGLE``), in the same run.
 Every search is one line in ``--records`` (JSONL) as well. CPU-heavy (the full set is
-16 x 3 x (1 + 2 + 0.25) default budgets): ``--inputs``/``--seeds`` take a subset, ``--no-budget`` /
-``--no-single`` skip parts.
+16 x 3 x (1 + 2 + 1) default budgets; ``make bench-full``): ``--quick`` is the subset of
+``make bench`` (every figure, in minutes), ``--inputs``/``--seeds`` take another, ``--no-budget`` /
+``--no-single`` skip parts. Every line says which subset (``subset``, ``inputs``, ``seeds``).
 
-    python hand_grip_node/bench/bench_search.py [--inputs 16] [--seeds 3] [--records FILE]
+    python hand_grip_node/bench/bench_search.py [--quick] [--inputs 16] [--seeds 3] [--records FILE]
 """
 
 import argparse
@@ -74,6 +75,12 @@ BENCH_SET = (
     ("down/a20/t15/g", "down", 20.0, 15.0, True),
     ("up/a30/t-8/g", "up", 30.0, -7.5, True),
 )
+#: ``--quick`` (``make bench``): every figure from a subset that runs in minutes: both pull
+#: directions, a steep pull (start scan) and gravity, 2 seeds, the doubled budget on the first 2.
+#: The full set (``make bench-full``) gives the figures docs/calibration.md records.
+QUICK_INPUTS = ("down/a0/t0", "up/a25/t-5", "down/a30/t-8", "up/a0/t0/g")
+QUICK_SEEDS = 2
+QUICK_BUDGET_INPUTS = 2
 #: The search before issue 11: one CMA-ES run of 200 evaluations from the full crimp.
 SINGLE = {"max_evaluations": 200, "restarts": {"count": 1},
           "verification": {"replicas": 1, "top": 0}}
@@ -213,7 +220,13 @@ def main(argv=None) -> int:
                    help="the doubled-budget figure on the first N inputs only (default: all)")
     p.add_argument("--reuse", action="store_true",
                    help="take searches already in --records (same config hash), not rerun them")
+    p.add_argument("--quick", action="store_true",
+                   help=f"the subset of `make bench`: {len(QUICK_INPUTS)} inputs x {QUICK_SEEDS} seeds, "
+                        f"the doubled budget on {QUICK_BUDGET_INPUTS} of them (every figure)")
     args = p.parse_args(argv)
+    if args.quick:
+        args.only, args.seeds = ",".join(QUICK_INPUTS), QUICK_SEEDS
+        args.budget_inputs = QUICK_BUDGET_INPUTS
     entries = BENCH_SET[:args.inputs]
     if args.only:
         wanted = args.only.split(",")
@@ -222,7 +235,7 @@ def main(argv=None) -> int:
     seeds = list(range(1, args.seeds + 1))
     records = open(args.records, "a", encoding="utf-8") if args.records else None
     default = SearchSettings.from_config()
-    extra = {"inputs": len(entries), "seeds": len(seeds),
+    extra = {"subset": "quick" if args.quick else "full", "inputs": len(entries), "seeds": len(seeds),
              "max_evaluations": default.max_evaluations,
              "restarts": default.restarts.count}
     base = run_variant(entries, seeds, {}, records, reuse, reproduce=True)

@@ -265,6 +265,26 @@ def test_config_hash_ignores_comments_and_layout(config_copy):
     assert atlas_store.config_hash(config_copy) != atlas_store.config_hash()
 
 
+def test_restamp_carries_an_atlas_over_a_change_of_the_configs_form_only(tmp_path, config_copy):
+    out = atlas_sweep.sweep(SPEC6, tmp_path / "a.parquet", serial=True, simulator=FAKE,
+                            progress=False).output
+    before = atlas_store.read_rows(out)
+    with open(config_copy / "handles.yaml", "a") as fh:     # a preset no case uses: another hash
+        fh.write("  unused_edge: {width: 0.1, height: 0.02, depth: 0.02, inclination: 0}\n")
+    assert atlas_store.config_hash(config_copy) != atlas_store.config_hash()
+    assert atlas_sweep.restamp(SPEC6, out, simulator=FAKE, config_dir=config_copy) == []
+    after = atlas_store.read_rows(out)
+    assert {r["config_hash"] for r in after} == {atlas_store.config_hash(config_copy)}
+    assert atlas_store.read_metadata(out)["restamped_from"] == atlas_store.config_hash()
+    assert [r["max_force"] for r in after] == [r["max_force"] for r in before]
+    # a row the simulator does not give again to the bit: refused, the file as it was
+    tampered = [dict(r, max_force=r["max_force"] + 1e-9 if r["success"] else 0.0) for r in after]
+    atlas_store.write_atlas(tampered, out, atlas_store.read_metadata(out))
+    differ = atlas_sweep.restamp(SPEC6, out, simulator=FAKE)
+    assert len(differ) == sum(r["success"] for r in after) > 0
+    assert {r["config_hash"] for r in atlas_store.read_rows(out)} == {atlas_store.config_hash(config_copy)}
+
+
 def test_sweep_on_an_existing_scheduler(tmp_path):
     spec = dict(SPEC6, axes=dict(SPEC6["axes"], direction=["down"], pull_angle_deg=[10.0, 20.0]))
     cluster = atlas_sweep.local_cluster(1)

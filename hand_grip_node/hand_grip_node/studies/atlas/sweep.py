@@ -5,6 +5,7 @@ mounts :func:`add_parser`; ``python -m hand_grip_node.studies.atlas`` runs :func
 
     hand-grip atlas config/atlas_default.yaml --out data/atlas_default.parquet [--workers 2]
     hand-grip atlas SPEC --scheduler tcp://HOST:PORT      # an existing Dask cluster
+    hand-grip atlas SPEC --restamp                        # after a change of the config's form
 """
 from __future__ import annotations
 
@@ -17,9 +18,11 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
-from .run import SimulatorUnavailable, run_case, warm_up
+from ...core.config import simulator_config
+from .run import SimulatorUnavailable, load_simulator, run_case, warm_up
 from .spec import AtlasSpec, load_spec
-from .store import config_hash, finished_rows, package_versions, parts_dir, read_rows, write_atlas, write_part
+from .store import (config_hash, finished_rows, package_versions, parts_dir, read_metadata,
+                    read_rows, write_atlas, write_part)
 
 @dataclass
 class SweepReport:
@@ -197,6 +200,47 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def restamp(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLike, *,
+            simulator: str = "simcore", config_dir=None) -> list[str]:
+    """Carry an atlas over a change of the config's form, not of its results (a regrouped
+    settings file, booleans for 0/1, a constant moved into config/): every row's grip is
+    simulated again from its start with the config in use now and must give the row's status,
+    F_max and final palm position to the bit; then each row takes the case id of the spec's case
+    with its index and inputs, and the file the current config hash and search settings (the
+    hash it was computed with stays in the metadata, ``restamped_from``). Returns the rows that
+    differ; where there is one, nothing is written."""
+    from ...core.handles import simcore_handle  # noqa: PLC0415
+
+    if not isinstance(spec, AtlasSpec):
+        spec = load_spec(spec, config_dir)
+    sim = load_simulator(simulator)
+    config = simulator_config(spec.config_dir, sim)
+    rows, metadata = read_rows(Path(out)), read_metadata(Path(out))
+    cases = {c.index: c for c in spec.cases}
+    differ = []
+    for row in rows:
+        case = cases.get(row["case_index"])
+        if case is None or case.seed != row["seed"] or any(
+                row[k] != v for k, v in case.inputs().items()):
+            differ.append(f"case {row['case_index']}: not a case of the spec")
+            continue
+        request = sim.EvaluationRequest(
+            hand_orientation=tuple(row["hand_orientation"]), force_direction=tuple(row["force_direction"]),
+            gravity=bool(row["gravity"]), handle=simcore_handle(case.handle_arg),
+            strength=float(row["strength"]), palm_position_init=tuple(row["palm_position_init"]),
+            finger_angles_target=list(row["finger_angles_target"]), stage2=spec.search["stage2"])
+        result = sim.evaluate(request, config)
+        again = (int(result.status), float(result.max_force) if row["success"] else 0.0,
+                 [float(v) for v in result.palm_position])
+        if again != (row["status"], row["max_force"], row["palm_position"]):
+            differ.append(f"case {row['case_index']}: {again[:2]} against {row['status'], row['max_force']}")
+        row.update(case_id=case.case_id, config_hash=config_hash(spec.config_dir))
+    if not differ:
+        write_atlas(rows, out, dict(metadata, config_hash=config_hash(spec.config_dir),
+                                    search=spec.search, restamped_from=metadata["config_hash"]))
+    return differ
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="atlas spec (YAML), e.g. config/atlas_default.yaml")
     p.add_argument("--out", help="Parquet file to write (default: the spec's `output:`)")
@@ -211,6 +255,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-cases", type=int, default=None,
                    help="compute at most this many missing cases, then stop (a trial run)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--restamp", action="store_true",
+                   help="carry --out over a change of the config's form only: every row's grip "
+                        "simulated again must give it to the bit, then the rows take the current "
+                        "config hash and case ids (nothing is written if one differs)")
     p.add_argument("--simulator", default="simcore", help=argparse.SUPPRESS)
 
 
@@ -229,6 +277,13 @@ def run(args: argparse.Namespace) -> int:
     if not out:
         print("hand-grip atlas: give --out (the spec has no `output:`)", file=sys.stderr)
         return 2
+    if args.restamp:
+        differ = restamp(spec, out, simulator=args.simulator)
+        for line in differ:
+            print(f"atlas: {line}", file=sys.stderr)
+        print(f"atlas: {out}: " + (f"{len(differ)} rows differ, not restamped" if differ else
+                                   f"every row re-simulated to the bit; config hash {config_hash(spec.config_dir)}"))
+        return 1 if differ else 0
     try:
         report = sweep(spec, out, workers=args.workers, scheduler=args.scheduler,
                        serial=args.serial, simulator=args.simulator,
