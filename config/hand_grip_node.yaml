@@ -1,105 +1,54 @@
-# Parameters of the ROS 2 node `hand_grip` (issue 5).
+# Parameters of the ROS 2 node `hand_grip` (issue 5), also the defaults of every parameter when it
+# starts without --params-file (read from the config folder core.config finds):
 #   hand-grip-node --ros-args --params-file config/hand_grip_node.yaml
-# The node also reads this file (from the config folder: HAND_GRIP_CONFIG_DIR / simcore.config_dir(),
-# else the copy installed in share/hand_grip_node/config) for the defaults of every parameter, so
-# starting it without --params-file gives the same values. Ranges are enforced by the parameter
-# descriptors. Units SI (m, N, rad, s). Every number says where it came from. What decides where
-# files go, the caps and limits, worker and thread counts (node.READ_ONLY) is read-only after start;
-# default_handle, gravity, search.max_evaluations/population_size and markers.* stay dynamic.
+# Ranges are enforced by the parameter descriptors; what decides files, caps, limits, workers and
+# threads (node.READ_ONLY) is read-only after start. Units SI (m, N, rad, s). One line per value.
 hand_grip:
   ros__parameters:
-    # Handle for requests whose HandleGeometry is empty (preset "" and all sizes 0).
-    # "" = the `default:` preset of config/handles.yaml (single source of truth for handles).
-    default_handle: ""
-    # Gravity for every request: true switches gravity on even when a request leaves it false
-    # (a node-wide "with gravity" mode, as in the paper's second Table 2 run); false = as requested.
-    gravity: false
+    default_handle: ""      # preset for requests with an empty HandleGeometry; "" = the `default:` of config/handles.yaml
+    gravity: false          # true: gravity on for every request (the paper's second Table 2 run); false: as requested
 
     search:
-      # CMA-ES settings of FindMaxForce goals whose field is 0. 0 here = the `search:` section of
-      # config/optimiser.yaml.
-      max_evaluations: 0
-      population_size: 0
-      # Threads evaluating one CMA-ES generation in parallel; 0 = optimiser.yaml (os.cpu_count()).
-      workers: 0
-      # Caps: a goal asking for more is refused with a message naming the field.
-      # Estimate: 2000 evaluations x <= 60 ms (simcore benchmark) = 2 min of CPU, 10x the
-      # default budget; enough for a careful search, short enough not to monopolise 2 cores.
-      max_evaluations_cap: 2000
-      # Estimate: pycma's default for n = 10 variables is 10; 20x that is far past any use.
-      population_size_cap: 200
+      max_evaluations: 0    # of a FindMaxForce goal whose field is 0; 0 = config/optimiser.yaml (NODE.md, "Search settings")
+      population_size: 0    # of a goal whose field is 0; 0 = config/optimiser.yaml
+      workers: 0            # threads evaluating one CMA-ES generation; 0 = config/optimiser.yaml (os.cpu_count())
+      max_evaluations_cap: 2000   # largest a goal may ask; estimate: 2000 x <= 60 ms = 2 min of CPU, 10x the default budget
+      population_size_cap: 200    # largest a goal may ask; estimate: 20x pycma's default 10 for n = 10, far past any use
 
     service:
-      # EvaluateGrip calls simulated at the same time; more wait for a slot (none is refused).
-      # Estimate: one per core on the 2-core machines; a goal's workers run besides these.
-      workers: 2
+      workers: 2            # EvaluateGrip calls simulated at once (more wait, none refused); estimate: one per core on 2 cores
 
     simulation:
-      # true: one simcore evaluation at a time across the node (FIFO). Measured: concurrent
-      # evaluations run clean since per-world threading (docs/calibration.md).
-      serialize: false
+      serialize: false      # true: one simcore evaluation at a time (FIFO); measured: docs/calibration.md#simulation-serialize
 
-    # Threads of the MultiThreadedExecutor. Estimate: 8 concurrent service clients (the
-    # issue's test) + the running goal + cancel/goal/result handling + timers = 12.
-    executor_threads: 12
+    executor_threads: 12    # MultiThreadedExecutor threads; estimate: 8 service clients (the issue's test) + goal + cancel/goal/result + timers
 
     limits:
-      # |q| of hand_orientation: not a node limit but simcore's QUATERNION_TOLERANCE (1e-3), so
-      # the node and a direct simcore caller accept the same quaternions (docs/design.md).
-      # |coordinate| of palm_position_init [m]. Estimate: the hand is 0.2 m long, the largest
-      # handle preset < 0.3 m; 1 m from the handle can never touch it.
-      position_limit: 1.0
-      # Handle sizes [m]. Estimate: 2 mm is thinner than any crimp edge (~5 mm on training
-      # boards); 1 m is larger than any climbing-wall volume a hand can grip.
-      handle_size_min: 0.002
-      handle_size_max: 1.0
-      # |inclination| [rad]: pi/2 turns the top face straight down (docs/design.md handle convention).
-      handle_inclination_max: 1.5707963267948966
-      # |synergy coefficient| of EvaluateGrip. Estimate: optimiser.yaml bounds the search at 2.5
-      # standard deviations; 100 is only a sanity bound (angles are clipped to the ROM anyway).
-      synergy_coefficient_limit: 100.0
+      # |q| of hand_orientation is simcore's QUATERNION_TOLERANCE, not a node limit (docs/design.md, Validation)
+      position_limit: 1.0   # m, largest |coordinate| of palm_position_init; estimate: a 0.2 m hand 1 m away never touches a < 0.3 m handle
+      handle_size_min: 0.002  # m; estimate: thinner than any crimp edge (~5 mm on training boards)
+      handle_size_max: 1.0    # m; estimate: larger than any climbing-wall volume a hand can grip
+      handle_inclination_max: 1.5707963267948966   # rad, pi/2: the top face straight down (docs/design.md handle convention)
+      synergy_coefficient_limit: 100.0   # |synergy coefficient| of EvaluateGrip; sanity bound: the search uses 2.5, angles are clipped to the ROM
 
     recording:
       enabled: true
-      # Folder for bags, relative to the node's working directory (the repository root under
-      # `make demo`); every bag is created inside it with a name the node derives.
-      bag_dir: bags/
-      # Seconds between chunk flushes: a SIGKILL loses at most this much (issue: <= 1 s).
-      flush_period: 0.5
+      bag_dir: bags/        # folder for bags, relative to the node's working directory (the repository root under `make demo`)
+      flush_period: 0.5     # s between chunk flushes: a SIGKILL loses at most this much (issue: <= 1 s)
 
-    # Grip atlas (issue 6) behind /hand_grip/lookup_max_force. "" = $HAND_GRIP_ATLAS, else
-    # data/atlas_default.parquet beside the config folder; a missing atlas only makes that
-    # service answer success=false.
-    atlas_path: ""
+    atlas_path: ""          # grip atlas of /hand_grip/lookup_max_force; "" = $HAND_GRIP_ATLAS, else data/atlas_default.parquet beside config/
 
     markers:
       enabled: true
-      # Contact force arrows [m per N]. Estimate: 100 N (the paper's typical F_max is 109 N)
-      # split over ~5 contacts draws 2 cm arrows next to 2-5 cm phalanxes.
-      force_scale: 0.001
-      # Side of the square wall patch drawn behind the handle [m]. Estimate: 2-3 hand lengths.
-      wall_size: 0.5
-      # Thickness of that patch [m], drawn behind the wall's surface. Estimate: thin enough to
-      # read as a plane, thick enough (10 mm) not to flicker against the handle's base in RViz.
-      wall_thickness: 0.01
-      # Diameter of the contact point spheres [m]; fingertip ones are drawn larger and red.
-      # Estimate: a bit smaller than a fingertip capsule (~16-18 mm diameter, Table 1).
-      contact_diameter: 0.006
-      # Fingertip contact spheres, times contact_diameter. Estimate: 9 mm stands out from the
-      # 6 mm ones and still fits inside a fingertip capsule.
-      fingertip_contact_scale: 1.5
-      # Letter height of the F_max label above the handle [m]. Estimate: 10 mm reads at the
-      # ~0.5 m view of the wall patch and is a third of the 30 mm jug's height.
-      text_height: 0.01
-      # Contact force arrows [m]: shaft diameter, head diameter, head length (RViz ARROW
-      # scale x, y, z). Estimate: the shaft a quarter of contact_diameter, the head twice the
-      # shaft, so a 2 cm arrow (force_scale) keeps a visible head.
-      arrow_shaft_diameter: 0.0015
-      arrow_head_diameter: 0.003
-      arrow_head_length: 0.004
+      force_scale: 0.001    # m per N of contact force arrow; estimate: 100 N over ~5 contacts draws 2 cm arrows by 2-5 cm phalanxes
+      wall_size: 0.5        # m, side of the wall patch drawn behind the handle; estimate: 2-3 hand lengths
+      wall_thickness: 0.01  # m, drawn behind the wall's surface; estimate: reads as a plane, thick enough not to flicker in RViz
+      contact_diameter: 0.006   # m, contact spheres; estimate: a bit smaller than a fingertip capsule (~16-18 mm, Table 1)
+      fingertip_contact_scale: 1.5   # x contact_diameter for fingertip contacts; estimate: 9 mm stands out and fits a fingertip
+      text_height: 0.01     # m, letters of the F_max label; estimate: reads at the ~0.5 m view, a third of the 30 mm jug
+      arrow_shaft_diameter: 0.0015   # m (RViz ARROW scale.x); estimate: a quarter of contact_diameter
+      arrow_head_diameter: 0.003     # m (scale.y); estimate: twice the shaft
+      arrow_head_length: 0.004       # m (scale.z); estimate: a 2 cm arrow keeps a visible head
 
     shutdown:
-      # Seconds a running goal gets after SIGINT/SIGTERM to stop (it checks before every
-      # evaluation; one takes 15-40 ms, a generation of workers at most ~1 s with gravity) and
-      # to send its result; then the node stops anyway. Estimate: 10x the slowest generation.
-      timeout: 10.0
+      timeout: 10.0         # s a running goal gets after SIGINT/SIGTERM to stop and reply; estimate: 10x the slowest generation (~1 s)

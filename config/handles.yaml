@@ -2,11 +2,7 @@
 # of the wall, inclination in degrees about x through the base centre; + = sloper, - = incut).
 # Sizes are [est] typical climbing-wall holds; the paper's handle dimensions are not given.
 default: jug
-# Palm centre of the reference grip, from the grip point (centre of the handle edge the fingers
-# wrap), palm frame, m: y = -(palm height / 2 + the MCP line 38.5 mm below the handle's top face),
-# z = -palm depth / 2 (palmar face on the handle's outer face); estimate: the known-good reference
-# grip (simcore/README.md). simcore.reference_placement and the search's placement rule use it.
-reference_palm_offset_m: [0.0, -0.0908, -0.020]
+reference_palm_offset_m: [0.0, -0.0908, -0.020]   # m, palm frame: the reference grip's palm centre from the grip point, y = -(palm height/2 + MCP line 38.5 mm below the top face), z = -palm depth/2; estimate: the known-good reference grip (simcore/README.md)
 presets:
   jug:        {width: 0.20, height: 0.03, depth: 0.03, inclination: 0}     # reference pull-down grip (edge/jug ~0.2 x 0.03 x 0.03 m)
   edge_20:    {width: 0.20, height: 0.03, depth: 0.02, inclination: 0}     # 20 mm edge

@@ -13,8 +13,8 @@
 # PIP limits 0..100 deg: the straight start pose (0) is the lower stop.
 
 # One global factor on every max_torque (a climber profile).
-strength: 1.92             # measured: Table 2 mean F_max 100.0 N (gravity off, 0 failures) vs the paper's 108.8 (docs/calibration.md)
-benchmark_strength: 2.83   # the benchmark's own, so a recalibration does not move it (docs/calibration.md)
+strength: 1.92             # factor on every max_torque (a climber profile); measured: Table 2 mean F_max 100.0 N vs the paper's 108.8 N (docs/calibration.md#strength)
+benchmark_strength: 2.83   # the benchmark's own strength, so a recalibration does not move it (docs/calibration.md#benchmark-strength)
 
 joints:
   # --- index: [PB80] MCP 1.0, PIP 0.6; DIP [est] = PIP * (PIP/MCP) = 0.36 (same distal ratio)

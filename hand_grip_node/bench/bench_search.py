@@ -76,11 +76,12 @@ BENCH_SET = (
     ("up/a30/t-8/g", "up", 30.0, -7.5, True),
 )
 #: ``--quick`` (``make bench``): every figure from a subset that runs in minutes: both pull
-#: directions, a steep pull (start scan) and gravity, 2 seeds, the doubled budget on the first 2.
+#: directions, a steep pull (start scan) and gravity, 2 seeds, the doubled budget and the single
+#: run on the first 2.
 #: The full set (``make bench-full``) gives the figures docs/calibration.md records.
 QUICK_INPUTS = ("down/a0/t0", "up/a25/t-5", "down/a30/t-8", "up/a0/t0/g")
 QUICK_SEEDS = 2
-QUICK_BUDGET_INPUTS = 2
+QUICK_PART_INPUTS = 2
 #: The search before issue 11: one CMA-ES run of 200 evaluations from the full crimp.
 SINGLE = {"max_evaluations": 200, "restarts": {"count": 1},
           "verification": {"replicas": 1, "top": 0}}
@@ -218,15 +219,18 @@ def main(argv=None) -> int:
     p.add_argument("--only", default="", help="comma-separated input labels instead of --inputs")
     p.add_argument("--budget-inputs", type=int, default=None,
                    help="the doubled-budget figure on the first N inputs only (default: all)")
+    p.add_argument("--single-inputs", type=int, default=None,
+                   help="the single-run figures on the first N inputs only (default: all)")
     p.add_argument("--reuse", action="store_true",
                    help="take searches already in --records (same config hash), not rerun them")
     p.add_argument("--quick", action="store_true",
                    help=f"the subset of `make bench`: {len(QUICK_INPUTS)} inputs x {QUICK_SEEDS} seeds, "
-                        f"the doubled budget on {QUICK_BUDGET_INPUTS} of them (every figure)")
+                        f"the doubled budget and the single run on {QUICK_PART_INPUTS} of them "
+                        "(every figure)")
     args = p.parse_args(argv)
     if args.quick:
         args.only, args.seeds = ",".join(QUICK_INPUTS), QUICK_SEEDS
-        args.budget_inputs = QUICK_BUDGET_INPUTS
+        args.budget_inputs = args.single_inputs = QUICK_PART_INPUTS
     entries = BENCH_SET[:args.inputs]
     if args.only:
         wanted = args.only.split(",")
@@ -256,8 +260,10 @@ def main(argv=None) -> int:
              signed=round((mean2 - mean1) / mean1, 4),
              **dict(extra, inputs=len(some)))
     if not args.no_single:
-        single = run_variant(entries, seeds, SINGLE, records, reuse)
-        spread_figures(single, "_single", **dict(extra, max_evaluations=SINGLE["max_evaluations"],
+        some = entries[:args.single_inputs]
+        single = run_variant(some, seeds, SINGLE, records, reuse)
+        spread_figures(single, "_single", **dict(extra, inputs=len(some),
+                                                 max_evaluations=SINGLE["max_evaluations"],
                                                  restarts=SINGLE["restarts"]["count"]))
     if records is not None:
         records.close()
