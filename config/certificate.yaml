@@ -13,6 +13,9 @@ numerics:
   # is 2.4-2.6 ms (a one-variable LP). That is above the issue's ~2 ms bar whatever an evaluation
   # costs (15-40 ms); the rest of the certificate costs 0.7-1.2 ms. So: false.
   static_force_every_evaluation: false
+  # N, F_static's bound on one contact's normal force (estimate: no tissue under one phalanx or the palm presses
+  # harder than the whole hand on a hold, 420 +- 46 N for climbers, Quaine et al. 2003; bounds self-balanced jams)
+  max_contact_normal_force: 420.0
 
 acceptance:
   # The bars of issue 10 deliverable 4 (tests assert them on every OK evaluation of seeded

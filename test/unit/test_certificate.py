@@ -6,6 +6,7 @@ import ctypes
 import ctypes.util
 import dataclasses
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -258,14 +259,19 @@ def test_plane_space_is_odes():
 
 
 def test_static_force_of_single_contacts(cfg, reference):
-    """One contact: on the palm (no joint distal) the LP is unbounded; on a fingertip pressing
-    against e_force it holds what the weakest joint of that finger allows; a normal farther from
-    -e_force than the pyramid's widest angle (atan(mu sqrt 2), its diagonals) holds nothing."""
+    """One contact: on the palm (no joint distal) only the tissue's normal-force cap bounds the
+    LP (unbounded without it); on a fingertip pressing against e_force it holds what the weakest
+    joint of that finger allows; a normal farther from -e_force than the pyramid's widest angle
+    (atan(mu sqrt 2), its diagonals) holds nothing."""
     e = np.asarray(reference.force_direction)
     palm = reference.body_poses["palm"][0]
     c = simcore.Contact("palm", False, palm, -e, np.zeros(3), "handle")
-    st = cert.static_force(variant(reference, [c]), cfg)
+    on_palm = variant(reference, [c])
+    st = cert.static_force(on_palm, cfg, normal_force_cap=math.inf)
     assert st.status == "unbounded" and st.force == math.inf
+    cap = cert.settings(cfg).max_contact_normal_force
+    capped = cert.static_force(on_palm, cfg).force      # the balance's residual lets F exceed n a little
+    assert cap * (1 - 1e-9) <= capped <= cap * (1 + 2 * cfg.settings.equilibrium_force_residual)
     tip = reference.contacts[0]
     one = variant(reference, [dataclasses.replace(tip, normal=-e)])
     frames = cert.joint_frames(one, cfg)
@@ -284,6 +290,68 @@ def test_static_force_of_single_contacts(cfg, reference):
     st = cert.static_force(sliding, cfg)
     assert st.status == "optimal" and st.force == 0.0
     assert cert.certify(sliding, cfg, static=True).static_ratio == math.inf
+
+
+#: A default search's answer (down, pull 10 deg from the palm, twist 15 deg; seed 1) whose ring
+#: fingertip reaches from the handle's top to the wall: without the normal-force cap the LP loads
+#: that pair with 38 kN of self-balanced squeeze and F_static is 641 N against F_max 110 N.
+WEDGED_RING_TIP = dict(
+    hand_orientation=(-0.011376107230962199, -0.9876721143508956, 0.08641011328638346, 0.13002950065171948),
+    force_direction=(0.0, -0.984807753012208, 0.17364817766693033),
+    palm_position_init=(0.005613959898113232, -0.09202943977538847, 0.06014934526130554),
+    finger_angles_target=[-0.036219056798449084, 1.7453013411130307, -0.523591525286783, -0.057849275436119084,
+                          1.745267444593706, -0.5235952628852037, -0.03145149919098509, 1.745287263435953,
+                          -0.5235112460425911, 0.14760140079167314, 1.6308440224929828, -0.4063002726760767,
+                          0.4996066192242798, 0.19761637035665763, 0.46737469883571814, 0.5689849326313774])
+
+
+def test_a_wedged_phalanx_carries_no_more_than_the_tissue_cap(cfg):
+    """A real jam: the ring fingertip touches the handle's top (normal +y) and the wall (+z). The
+    uncapped LP squeezes it between the two by far more than any hand can (a load path that no
+    torque-limited joint sees); with the cap every contact stays within it, F_static drops and
+    still bounds the simulator's F_max."""
+    r = simcore.evaluate(simcore.EvaluationRequest(**WEDGED_RING_TIP), cfg)
+    assert r.ok
+    others = {c.other for c in r.contacts if c.body == "ring_3"}
+    assert others == {"handle", "wall"}, others
+    cap = cert.settings(cfg).max_contact_normal_force
+    normals = np.array([c.normal for c in r.contacts])
+    free = cert.static_force(r, cfg, normal_force_cap=math.inf)
+    assert np.max(np.einsum("cj,cj->c", free.contact_forces, normals)) > 10 * cap
+    capped = cert.static_force(r, cfg)
+    assert capped.status == "optimal" and math.isfinite(capped.force)
+    assert np.all(np.einsum("cj,cj->c", capped.contact_forces, normals) <= cap * (1 + 1e-9))
+    assert r.max_force <= capped.force < free.force
+
+
+def test_a_hand_built_wedge_holds_only_what_its_capped_friction_carries(cfg, reference):
+    """The palm wedged in the corner between the wall (normal +z) and the handle's top (+y), pulled
+    sideways along the wall (+x): neither surface resists that pull by its normal, only by friction,
+    and friction needs a normal force that only a self-balanced squeeze of the two contacts gives.
+    Uncapped, the squeeze has no limit and neither has F_static; capped, each contact's friction is
+    at most mu x cap along x (one of ODE's pyramid tangents for both normals)."""
+    cap = cert.settings(cfg).max_contact_normal_force
+    mu = cfg.settings.mu * (1 + cfg.settings.coulomb_tolerance)
+    palm = np.asarray(reference.body_poses["palm"][0])
+    corner = [simcore.Contact("palm", False, palm - np.array([0.0, 0.0, 0.02]), np.array([0.0, 0.0, 1.0]),
+                              np.zeros(3), "wall"),
+              simcore.Contact("palm", False, palm - np.array([0.0, 0.02, 0.0]), np.array([0.0, 1.0, 0.0]),
+                              np.zeros(3), "handle")]
+    wedged = dataclasses.replace(variant(reference, corner), force_direction=np.array([1.0, 0.0, 0.0]))
+    free = cert.static_force(wedged, cfg, normal_force_cap=math.inf)
+    assert free.status == "unbounded"
+    capped = cert.static_force(wedged, cfg)
+    assert capped.status == "optimal"
+    assert 2 * mu * cap * (1 - 1e-9) <= capped.force <= 2 * mu * cap * (1 + 2 * cfg.settings.equilibrium_force_residual)
+
+
+def test_the_normal_force_cap_is_validated(cfg, tmp_path):
+    for bad in (0.0, -1.0, ".nan"):
+        (tmp_path / "certificate.yaml").write_text(
+            (Path(cfg.directory) / "certificate.yaml").read_text().replace(
+                "max_contact_normal_force: 420.0", f"max_contact_normal_force: {bad}"))
+        with pytest.raises(ValueError, match="max_contact_normal_force"):
+            cert._settings_of(str(tmp_path / "certificate.yaml"), 0.01, 1e-6)
 
 
 def test_missing_settings_file_is_named(cfg, tmp_path):

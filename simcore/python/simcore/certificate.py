@@ -78,6 +78,7 @@ class CertificateSettings:
 
     friction_force_floor: float            # N: simulation.yaml coulomb_abs_tolerance, the simulator's own
     static_force_every_evaluation: bool
+    max_contact_normal_force: float        # N: F_static's bound on one contact's normal force
     acceptance: Acceptance
 
 
@@ -99,9 +100,17 @@ def _settings_of(path: str, torque_tolerance: float, friction_floor: float) -> C
         return CertificateSettings(
             friction_force_floor=float(friction_floor),
             static_force_every_evaluation=bool(num["static_force_every_evaluation"]),
+            max_contact_normal_force=_positive(num["max_contact_normal_force"], "max_contact_normal_force"),
             acceptance=acceptance)
     except (KeyError, TypeError, ValueError) as exc:
         raise ValueError(f"{p}: bad or missing certificate setting ({exc!r})") from None
+
+
+def _positive(value, name: str) -> float:
+    v = float(value)
+    if not (v > 0):   # NaN fails too; inf is allowed (no bound)
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+    return v
 
 
 def settings(cfg) -> CertificateSettings:
@@ -337,10 +346,11 @@ class StaticForce:
 
 
 def static_force(result, cfg, frames: Optional[JointFrames] = None,
-                 tmap: Optional[TorqueMap] = None, model: Optional[_Model] = None) -> StaticForce:
+                 tmap: Optional[TorqueMap] = None, model: Optional[_Model] = None,
+                 normal_force_cap: Optional[float] = None) -> StaticForce:
     """The largest support force F the result's contact set can hold: variables per contact the
-    normal force l_n >= 0 and two pyramid components l_1, l_2 (ODE's t1, t2) with |l_k| <= mu l_n,
-    and F >= 0; equalities: the force balance (with the hand's weight); inequalities: the 16 joint
+    normal force 0 <= l_n <= cap and two pyramid components l_1, l_2 (ODE's t1, t2) with
+    |l_k| <= mu l_n, and F >= 0; equalities: the force balance (with the hand's weight); inequalities: the 16 joint
     torques (linear in the contact forces, internal loads and weights constant as in stage 2)
     within +-limit. mu, the limits and the balance are the simulator's own acceptance
     (simulation.yaml's coulomb_tolerance and torque_tolerance on top, and each component of the net
@@ -349,7 +359,14 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
     cone, which the simulator holds within them, is otherwise infeasible in the strict program
     (measured: a one-fingertip grip held at 2.74 N on its cone with a 0.4 % residual had F_static 0).
     Maximise F (scipy.optimize.linprog, HiGHS). An infeasible program (the contacts cannot even hold
-    F = 0) gives 0.0, an unbounded one (no joint limits the load) inf."""
+    F = 0) gives 0.0, an unbounded one (no joint limits the load) inf.
+
+    The cap (certificate.yaml ``max_contact_normal_force``; ``normal_force_cap`` overrides it, inf:
+    none) is the tissue's: without it a phalanx wedged between two surfaces whose friction cones
+    hold opposite forces (a fingertip from the handle's top to the wall) carries a self-balanced
+    squeeze of any size, which no torque-limited joint sees and which buys any friction; an
+    optimiser found such a jam holding 13.7 kN. With it, load paths that bypass the joints (the
+    palm, a wedge) carry at most the cap per contact."""
     from scipy.optimize import linprog  # noqa: PLC0415 - only when the LP runs
 
     t0 = time.perf_counter()
@@ -385,7 +402,9 @@ def static_force(result, cfg, frames: Optional[JointFrames] = None,
     a_ub = np.vstack((t_rows, -t_rows, friction, a_net - slack, -a_net - slack))
     b_ub = np.concatenate((limits - tmap.tau0, limits + tmap.tau0, np.zeros(4 * m),
                            -weight + b_net, weight + b_net))
-    bounds = [(0.0, None) if k % 3 == 0 else (None, None) for k in range(3 * m)] + [(0.0, None)]
+    cap = settings(cfg).max_contact_normal_force if normal_force_cap is None else float(normal_force_cap)
+    cap = None if math.isinf(cap) else cap        # linprog: None is no bound
+    bounds = [(0.0, cap) if k % 3 == 0 else (None, None) for k in range(3 * m)] + [(0.0, None)]
     objective = np.zeros(nvar)
     objective[-1] = -1.0
     res = linprog(objective, A_ub=a_ub, b_ub=b_ub, bounds=bounds, method="highs")
