@@ -176,3 +176,17 @@ sampler:
   # Twist of the palm about the pull axis (which keeps the pull in the wall's vertical plane).
   # Estimate: +-15 deg, a climber's natural wrist pronation/supination on an edge.
   twist_deg: [-15.0, 15.0]
+
+# F_max as a measurement (hand_grip_node.search.measurement, docs/design.md "What F_max means"): a
+# grip's force is the quantile of F_max over starts jittered at a hand's placement noise, from draws
+# no search selects on, with a distribution-free interval.
+measurement:
+  draws: 15                 # jittered starts per measurement (issue 26: the statistic over 15 fresh draws)
+  palm_m: 5.0e-4            # m, palm placement noise per coordinate (issue 26: ~0.5 mm, what a hand can control)
+  angle_rad: 5.0e-3         # rad, finger-target noise (issue 26: 5 mrad, ~0.3 deg)
+  quantile: 0.5             # the median: a hand placed with that noise holds at least this half of the time
+  confidence: 0.9           # level of the interval (order statistics 4-12 of 15 for the median: 96.5 %)
+  min_fingertips: 4         # a draw counts with >= 4 fingertips on the handle (Eq. 2 halves a 3-fingertip grip: 0.5 vs 0.9)
+  max_palm_travel_m: 0.02   # m, and a palm travel <= 2 cm (estimate: Eq. 2 charges 20 N for it; answers travel 4-13 mm)
+  seed: 2026                # the draws' own random stream (any fixed value; no search draws from it)
+  workers: 2                # threads (estimate: the machine's 2 cores)

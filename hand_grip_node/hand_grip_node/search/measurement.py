@@ -1,0 +1,146 @@
+"""F_max as a measurement: what one grip holds when a hand places it with the noise a hand has.
+
+A search's raw answer is one simulation from one exact start, and at the 10 um scale stage 1 is
+chaotic: the same grip started 10 um away may keep a quarter of the force (docs/calibration.md).
+A climber cannot place a hand that precisely. The measurement of a grip (its request: r_init,
+theta_init, pose, handle) is a quantile (the median by default) of F_max over ``draws`` starts
+moved by N(0, ``palm_m``) per palm coordinate and N(0, ``angle_rad``) per finger target, where a
+draw that does not qualify counts as 0 N: it failed, or it has fewer than ``min_fingertips``
+fingertips on the handle, or the palm travelled more than ``max_palm_travel_m`` (the grip-quality
+rules as constraints, docs/design.md "What F_max means"). The draws come from a random stream of
+their own (``seed``), which no search uses, so a quote from them carries no winner's curse. Its
+interval is the distribution-free confidence interval of that quantile from the order statistics
+(the binomial law of how many draws fall below it) at ``confidence``.
+
+No ROS in here; ``config/optimiser.yaml`` ``measurement:`` holds every number.
+"""
+from __future__ import annotations
+
+import math
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, fields
+from typing import Any, Sequence
+
+import numpy as np
+from scipy.stats import binom
+
+from ..core.config import load_simulator, settings_values, simulator_config
+from .objective import STATUS_OK, palm_travel
+
+
+@dataclass(frozen=True)
+class MeasurementSettings:
+    """``measurement:`` of config/optimiser.yaml."""
+
+    draws: int                 # jittered starts per measurement
+    palm_m: float              # placement noise of the palm, m (standard deviation per coordinate)
+    angle_rad: float           # ... and of each finger target, rad
+    quantile: float            # the statistic: 0.5 = the median
+    confidence: float          # level of the stated interval
+    min_fingertips: int        # a qualifying draw has at least this many fingertips on the handle
+    max_palm_travel_m: float   # ... and its palm travelled at most this far
+    seed: int                  # the draws' own random stream
+    workers: int               # simulations in parallel (threads; simcore releases the GIL)
+
+    @classmethod
+    def from_config(cls, config_dir=None, **overrides) -> "MeasurementSettings":
+        data = settings_values((f.name for f in fields(cls)), "optimiser.yaml", "measurement",
+                               config_dir, overrides)
+        return cls(**data).validated()
+
+    def validated(self) -> "MeasurementSettings":
+        checks = (("draws", int(self.draws) >= 1),
+                  ("palm_m", math.isfinite(self.palm_m) and self.palm_m >= 0),
+                  ("angle_rad", math.isfinite(self.angle_rad) and self.angle_rad >= 0),
+                  ("quantile", 0.0 < self.quantile < 1.0),
+                  ("confidence", 0.0 < self.confidence < 1.0),
+                  ("min_fingertips", 0 <= int(self.min_fingertips) <= 5),
+                  ("max_palm_travel_m", self.max_palm_travel_m > 0),
+                  ("workers", int(self.workers) >= 1))
+        for name, ok in checks:
+            if not ok:
+                raise ValueError(f"measurement.{name}: out of range ({getattr(self, name)!r})")
+        return self
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """The measured force of one grip, with its interval and the draws it came from."""
+
+    value: float                   # N: the quantile of the qualifying forces (0 for a draw that does not qualify)
+    lower: float                   # N: the interval of that quantile at ``confidence``
+    upper: float
+    confidence: float
+    forces: tuple[float, ...]      # N per draw, 0.0 where it does not qualify
+    qualifying: int                # draws that qualify
+
+    @property
+    def draws(self) -> int:
+        return len(self.forces)
+
+
+def quantile_interval(n: int, quantile: float, confidence: float) -> tuple[int, int]:
+    """0-based indices (j, k) into n sorted draws with P(x_(j) <= xi_q <= x_(k)) >= confidence,
+    as symmetric in the binomial law as the draws allow (the whole range when n is too small)."""
+    centre = quantile * (n - 1)
+    lo, hi = int(math.floor(centre)), int(math.ceil(centre))
+    # widen from the centre until the binomial coverage reaches the level
+    while True:
+        coverage = binom.cdf(hi, n, quantile) - binom.cdf(lo, n, quantile)
+        if coverage >= confidence or (lo == 0 and hi == n - 1):
+            return lo, hi
+        lo, hi = max(0, lo - 1), min(n - 1, hi + 1)
+
+
+def jittered_requests(request, settings: MeasurementSettings, simulator) -> list:
+    """The ``draws`` requests of a measurement: ``request`` from starts moved by the placement
+    noise, drawn from the measurement's own stream in a fixed order."""
+    rng = np.random.default_rng([int(settings.seed), 0x3EA5])
+    palm = np.asarray(request.palm_position_init, dtype=float)
+    angles = np.asarray(request.finger_angles_target, dtype=float)
+    out = []
+    for _ in range(int(settings.draws)):
+        p = palm + rng.normal(0.0, settings.palm_m, palm.size)
+        a = angles + rng.normal(0.0, settings.angle_rad, angles.size)
+        fields_ = dict(vars(request), palm_position_init=tuple(float(v) for v in p),
+                       finger_angles_target=[float(v) for v in a])
+        out.append(simulator.EvaluationRequest(**fields_))
+    return out
+
+
+def qualifying_force(request, result, settings: MeasurementSettings) -> float:
+    """F_max of one draw if it qualifies (OK, enough fingertips, palm travel within bound), else 0."""
+    if int(result.status) != STATUS_OK or not math.isfinite(float(result.max_force)):
+        return 0.0
+    if int(result.fingertips_in_contact) < int(settings.min_fingertips):
+        return 0.0
+    if palm_travel(request.palm_position_init, result) > settings.max_palm_travel_m:
+        return 0.0
+    return float(result.max_force)
+
+
+def summarise(forces: Sequence[float], settings: MeasurementSettings) -> Measurement:
+    """The measurement of the per-draw ``forces`` (0.0 where a draw does not qualify)."""
+    values = np.sort(np.asarray(forces, dtype=float))
+    j, k = quantile_interval(values.size, settings.quantile, settings.confidence)
+    value = float(np.quantile(values, settings.quantile))
+    return Measurement(value, float(values[j]), float(values[k]), float(settings.confidence),
+                       tuple(float(f) for f in forces), int(np.count_nonzero(values > 0.0)))
+
+
+def measure(request, settings: MeasurementSettings | None = None, simulator=None,
+            config=None) -> Measurement:
+    """The measured force of the grip ``request`` (see the module docstring)."""
+    settings = settings or MeasurementSettings.from_config()
+    sim = load_simulator(simulator)
+    if config is None:
+        config = simulator_config(None, sim)
+    requests = jittered_requests(request, settings, sim)
+    with ThreadPoolExecutor(max_workers=int(settings.workers), thread_name_prefix="measure") as pool:
+        results = list(pool.map(lambda r: sim.evaluate(r, config), requests))   # assigned by index
+    return summarise([qualifying_force(rq, rs, settings) for rq, rs in zip(requests, results)], settings)
+
+
+def contains(measurement: Measurement, force: Any) -> bool:
+    """Whether ``force`` lies within the measurement's interval."""
+    return measurement.lower <= float(force) <= measurement.upper
