@@ -21,8 +21,15 @@ find_package(pybind11 CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ODE REQUIRED IMPORTED_TARGET ode)
 
+# one source per stage of Algorithm 1 (simcore/README.md, "Where is what")
 pybind11_add_module(_simcore
   src/bindings.cpp
+  src/settings.cpp
+  src/hand_model.cpp
+  src/contacts.cpp
+  src/stage1.cpp
+  src/fixed_grip.cpp
+  src/load_search.cpp
   src/grip_simulation.cpp
   src/ode_runtime.cpp)
 target_include_directories(_simcore PRIVATE include)

@@ -1,0 +1,15 @@
+// Stage 2's load search (Algorithm 1 lines 8-17): the release of the holding force, the load levels of
+// the "ramp" and "fast" searches (coarse ramp, the elastic grip's prediction, bracket), and the hold test.
+#pragma once
+
+#include <limits>
+
+namespace simcore {
+
+// Where the line through two held levels first meets a limit (GripSimulation::limit_crossing).
+struct Crossing {
+  double force = std::numeric_limits<double>::infinity();
+  bool torque = false;  // a joint torque limit (else the end of the elastic grip)
+};
+
+}  // namespace simcore
