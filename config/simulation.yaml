@@ -121,3 +121,8 @@ settle_jumps: 3            # [est] windows per probe
 settle_window_steps: 4     # [measured] 2 ms per window: the seated hand's creep velocity is established within one
                            # step (m / (n d) ~ 20 us); 30 steps gave bit-identical F_max on the 20 benchmark inputs
 settle_max_jump: 0.005     # [est] m cap of one jump (5 mm ~ the creep of a 100 N load on 6 contacts)
+# --- numerical tuning of stage 2's Coulomb re-solve and of the fast search's predicted levels
+coulomb_max_correction: 4.0      # [est] factor: most a contact's friction coefficient is divided by per re-solve, so a pulling contact (ratio infinite) loses its friction over a few re-solves, not at once
+fast_past_predicted_limit: 0.5   # [est] fraction of fast_rel_tolerance: a torque limit predicted within the coarse level is probed this far past it, so the level expected to fail closes the bracket within the tolerance
+fast_predicted_half_width: 0.45  # [est] fraction of fast_rel_tolerance: a torque-limited bracket is probed this far below and above its predicted limit; under 0.5, so two levels close a bracket narrower than the tolerance
+fast_bracket_margin: 0.05        # [est] fraction of the bracket's width that a predicted bracket level keeps from either end, so that every level shrinks the bracket

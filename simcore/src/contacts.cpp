@@ -14,14 +14,6 @@
 #include "simcore/vec_math.hpp"
 
 namespace simcore {
-namespace {
-
-// a contact's friction coefficient is corrected by at most this factor per re-solve (a contact that
-// pulls, friction ratio infinite, loses its friction over a few re-solves instead of at once)
-constexpr double kMaxFrictionCorrection = 4.0;
-
-}  // namespace
-
 void GripSimulation::build_environment() {
   dSpaceID s = scene_.space.get();
   dGeomID wall = dCreatePlane(s, 0, 0, 1, 0);
@@ -291,9 +283,10 @@ void GripSimulation::solve_coulomb() {
       double sc = friction_scale(key);
       if (ratio > 1.0 + sim_.coulomb_tolerance) {
         // a contact whose friction is not at its pyramid bound does not respond to a small
-        // correction: the k-th re-solve of a step divides by ratio^(2^k)
+        // correction: the k-th re-solve of a step divides by ratio^(2^k), the ratio capped at
+        // coulomb_max_correction (a pulling contact, ratio infinite, loses its friction over a few re-solves)
         coulomb = false;
-        sc /= std::pow(std::min(ratio, kMaxFrictionCorrection), std::ldexp(1.0, solve - 1)) *
+        sc /= std::pow(std::min(ratio, sim_.coulomb_max_correction), std::ldexp(1.0, solve - 1)) *
               (1.0 + 0.5 * sim_.coulomb_tolerance);
       } else {
         sc = std::min(1.0, sc * (1.0 + sim_.coulomb_scale_recovery));

@@ -12,21 +12,6 @@
 #include "simcore/vec_math.hpp"
 
 namespace simcore {
-namespace {
-
-// The fast search's predicted levels (fractions of fast_rel_tolerance): a torque limit predicted
-// within the coarse level is probed this far past it (the level expected to fail closes the bracket
-// within the tolerance of the limit) ...
-constexpr double kPastPredictedLimit = 0.5;
-// ... a bracket is probed this far below and above the limit its ends' torques predict (two levels
-// that close a bracket narrower than the tolerance) ...
-constexpr double kPredictedHalfWidth = 0.45;
-// ... and a predicted bracket level keeps this fraction of the bracket's width from its ends, so that
-// every level shrinks the bracket
-constexpr double kBracketMargin = 0.05;
-
-}  // namespace
-
 // Stage 2 (Algorithm 1 lines 8-17) in three phases: release the holding force at the smallest support
 // force, then either search the largest held load (F_max) or test one given load. Every load level is
 // one probe: restore the last held state, settle at F, judge, and keep the state if it held.
@@ -163,20 +148,21 @@ Status GripSimulation::load_search(EvaluationOutput& out) {
   }
   // the bracket [last held, f_lost]: bisection. With fast_load_prediction, where a torque limit failed
   // the upper end, the force where the line through the two ends' torques reaches the limit, probed
-  // just below and just above (a bracket of fast_rel_tolerance in two levels where the torques are
-  // linear in F), with a bisection after every such level that did not halve the bracket; and where
-  // the grip is not elastic up to the upper end, no level more than a coarse step above the last held
-  // one (the ramp's path there is not a line)
+  // just below and just above (fast_predicted_half_width; a bracket of fast_rel_tolerance in two levels
+  // where the torques are linear in F) and never nearer an end than fast_bracket_margin, with a
+  // bisection after every such level that did not halve the bracket; and where the grip is not elastic
+  // up to the upper end, no level more than a coarse step above the last held one (the ramp's path
+  // there is not a line)
   const bool prediction = sim_.fast_load_prediction != 0;
   bool predict = prediction;
   while (in_.fast && !capped && f_lost - f_held_ > sim_.fast_rel_tolerance * f_lost) {
-    const double width = f_lost - f_held_, margin = kBracketMargin * width;
+    const double width = f_lost - f_held_, margin = sim_.fast_bracket_margin * width;
     double f = 0.5 * (f_held_ + f_lost);
     const double cross = predict && lost_torque ? limit_crossing(f_held_, held_, f_lost, lost, f_held_, f_lost, false).force
                                                 : std::numeric_limits<double>::infinity();
     const bool predicted = std::isfinite(cross);
     if (predicted) {
-      const double half = kPredictedHalfWidth * sim_.fast_rel_tolerance * f_lost;
+      const double half = sim_.fast_predicted_half_width * sim_.fast_rel_tolerance * f_lost;
       f = cross - half > f_held_ + margin ? cross - half : cross + half;
       f = std::min(std::max(f, f_held_ + margin), f_lost - margin);
     }
@@ -215,8 +201,8 @@ double GripSimulation::coarse_level(double f) const {
 // two held levels show an elastic grip (sticks_between), a longer step along the line through them:
 // fast_prediction_fraction of the way to the first torque limit or end of the elastic grip (a contact
 // at its friction bound or unloaded) that the line predicts, never shorter than the coarse level; and
-// just past a torque limit predicted within the coarse level, so that the level expected to fail
-// closes the bracket tightly. `predicted` says which (load_level checks where a predicted one landed).
+// just past a torque limit predicted within the coarse level (fast_past_predicted_limit), so that the
+// level expected to fail closes the bracket tightly. `predicted` says which (load_level checks where a predicted one landed).
 double GripSimulation::next_level(bool& predicted) const {
   const double coarse = coarse_level(f_held_);
   predicted = false;
@@ -226,7 +212,8 @@ double GripSimulation::next_level(bool& predicted) const {
                                         std::numeric_limits<double>::infinity(), true);
   if (!std::isfinite(event.force) || (event.force <= coarse && !event.torque)) return coarse;
   predicted = true;
-  if (event.force <= coarse) return std::min(coarse, event.force * (1.0 + kPastPredictedLimit * sim_.fast_rel_tolerance));
+  if (event.force <= coarse)
+    return std::min(coarse, event.force * (1.0 + sim_.fast_past_predicted_limit * sim_.fast_rel_tolerance));
   return std::min(f_held_ + sim_.fast_prediction_fraction * (event.force - f_held_), std::max(coarse, sim_.max_force));
 }
 

@@ -62,6 +62,16 @@ void validate_settings(const SimSettings& sim) {
   if (!(sim.fast_prediction_fraction > 0 && sim.fast_prediction_fraction <= 1))
     reject("fast_prediction_fraction", "must be in (0, 1]");
   if (!(sim.fast_rel_tolerance > 0 && sim.fast_rel_tolerance < 1)) reject("fast_rel_tolerance", "must be in (0, 1)");
+  // a correction of at most 1 would never bring a contact's friction down to mu n
+  if (!(sim.coulomb_max_correction > 1)) reject("coulomb_max_correction", "must be > 1");
+  // the level expected to fail lies past the predicted limit, within the tolerance
+  if (!(sim.fast_past_predicted_limit > 0 && sim.fast_past_predicted_limit <= 1))
+    reject("fast_past_predicted_limit", "must be in (0, 1]");
+  // two levels this far either side of the predicted limit close a bracket narrower than the tolerance
+  if (!(sim.fast_predicted_half_width > 0 && sim.fast_predicted_half_width < 0.5))
+    reject("fast_predicted_half_width", "must be in (0, 0.5)");
+  // a level strictly inside the bracket, on either side of its middle
+  if (!(sim.fast_bracket_margin > 0 && sim.fast_bracket_margin < 0.5)) reject("fast_bracket_margin", "must be in (0, 0.5)");
   // both are >= 1 here (at_least_one above)
   if (sim.stage1_settle_steps % sim.stage1_settle_check_steps != 0)
     reject("stage1_settle_check_steps", "must divide stage1_settle_steps (the window is judged on whole checks)");

@@ -150,10 +150,34 @@ def test_every_setting_is_in_simulation_yaml(cfg):
     ({"fast_prediction_fraction": 0.0}, "fast_prediction_fraction"),  # a level must move
     ({"fast_prediction_fraction": 1.5}, "fast_prediction_fraction"),  # never past the predicted limit
     ({"fast_rel_tolerance": 0.0}, "fast_rel_tolerance"),  # the bracket would never close
+    ({"coulomb_max_correction": 1.0}, "coulomb_max_correction"),  # friction would never come down
+    ({"fast_past_predicted_limit": 0.0}, "fast_past_predicted_limit"),  # the level must lie past the limit
+    ({"fast_past_predicted_limit": 1.5}, "fast_past_predicted_limit"),  # ... within the tolerance
+    ({"fast_predicted_half_width": 0.0}, "fast_predicted_half_width"),
+    ({"fast_predicted_half_width": 0.5}, "fast_predicted_half_width"),  # two levels no longer close the bracket
+    ({"fast_bracket_margin": 0.0}, "fast_bracket_margin"),  # a level on an end does not shrink the bracket
+    ({"fast_bracket_margin": 0.5}, "fast_bracket_margin"),
 ])
 def test_unusable_setting_raises_naming_it(overrides, field):
     with pytest.raises(ValueError, match=field):
         simcore.load_config(overrides=overrides)
+
+
+@pytest.mark.parametrize("setting,value,label", [
+    ("coulomb_max_correction", 2.0, "incut_20/pitch0/pull_down/tilt0"),
+    ("fast_past_predicted_limit", 1.0, "jug/pitch0/pull_down/tilt20"),
+    ("fast_predicted_half_width", 0.25, "jug/pitch0/pull_down/tilt20"),
+    ("fast_bracket_margin", 0.3, "jug/pitch0/pull_down/tilt20"),
+])
+def test_search_tuning_changes_the_path_not_the_answer(cfg, setting, value, label):
+    # the tuning reaches the simulation (another path: steps, solves or the last digits of F_max) and
+    # the answer stays within the search's bracket tolerance of the default's
+    req = dict(simcore.benchmark_requests(cfg))[label]
+    a = simcore.evaluate(req, cfg)
+    b = simcore.evaluate(req, simcore.load_config(overrides={setting: value}))
+    assert a.status == b.status == 0
+    assert (a.steps, a.stage2_solves, a.max_force) != (b.steps, b.stage2_solves, b.max_force)
+    assert abs(a.max_force - b.max_force) <= cfg.settings.fast_rel_tolerance * max(a.max_force, b.max_force)
 
 
 def test_unset_settings_are_rejected_by_the_simulation(cfg):

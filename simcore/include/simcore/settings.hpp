@@ -72,7 +72,11 @@ namespace simcore {
   X(int, settle_jumps) \
   X(int, settle_window_steps) \
   X(double, settle_max_jump) \
-  X(int, stage2_max_steps)
+  X(int, stage2_max_steps) \
+  X(double, coulomb_max_correction) \
+  X(double, fast_past_predicted_limit) \
+  X(double, fast_predicted_half_width) \
+  X(double, fast_bracket_margin)
 
 struct SimSettings {
 #define SIMCORE_SETTING_FIELD(type, name) type name{};
