@@ -118,66 +118,74 @@ Status GripSimulation::hold_test(EvaluationOutput& out) {
 }
 
 // F_max: raise F level by level from the last held state while the hand holds (stage2 "ramp": by
-// ramp_force_step, paper-faithful; "fast": the same path with coarse levels, then bisection of the
-// last level between saved states). F_max is the last held force.
+// ramp_force_step, paper-faithful; "fast": the same path with coarse levels, then the bracket between
+// the last held level and the first lost one closed on saved states). F_max is the last held force.
 Status GripSimulation::load_search(EvaluationOutput& out) {
-  std::string limit_reason = "none";
+  LostLevel lost;
   bool capped = false;
-  double f_lost = -1.0;  // the smallest force found not held ...
-  RigidState lost;       // ... the state where its probe failed ...
-  bool lost_torque = false;  // ... on a torque limit
-  auto judge = [&](double f, bool predicted) {
-    Probe p = in_.fast ? load_level(f, sim_.ramp_hold_steps, predicted) : probe(f, sim_.ramp_hold_steps);
-    if (p != Probe::Held && p != Probe::Unstable) {
-      f_lost = f;
-      limit_reason = probe_text(p);
-      lost_torque = p == Probe::Torque;
-      if (lost_torque) lost = save();
-    }
-    return p;
-  };
-  while (f_lost < 0) {
+  while (lost.force < 0) {
     bool predicted = false;
     const double f = in_.fast ? next_level(predicted) : f_held_ + sim_.ramp_force_step;
     if (f > sim_.max_force) {
       capped = true;
       break;
     }
-    if (judge(f, predicted) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    if (judge(f, predicted, lost) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
     if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
   }
-  // the bracket [last held, f_lost]: bisection. With fast_load_prediction, where a torque limit failed
-  // the upper end, the force where the line through the two ends' torques reaches the limit, probed
-  // just below and just above (fast_predicted_half_width; a bracket of fast_rel_tolerance in two levels
-  // where the torques are linear in F) and never nearer an end than fast_bracket_margin, with a
-  // bisection after every such level that did not halve the bracket; and where the grip is not elastic
-  // up to the upper end, no level more than a coarse step above the last held one (the ramp's path
-  // there is not a line)
-  const bool prediction = sim_.fast_load_prediction != 0;
-  bool predict = prediction;
-  while (in_.fast && !capped && f_lost - f_held_ > sim_.fast_rel_tolerance * f_lost) {
-    const double width = f_lost - f_held_, margin = sim_.fast_bracket_margin * width;
-    double f = 0.5 * (f_held_ + f_lost);
-    const double cross = predict && lost_torque ? limit_crossing(f_held_, held_, f_lost, lost, f_held_, f_lost, false).force
-                                                : std::numeric_limits<double>::infinity();
-    const bool predicted = std::isfinite(cross);
-    if (predicted) {
-      const double half = sim_.fast_predicted_half_width * sim_.fast_rel_tolerance * f_lost;
-      f = cross - half > f_held_ + margin ? cross - half : cross + half;
-      f = std::min(std::max(f, f_held_ + margin), f_lost - margin);
-    }
-    if (prediction && !(lost_torque && sticks_between(held_, lost))) f = std::min(f, coarse_level(f_held_));
-    if (judge(f, false) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
-    predict = prediction && (!predicted || f_lost - f_held_ <= 0.5 * width);
-    if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
+  if (in_.fast && !capped) {
+    const Status s = close_bracket(out, lost);
+    if (s != Status::OK) return s;
   }
   // the result is the judged state of the last equilibrium, with its contact solution
   restore(held_);
   capture(out, f_held_);
-  out.fail_reason = limit_reason;
+  out.fail_reason = lost.reason;
   out.progress = 1.0;
   out.status_message = capped ? "F_max reached the search cap max_force"
-                              : "F_max found; equilibrium lost above it: " + limit_reason;
+                              : "F_max found; equilibrium lost above it: " + lost.reason;
+  return Status::OK;
+}
+
+// One level of the load search; a level not held (other than a divergence) becomes the lost level.
+Probe GripSimulation::judge(double f, bool predicted, LostLevel& lost) {
+  Probe p = in_.fast ? load_level(f, sim_.ramp_hold_steps, predicted) : probe(f, sim_.ramp_hold_steps);
+  if (p != Probe::Held && p != Probe::Unstable) {
+    lost.force = f;
+    lost.reason = probe_text(p);
+    lost.torque = p == Probe::Torque;
+    if (lost.torque) lost.state = save();
+  }
+  return p;
+}
+
+// The fast search's bracket [last held, lost level], closed to fast_rel_tolerance: bisection. With
+// fast_load_prediction, where a torque limit failed the upper end, the force where the line through the two ends' torques reaches the limit, probed
+// just below and just above (fast_predicted_half_width; a bracket of fast_rel_tolerance in two levels
+// where the torques are linear in F) and never nearer an end than fast_bracket_margin, with a
+// bisection after every such level that did not halve the bracket; and where the grip is not elastic
+// up to the upper end, no level more than a coarse step above the last held one (the ramp's path
+// there is not a line)
+Status GripSimulation::close_bracket(EvaluationOutput& out, LostLevel& lost) {
+  const bool prediction = sim_.fast_load_prediction != 0;
+  bool predict = prediction;
+  while (lost.force - f_held_ > sim_.fast_rel_tolerance * lost.force) {
+    const double width = lost.force - f_held_, margin = sim_.fast_bracket_margin * width;
+    double f = 0.5 * (f_held_ + lost.force);
+    const double cross = predict && lost.torque
+                             ? limit_crossing(f_held_, held_, lost.force, lost.state, f_held_, lost.force, false).force
+                             : std::numeric_limits<double>::infinity();
+    const bool predicted = std::isfinite(cross);
+    if (predicted) {
+      const double half = sim_.fast_predicted_half_width * sim_.fast_rel_tolerance * lost.force;
+      f = cross - half > f_held_ + margin ? cross - half : cross + half;
+      f = std::min(std::max(f, f_held_ + margin), lost.force - margin);
+    }
+    if (prediction && !(lost.torque && sticks_between(held_, lost.state))) f = std::min(f, coarse_level(f_held_));
+    if (judge(f, false, lost) == Probe::Unstable) return fail(out, Probe::Unstable, "stage 2");
+    predict = prediction && (!predicted || lost.force - f_held_ <= 0.5 * width);
+    if (out_of_steps(out)) return Status::STAGE2_TIMEOUT;
+  }
   return Status::OK;
 }
 

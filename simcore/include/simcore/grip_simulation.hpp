@@ -76,6 +76,8 @@ class GripSimulation {
   Status release(EvaluationOutput& out);
   Status hold_test(EvaluationOutput& out);
   Status load_search(EvaluationOutput& out);
+  Probe judge(double f, bool predicted, LostLevel& lost);
+  Status close_bracket(EvaluationOutput& out, LostLevel& lost);
   // restore the last held state, settle at force and judge; a hold becomes the last held state
   Probe probe(double force, int final_steps);
   // next level of the fast search's coarse ramp above f

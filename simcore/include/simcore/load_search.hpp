@@ -3,6 +3,9 @@
 #pragma once
 
 #include <limits>
+#include <string>
+
+#include "simcore/fixed_grip.hpp"
 
 namespace simcore {
 
@@ -10,6 +13,14 @@ namespace simcore {
 struct Crossing {
   double force = std::numeric_limits<double>::infinity();
   bool torque = false;  // a joint torque limit (else the end of the elastic grip)
+};
+
+// The smallest force the search found not held: the bracket's upper end.
+struct LostLevel {
+  double force = -1.0;  // < 0: none yet
+  RigidState state;     // where its probe failed, kept when that was a torque limit ...
+  bool torque = false;  // ... (the bracket's prediction needs both ends' torques)
+  std::string reason = "none";  // why it was not held
 };
 
 }  // namespace simcore
