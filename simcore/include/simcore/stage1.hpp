@@ -1,6 +1,11 @@
 // Stage 1 of Algorithm 1 (lines 1-6): the hand closes on the handle, the fingers driven to their target
 // angles by PID motors and the palm held at its start by the PI(D) holding force, until it settles.
 // Defined in stage1.cpp (GripSimulation::stage1 and its helpers); this header holds its settle test.
+// Its contract with the rest of GripSimulation: each step it sets the finger motors (hand_) and the
+// palm's holding force (holding_, integrators integ_ / palm_integ_), then collide() and step(); it
+// counts stage1_steps_ and returns OK once settled on the handle (else a failure with
+// out.status_message). fix_grip then reads the hand's pose, the last step's contacts (data_,
+// feedback_) and holding_ (reported as holding_force_stage1; a seated grip restarts from the weight).
 #pragma once
 
 #include <algorithm>
