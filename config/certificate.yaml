@@ -6,6 +6,7 @@
 
 numerics:
   static_force_every_evaluation: false   # F_static's LP in every evaluation (true) or only for published grips; measured: docs/calibration.md#static-force
+  max_contact_normal_force: 420.0   # N, F_static's bound on one contact's normal force; estimate: no phalanx presses harder than a climber's whole hand, 420 +- 46 N (Quaine et al. 2003); bounds self-balanced jams
 
 acceptance:
   # issue 10 deliverable 4's bars; torques: 1 + simulation.yaml torque_tolerance, the simulator's own (1.01)
