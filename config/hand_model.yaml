@@ -10,22 +10,15 @@
 hand: right
 
 palm:
-  # [paper] cuboid 104.6 x 88.7 x 40 mm (height along y_palm, width along x_palm, depth along z_palm)
-  height: 0.1046
-  width: 0.0887
-  depth: 0.040
-  mass: 0.3714            # [paper] 371.4 g
-  # [paper] inertias about axes along the height (y), width (x), depth (z); they equal the solid-box
-  # values m(a^2+b^2)/12 within 0.1 %. Used as the body's inertia.
-  inertia_reference: {height_axis: 293.2e-6, width_axis: 388.4e-6, depth_axis: 582.5e-6}
+  height: 0.1046          # m along y_palm; [paper] cuboid 104.6 x 88.7 x 40 mm
+  width: 0.0887           # m along x_palm; [paper]
+  depth: 0.040            # m along z_palm; [paper]
+  mass: 0.3714            # kg; [paper] 371.4 g
+  inertia_reference: {height_axis: 293.2e-6, width_axis: 388.4e-6, depth_axis: 582.5e-6}   # kg m^2 about y, x, z; [paper], = the solid box's m(a^2+b^2)/12 within 0.1 %
 
-# [paper] Table 1: h_c = length of the cylindrical part, r_c radius, m_c mass,
-# I_h inertia about the long axis, I_r about a perpendicular axis through the centre.
-# The bodies use m_c, I_h, I_r as given (use_table1_inertia). Note: I_h equals the solid capsule
-# value (ODE's dMassSetCapsule) within 1 %, but Table 1's I_r is ~35 % larger than a solid capsule's
-# (e.g. index_1: 20.7e-6 vs 15.1e-6); we follow Table 1. Set use_table1_inertia: false for the
-# geometric values.
-use_table1_inertia: true
+# [paper] Table 1: h_c length of the cylindrical part, r_c radius, m_c mass, I_h inertia about the
+# long axis, I_r about a perpendicular axis through the centre (m, kg, kg m^2).
+use_table1_inertia: true   # [paper] Table 1's m_c, I_h, I_r as given (its I_r is ~35 % above a solid capsule's, I_h within 1 %); false: the geometric values
 phalanxes:
   index_1:  {h_c: 0.0555, r_c: 0.012, m_c: 0.0323, I_h: 2.22e-6,  I_r: 20.70e-6}
   index_2:  {h_c: 0.0339, r_c: 0.012, m_c: 0.0226, I_h: 1.52e-6,  I_r: 7.71e-6}
@@ -43,27 +36,15 @@ phalanxes:
   thumb_2:  {h_c: 0.0518, r_c: 0.012, m_c: 0.0307, I_h: 2.10e-6,  I_r: 17.90e-6}
   thumb_3:  {h_c: 0.0296, r_c: 0.012, m_c: 0.0206, I_h: 1.38e-6,  I_r: 6.01e-6}
 
-# Joint layout (palm frame at zero angles: fingers straight along +y_palm).
-# Each phalanx capsule runs from its proximal joint along the finger direction for h_c; the next
-# joint sits at the end of the cylinder, so neighbouring capsules overlap by their end spheres
-# around every joint (paper Fig. 1: "the phalanx capsules overlap to avoid hooking").
+# Joint layout, palm frame at zero angles (fingers straight along +y_palm): each capsule runs h_c
+# from its proximal joint, the next joint at the cylinder's end, so neighbours overlap by their end
+# spheres (paper Fig. 1: "the phalanx capsules overlap to avoid hooking").
 layout:
-  # [est] MCP anchors on the palm's distal edge (y = height/2) in the palm mid-plane (z = 0);
-  # x centres place the four fingers side by side (diameters 24+24+22+20 mm from Table 1) with a
-  # 1 mm gap so straight neighbours do not touch: centres 34.5, 9.5, -14.5, -36.5 mm (index on the
-  # thumb side, +x of a right hand).
-  finger_base_x: {index: 0.0345, middle: 0.0095, ring: -0.0145, little: -0.0365}
-  finger_base_z: 0.0
-  # [est] flexion axis of the finger hinges: +x_palm (positive rotation turns +y into +z, i.e.
-  # the fingers curl to the palmar side).
-  finger_axis: [1.0, 0.0, 0.0]
-  # [est] thumb CMC (universal joint) on the radial (+x) side near the wrist, slightly palmar.
-  thumb_cmc_anchor: [0.030, -0.035, 0.010]
-  # [est] thumb direction at zero angles: in the palm plane, 37 deg from +y towards +x.
-  thumb_direction: [0.6, 0.8, 0.0]
-  # [est] CMC flexion axis +z_palm (flexion sweeps the thumb across the palm towards the fingers);
-  # CMC abduction axis = thumb_direction x z_palm (abduction lifts the thumb palmar, out of the
-  # palm plane); thumb MCP/IP axis between the two so the thumb curls palmar and ulnar.
-  thumb_cmc_flex_axis: [0.0, 0.0, 1.0]
-  thumb_cmc_abd_axis: [0.8, -0.6, 0.0]
-  thumb_flex_axis: [0.5657, -0.4243, 0.7071]
+  finger_base_x: {index: 0.0345, middle: 0.0095, ring: -0.0145, little: -0.0365}   # m, MCP anchors on the palm's distal edge; [est] Table 1's 24+24+22+20 mm fingers side by side, 1 mm apart, index on +x
+  finger_base_z: 0.0      # m; [est] the MCP anchors in the palm mid-plane
+  finger_axis: [1.0, 0.0, 0.0]   # [est] finger hinges about +x_palm: positive flexion curls the fingers palmar (+y into +z)
+  thumb_cmc_anchor: [0.030, -0.035, 0.010]   # m; [est] the CMC universal joint on the radial (+x) side near the wrist, slightly palmar
+  thumb_direction: [0.6, 0.8, 0.0]   # [est] the thumb at zero angles: in the palm plane, 37 deg from +y towards +x
+  thumb_cmc_flex_axis: [0.0, 0.0, 1.0]   # [est] +z_palm: flexion sweeps the thumb across the palm towards the fingers
+  thumb_cmc_abd_axis: [0.8, -0.6, 0.0]   # [est] thumb_direction x z_palm: abduction lifts the thumb palmar, out of the palm plane
+  thumb_flex_axis: [0.5657, -0.4243, 0.7071]   # [est] thumb MCP/IP axis between the two: the thumb curls palmar and ulnar

@@ -33,10 +33,8 @@ joints:
   little_mcp:     {lower: -45, upper: 90,  max_torque: 0.375}
   little_pip:     {lower: 0,   upper: 100, max_torque: 0.225}
   little_dip:     {lower: -30, upper: 80,  max_torque: 0.135}
-  # --- thumb: [est] IP = 69 N tip pinch [SJ03] x 14.8 mm (half the distal phalanx cylinder,
-  # Table 1) = 1.02 N*m; MCP [est] = IP (same pinch force, the MCP flexors share the load);
-  # CMC flexion/abduction [est] 1.5 x MCP (larger thenar muscles; no direct source in our copy).
-  thumb_cmc_flex: {lower: -45, upper: 40,  max_torque: 1.53}
-  thumb_cmc_abd:  {lower: -29, upper: 45,  max_torque: 1.53}
-  thumb_mcp:      {lower: -10, upper: 55,  max_torque: 1.02}
-  thumb_ip:       {lower: -15, upper: 80,  max_torque: 1.02}
+  # --- thumb
+  thumb_cmc_flex: {lower: -45, upper: 40,  max_torque: 1.53}   # [est] 1.5 x MCP (larger thenar muscles; no direct source in our copy)
+  thumb_cmc_abd:  {lower: -29, upper: 45,  max_torque: 1.53}   # [est] as the CMC flexion
+  thumb_mcp:      {lower: -10, upper: 55,  max_torque: 1.02}   # [est] = IP: the same pinch force, the MCP flexors share the load
+  thumb_ip:       {lower: -15, upper: 80,  max_torque: 1.02}   # [est] 69 N tip pinch [SJ03] x 14.8 mm (half the distal cylinder, Table 1)

@@ -63,10 +63,10 @@ class Objective(Settings):
         fingertips_in_contact and progress attributes)."""
         travel = palm_travel(palm_position_init, result)
         if int(result.status) != STATUS_OK:
-            return self.failure_value(travel, getattr(result, "progress", 0.0))
+            return self.failure_value(travel, result.progress)
         force = float(result.max_force)
         if not math.isfinite(force) or not math.isfinite(travel):
-            return self.failure_value(travel, getattr(result, "progress", 0.0))
+            return self.failure_value(travel, result.progress)
         return self.success_value(travel, force, int(result.fingertips_in_contact))
 
 
