@@ -3,6 +3,8 @@
 # Sizes are [est] typical climbing-wall holds; the paper's handle dimensions are not given.
 default: jug
 reference_palm_offset_m: [0.0, -0.0908, -0.020]   # m, palm frame: the reference grip's palm centre from the grip point, y = -(palm height/2 + MCP line 38.5 mm below the top face), z = -palm depth/2; estimate: the known-good reference grip (simcore/README.md)
+reference_finger_target_rad: [0.0, 1.6, 1.4]   # MCP, PIP, DIP targets of every finger in the reference grip (PIP, DIP ~90 / 80 deg: hooked over the top edge); estimate: the known-good reference grip
+reference_thumb_target_rad: [0.0, -0.4, 0.0, 0.0]   # thumb CMC flex, abd, MCP, IP targets: abducted away from the wall, out of the way; estimate
 presets:
   jug:        {width: 0.20, height: 0.03, depth: 0.03, inclination: 0}     # reference pull-down grip (edge/jug ~0.2 x 0.03 x 0.03 m)
   edge_20:    {width: 0.20, height: 0.03, depth: 0.02, inclination: 0}     # 20 mm edge

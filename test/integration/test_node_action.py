@@ -123,6 +123,17 @@ BAD_GOALS = {
 }
 
 
+def test_a_goal_setting_the_search_refuses_is_named_by_the_searchs_field(ros, h, action, node):
+    # population 1 is within the node's cap: the search's own check refuses it, and the node names
+    # the goal field from SettingsError.field (NODE.md, "Search settings")
+    goal = h.reference_goal(max_evaluations=6, population_size=1)
+    answer = result_of(ros, h, send(ros, h, action, goal), 20)
+    assert answer.status == GoalStatus.STATUS_ABORTED and not answer.result.success
+    assert answer.result.message.startswith("population_size: must be an integer >= 2"), \
+        answer.result.message
+    assert node.alive()
+
+
 @pytest.mark.parametrize("field", sorted(BAD_GOALS))
 def test_bad_goal_aborted_with_the_field(ros, h, action, node, field):
     goal = h.reference_goal(max_evaluations=6, population_size=6)

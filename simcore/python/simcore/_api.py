@@ -247,7 +247,9 @@ def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
         raise ValueError("strength must be a positive finite number")
     if "default" not in handles or handles["default"] not in handles.get("presets", {}):
         raise ValueError("handles.yaml: 'default' must name one of 'presets'")
-    _vec("handles.yaml reference_palm_offset_m", handles.get("reference_palm_offset_m"), 3)
+    for key, n in (("reference_palm_offset_m", 3), ("reference_finger_target_rad", 3),
+                   ("reference_thumb_target_rad", 4)):
+        _vec(f"handles.yaml {key}", handles.get(key), n)
     return SimConfig(directory=d, hand_model=hand, joints=joints, simulation=sim, handles=handles,
                      strength=strength, model=_build_model(hand, joints), settings=_build_settings(sim))
 
@@ -580,8 +582,8 @@ def hand_description(cfg: Optional[SimConfig] = None) -> Dict[str, List[Dict[str
 # upright handle of height H and depth D: the grip point (0, H/2, D) plus the palm-frame offset
 # handles.yaml reference_palm_offset_m (o) turned into the wall frame:
 #   palm_position_init = (-o_x,  H/2 + o_y,  D - o_z)
-REF_FINGER_TARGET = (0.0, 1.6, 1.4)          # MCP, PIP, DIP targets (rad), each finger
-REF_THUMB_TARGET = (0.0, -0.4, 0.0, 0.0)     # thumb abducted away from the wall, out of the way
+# Its finger targets: handles.yaml reference_finger_target_rad (each finger) and
+# reference_thumb_target_rad.
 
 
 def reference_placement(handle: Mapping[str, float], cfg: Optional[SimConfig] = None) -> np.ndarray:
@@ -598,7 +600,8 @@ def reference_request(cfg: Optional[SimConfig] = None, **changes: Any) -> Evalua
     hg = cfg.handle_geometry(handle_name)
     # palm frame in wall frame: x_p = -x_w, y_p = +y_w, z_p = -z_w  (rotation of pi about y)
     q = (0.0, 1.0, 0.0, 0.0)
-    target = list(REF_FINGER_TARGET) * 4 + list(REF_THUMB_TARGET)
+    target = ([float(v) for v in cfg.handles["reference_finger_target_rad"]] * 4
+              + [float(v) for v in cfg.handles["reference_thumb_target_rad"]])
     req = EvaluationRequest(hand_orientation=q, force_direction=(0.0, -1.0, 0.0),
                             palm_position_init=tuple(reference_placement(hg, cfg)),
                             finger_angles_target=target, gravity=False, handle=handle_name)
