@@ -6,8 +6,29 @@
 # descriptors. Units SI (m, N, rad, s). Every number says where it came from. What decides where
 # files go, the caps and limits, worker and thread counts (node.READ_ONLY) is read-only after start;
 # default_handle, gravity, search.max_evaluations/population_size and markers.* stay dynamic.
-hand_grip:
+# The key matches a node named hand_grip in any namespace (/right/hand_grip too; a plain
+# `hand_grip:` matches only /hand_grip).
+/**/hand_grip:
   ros__parameters:
+    # Which hand: right | left; "" = the `hand:` of config/hand_model.yaml (the left hand is its
+    # mirror image, docs/design.md "Frames"). hand_grip_node/launch/ starts one node of each.
+    hand: ""
+    # Prefix of every frame the node publishes (wall, palm, links), e.g. "right/", as
+    # robot_state_publisher's frame_prefix: two hands in one TF tree never share a frame.
+    frame_prefix: ""
+    # The z-up frame (REP 103) the wall frame hangs in, on /tf_static; not prefixed, so every
+    # hand's wall hangs in one world.
+    parent_frame: world
+    # Origin of the wall frame in parent_frame [m]: the handle's base centre (docs/design.md).
+    # Range +-1000 m. Estimate: larger than any climbing wall; 0 puts the handle at the origin.
+    wall_position:
+      x: 0.0
+      y: 0.0
+      z: 0.0
+    tf:
+      # true: /tf has wall -> palm and every URDF link; false: wall -> palm only, for a
+      # robot_state_publisher (with the same frame_prefix) that poses the links from joint_states.
+      publish_links: true
     # Handle for requests whose HandleGeometry is empty (preset "" and all sizes 0).
     # "" = the `default:` preset of config/handles.yaml (single source of truth for handles).
     default_handle: ""

@@ -1,6 +1,6 @@
 # Progress of one FindMaxForce goal, recorded to MCAP (mirrors the action feedback).
 
-builtin_interfaces/Time stamp
+std_msgs/Header header    # stamp; frame_id: the wall frame of the search
 uint32 generation
 uint32 evaluations
 uint32 max_evaluations

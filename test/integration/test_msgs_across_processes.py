@@ -19,13 +19,16 @@ from hand_grip_msgs.srv import EvaluateGrip
 pytestmark = pytest.mark.integration
 
 BUILD = textwrap.dedent("""
+    from builtin_interfaces.msg import Duration
     from geometry_msgs.msg import Point, Quaternion, Vector3
     from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry
     def build():
         e = GripEvaluation(id=42, gravity=True, status=GripEvaluation.STATUS_TORQUE_LIMIT,
                            status_message="index_pip over its torque limit", max_force=123.456,
-                           fingertips_in_contact=4, objective=-98.7, steps=12345, cpu_time=0.0625)
-        e.stamp.sec, e.stamp.nanosec = 1700000000, 123456789
+                           fingertips_in_contact=4, objective=-98.7, steps=12345,
+                           cpu_time=Duration(sec=0, nanosec=62500000))
+        e.header.stamp.sec, e.header.stamp.nanosec = 1700000000, 123456789
+        e.header.frame_id = "right/wall"
         e.hand_orientation = Quaternion(x=0.1, y=-0.2, z=0.3, w=0.927)
         e.force_direction = Vector3(x=0.0, y=-1.0, z=0.0)
         e.palm_position_init = Point(x=0.01, y=-0.07, z=0.04)

@@ -80,7 +80,7 @@ def test_marker_scale_is_dynamic_and_takes_effect(h, graph):
         for _ in range(5):   # the first grip may go out before our reader matched
             response = h.call(evaluate, h.reference_service_request(), 60)
             if h.wait_until(lambda: arrays and arrays[-1].markers[0].header.stamp
-                            == response.evaluation.stamp, 4):
+                            == response.evaluation.header.stamp, 4):
                 break
         arrows = [m for m in arrays[-1].markers if m.ns == "contact_forces"]
         forces = [np.linalg.norm([c.force.x, c.force.y, c.force.z])

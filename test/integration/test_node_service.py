@@ -7,6 +7,7 @@ import pytest
 
 from hand_grip_msgs.msg import GripEvaluation
 from hand_grip_msgs.srv import EvaluateGrip
+from hand_grip_node.ros.messages import duration_s
 
 pytestmark = pytest.mark.integration
 SERVICE = "/hand_grip/evaluate_grip"
@@ -36,7 +37,7 @@ def test_round_trip_is_physically_sane(h, client, node):
     travel = math.dist((ev.palm_position.x, ev.palm_position.y, ev.palm_position.z),
                        (ev.palm_position_init.x, ev.palm_position_init.y, ev.palm_position_init.z))
     assert travel < 0.05
-    assert ev.steps > 0 and ev.cpu_time > 0 and math.isfinite(ev.objective)
+    assert ev.steps > 0 and duration_s(ev.cpu_time) > 0 and math.isfinite(ev.objective)
     assert ev.handle.width > 0 and ev.handle.preset
     for c in ev.contacts:  # forces of the environment on the hand, normals unit length
         assert abs(math.hypot(c.normal.x, c.normal.y, c.normal.z) - 1.0) < 1e-3

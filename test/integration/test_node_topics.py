@@ -38,9 +38,11 @@ def test_published_grip_topics(h, ros, node):
             break
     assert all(got.values()), {k: len(v) for k, v in got.items()}
     assert h.wait_until(lambda: got["evaluations"][-1].id == response.evaluation.id, 5)
-    assert h.wait_until(lambda: got["joints"][-1].header.stamp == response.evaluation.stamp
-                        and got["markers"][-1].markers[0].header.stamp == response.evaluation.stamp
-                        and got["tf"][-1].transforms[0].header.stamp == response.evaluation.stamp, 5)
+    stamp = response.evaluation.header.stamp
+    assert response.evaluation.header.frame_id == "wall"
+    assert h.wait_until(lambda: got["joints"][-1].header.stamp == stamp
+                        and got["markers"][-1].markers[0].header.stamp == stamp
+                        and got["tf"][-1].transforms[0].header.stamp == stamp, 5)
 
     # TF: wall -> palm -> every URDF link of this grip (RViz RobotModel, fixed frame wall)
     tf = got["tf"][-1].transforms

@@ -10,12 +10,12 @@ from visualization_msgs.msg import Marker
 
 from hand_grip_node.core.config import resolve_config_dir
 from hand_grip_node.ros.markers import MARKER_PARAMETERS, MarkerSettings, grip_markers
-from hand_grip_node.ros.node import CONFIG_FILE, PARAMETERS, load_defaults
+from hand_grip_node.ros.node import CONFIG_FILE, PARAMETERS, PARAMS_KEY, load_defaults
 
 
 def _markers_section():
     data = yaml.safe_load((resolve_config_dir() / CONFIG_FILE).read_text())
-    return data["hand_grip"]["ros__parameters"]["markers"]
+    return data[PARAMS_KEY]["ros__parameters"]["markers"]
 
 
 def test_every_field_is_a_node_parameter_with_the_yaml_value():
@@ -33,7 +33,7 @@ def _config_copy(tmp_path, monkeypatch, edit):
     shutil.copytree(resolve_config_dir(), folder)
     path = folder / CONFIG_FILE
     data = yaml.safe_load(path.read_text())
-    edit(data["hand_grip"]["ros__parameters"]["markers"])
+    edit(data[PARAMS_KEY]["ros__parameters"]["markers"])
     path.write_text(yaml.safe_dump(data))
     monkeypatch.setenv("HAND_GRIP_CONFIG_DIR", str(folder))
 

@@ -6,11 +6,10 @@ import math
 from pathlib import Path
 from types import SimpleNamespace
 
-from ..ros.names import TOPIC_EVALUATIONS, TOPIC_OUTCOME
+from ..ros.names import TYPE_EVALUATION, TYPE_MARKERS, TYPE_OUTCOME
 from ..ros.markers import poses_from_markers
+from ..ros.messages import stamp_of
 from ..ros.recorder import read_bag
-
-MARKERS = "/hand_grip/markers"
 
 
 def _vector(v) -> tuple:
@@ -27,12 +26,12 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     from ..core.text import force_label
 
     contents = read_bag(bag)
-    evaluations = contents.decoded(TOPIC_EVALUATIONS)
+    evaluations = contents.decoded_type(TYPE_EVALUATION)
     if not evaluations:
-        raise ValueError(f"{bag}: no {TOPIC_EVALUATIONS} messages to report on")
+        raise ValueError(f"{bag}: no {TYPE_EVALUATION} messages to report on")
     # an evaluation and its MarkerArray share their stamp (node.publish_evaluation)
     markers = {}
-    for array in contents.decoded(MARKERS):
+    for array in contents.decoded_type(TYPE_MARKERS):
         if array.markers:
             stamp = array.markers[0].header.stamp
             markers[(stamp.sec, stamp.nanosec)] = array
@@ -40,7 +39,7 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     ok = [e for e in evaluations if e.status == 0]
     # the search's answer (smallest Eq. 2 objective) when the bag has the goal's outcome, else
     # the evaluation with the highest F_max (a service bag)
-    outcomes = [o for o in contents.decoded(TOPIC_OUTCOME) if o.best.id]
+    outcomes = [o for o in contents.decoded_type(TYPE_OUTCOME) if o.best.id]
     best = outcomes[-1].best if outcomes else (max(ok, key=lambda e: e.max_force) if ok else None)
     chosen = "search result" if outcomes else "highest F_max"
     index = list(range(1, len(evaluations) + 1))
@@ -71,7 +70,8 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     ax.set_title(title or Path(bag).name)
 
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
-    key = (best.stamp.sec, best.stamp.nanosec) if best is not None else None
+    stamp = stamp_of(best) if best is not None else None
+    key = (stamp.sec, stamp.nanosec) if best is not None else None
     if key in markers:
         grip = SimpleNamespace(
             body_poses=poses_from_markers(markers[key]),

@@ -6,7 +6,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .names import TOPIC_EVALUATIONS, TOPIC_OUTCOME
+from .names import TYPE_EVALUATION, TYPE_OUTCOME
 from .recorder import message_class, read_bag
 
 
@@ -21,7 +21,7 @@ def info(path) -> dict:
     for msg in contents.messages:
         counts[msg.topic] = counts.get(msg.topic, 0) + 1
     times = [msg.log_time for msg in contents.messages]
-    evaluations = contents.decoded(TOPIC_EVALUATIONS)
+    evaluations = contents.decoded_type(TYPE_EVALUATION)
     ok = [e for e in evaluations if e.status == 0]
     summary = {
         "bag": str(Path(path)),
@@ -37,7 +37,7 @@ def info(path) -> dict:
         "failed_evaluations": len(evaluations) - len(ok),
         "largest_evaluation_force": max((e.max_force for e in ok), default=0.0),
     }
-    outcomes = contents.decoded(TOPIC_OUTCOME)
+    outcomes = contents.decoded_type(TYPE_OUTCOME)
     if outcomes:
         summary["search_best_force"] = outcomes[-1].max_force
         summary["outcome"] = {"success": outcomes[-1].success, "message": outcomes[-1].message,

@@ -1,10 +1,10 @@
-"""ROS 2 service ``/hand_grip/lookup_max_force`` (hand_grip_msgs/srv/LookupMaxForce, issue 6).
+"""ROS 2 service ``~/lookup_max_force`` (hand_grip_msgs/srv/LookupMaxForce) of the grip atlas.
 
 Answers from a grip atlas loaded once (:class:`hand_grip_node.studies.lookup.GripAtlas`): the
 interpolated F_max, the grip of the nearest successful atlas case, the distance to it and
 whether the query was inside the atlas. ``add_lookup_service(node, atlas_path)`` puts it on an
-existing node (the ``hand_grip`` node, parameter ``atlas_path``); ``main()`` runs a node with
-only this service::
+existing node (the ``hand_grip`` node, parameter ``atlas_path``); ``main()`` runs a node
+``hand_grip`` with only this service::
 
     python -m hand_grip_node.lookup_service [--atlas data/atlas_default.parquet]
 
@@ -23,7 +23,7 @@ from typing import Mapping, Sequence
 
 from ..core.text import ECHO_LIMIT, echo
 from ..studies.lookup import GripAtlas, default_atlas_path
-from .names import LOOKUP_SERVICE
+from .names import LOOKUP_SERVICE, NODE_NAME
 
 
 def _three(values) -> list:
@@ -32,6 +32,24 @@ def _three(values) -> list:
 
 def _number(value) -> float:
     return math.nan if value is None else float(value)
+
+
+def lookup_interval(atlas: GripAtlas, result) -> dict:
+    """The interval of a lookup's interpolated F_max: each weighted atlas case's own interval
+    (its runs' forces, :func:`messages.force_interval`) interpolated with the same weights."""
+    from .messages import force_interval  # noqa: PLC0415 - ROS messages only when asked
+
+    if not result.success or not result.weights:
+        return {"max_force_lower": float(result.max_force),
+                "max_force_upper": float(result.max_force)}
+    lower = upper = 0.0
+    for index, weight in result.weights:
+        row = atlas.rows[int(index)]
+        case = force_interval(list(row.get("restart_forces") or ()), float(row["max_force"]))
+        lower += weight * case["max_force_lower"]
+        upper += weight * case["max_force_upper"]
+    total = sum(weight for _, weight in result.weights)
+    return {"max_force_lower": lower / total, "max_force_upper": upper / total}
 
 
 def grip_msg(row: Mapping | None):
@@ -114,6 +132,8 @@ class LookupHandler:
             return self._refuse(response, str(exc))     # starts with the field's name
         response.success, response.message = bool(result.success), result.message
         response.max_force = float(result.max_force)
+        for key, value in lookup_interval(self.atlas, result).items():
+            setattr(response, key, value)
         response.grip = self._grip(result.grip)
         response.distance = float(result.distance)
         response.inside = bool(result.inside)
@@ -121,7 +141,7 @@ class LookupHandler:
 
 
 def add_lookup_service(node, atlas_path: str | Path | None = None, callback_group=None):
-    """Create ``/hand_grip/lookup_max_force`` on ``node``; returns the rclpy service.
+    """Create ``~/lookup_max_force`` on ``node``; returns the rclpy service.
 
     ``atlas_path`` empty/None = :func:`default_atlas_path` (``data/atlas_default.parquet``).
     The handler (with the loaded atlas) is ``service.lookup_handler``.
@@ -147,7 +167,8 @@ def add_lookup_service(node, atlas_path: str | Path | None = None, callback_grou
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """A node ``hand_grip_lookup`` with only the lookup service (for tests and light use)."""
+    """A node ``hand_grip`` with only the lookup service (for tests and light use): the same
+    service name as the full node's."""
     import rclpy  # noqa: PLC0415
     from rclpy.executors import ExternalShutdownException  # noqa: PLC0415
 
@@ -157,7 +178,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                     "data/atlas_default.parquet)")
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0], *ros_args])
-    node = rclpy.create_node("hand_grip_lookup")
+    node = rclpy.create_node(NODE_NAME)
     add_lookup_service(node, args.atlas or None)
     try:
         rclpy.spin(node)

@@ -25,8 +25,8 @@ from ..core.results import attr, body_poses, static_force_of
 from ..core.text import force_label
 from ..core.urdf import body_shape
 from .messages import stamp_msg
+from .names import WALL_FRAME
 
-FRAME = "wall"
 WALL = ColorRGBA(r=0.55, g=0.55, b=0.58, a=1.0)
 HANDLE = ColorRGBA(r=0.80, g=0.45, b=0.15, a=1.0)
 PALM = ColorRGBA(r=0.85, g=0.66, b=0.52, a=0.9)
@@ -69,13 +69,14 @@ def _pose(position, quaternion=(0.0, 0.0, 0.0, 1.0)) -> Pose:
 
 
 class _Builder:
-    def __init__(self, stamp_ns: int):
+    def __init__(self, stamp_ns: int, frame: str):
         self.stamp = stamp_msg(stamp_ns)
+        self.frame = frame
         self.markers = []
 
     def add(self, ns: str, kind: int, pose: Pose, scale, colour: ColorRGBA, points=()) -> Marker:
         m = Marker()
-        m.header.frame_id = FRAME
+        m.header.frame_id = self.frame
         m.header.stamp = self.stamp
         m.ns = ns
         m.id = sum(1 for other in self.markers if other.ns == ns)
@@ -91,11 +92,12 @@ class _Builder:
 
 
 def grip_markers(result, description, handle: dict, stamp_ns: int,
-                 settings: MarkerSettings) -> MarkerArray:
-    """Markers of a simcore result.  ``handle``: {width, height, depth, inclination} [m, rad]."""
-    out = _Builder(stamp_ns)
+                 settings: MarkerSettings, frame_prefix: str = "") -> MarkerArray:
+    """Markers of a simcore result in frame ``<frame_prefix>wall``.  ``handle``: {width, height,
+    depth, inclination} [m, rad]."""
+    out = _Builder(stamp_ns, frame_prefix + WALL_FRAME)
     clear = Marker()
-    clear.header.frame_id = FRAME
+    clear.header.frame_id = out.frame
     clear.header.stamp = out.stamp
     clear.action = Marker.DELETEALL
     array = MarkerArray(markers=[clear])

@@ -11,10 +11,11 @@ from dataclasses import dataclass
 from typing import Iterable, Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Time
+from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point, Quaternion, Vector3
 from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry, SearchOutcome, SearchProgress
 from sensor_msgs.msg import JointState
+from std_msgs.msg import Header
 from simcore.certificate import PUBLISHED_FIELDS as CERTIFICATE_FIELDS   # GripEvaluation's names
 
 from simcore import DIRECTION_NORM_MIN, JOINT_NAMES, QUATERNION_TOLERANCE
@@ -23,6 +24,7 @@ from ..core.config import simulator_config
 from ..core.geometry import norm_text, scaled_norm
 from ..core.results import attr
 from ..core.text import echo
+from .names import WALL_FRAME
 
 
 class InvalidInput(ValueError):
@@ -192,6 +194,32 @@ def stamp_msg(ns: int) -> Time:
     return Time(sec=int(ns // 1_000_000_000), nanosec=int(ns % 1_000_000_000))
 
 
+def header(ns: int, frame_id: str = WALL_FRAME) -> Header:
+    return Header(stamp=stamp_msg(ns), frame_id=frame_id)
+
+
+def stamp_of(msg):
+    """The stamp of a GripEvaluation / SearchOutcome / SearchProgress: ``header.stamp``, or the
+    bare ``stamp`` of a bag recorded before interface version 0.2.0."""
+    return msg.header.stamp if hasattr(msg, "header") else msg.stamp
+
+
+def duration_msg(seconds: float) -> Duration:
+    ns = int(round(float(seconds) * 1e9)) if math.isfinite(seconds) and seconds > 0 else 0
+    return Duration(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def duration_s(d) -> float:
+    """Seconds of a builtin_interfaces/Duration (or a float, as bags before 0.2.0 have it)."""
+    return float(d) if isinstance(d, (int, float)) else d.sec + d.nanosec * 1e-9
+
+
+def joint_array(values) -> list:
+    """GripEvaluation's fixed 16 joint angles: the values, or all 0 where none exist."""
+    values = [float(a) for a in values]
+    return values if len(values) == len(JOINT_NAMES) else [0.0] * len(JOINT_NAMES)
+
+
 def _vec(values, cls):
     x, y, z = (float(v) for v in values)
     return cls(x=x, y=y, z=z)
@@ -224,25 +252,25 @@ def _certificate(result, config, static_force: bool):
 
 def evaluation_msg(request, result, eval_id: int, stamp_ns: int, handle_geometry: HandleGeometry,
                    objective: float = math.nan, config=None,
-                   static_force: bool = True) -> GripEvaluation:
+                   static_force: bool = True, frame_id: str = WALL_FRAME) -> GripEvaluation:
     """GripEvaluation from a simcore.EvaluationRequest and its simcore result. ``static_force``:
     solve the certificate's F_static LP if the result does not have it yet (~4 ms, so simcore
     leaves it to the grips that are published; ``config``: the simulator config of the result,
-    None = the default folder's)."""
+    None = the default folder's; ``frame_id``: the wall frame's name, with the node's prefix)."""
     msg = GripEvaluation()
-    msg.stamp = stamp_msg(stamp_ns)
+    msg.header = header(stamp_ns, frame_id)
     msg.id = int(eval_id)
     msg.hand_orientation = _quat(request.hand_orientation)
     msg.force_direction = _vec(request.force_direction, Vector3)
     msg.palm_position_init = _vec(request.palm_position_init, Point)
-    msg.finger_angles_target = [float(a) for a in request.finger_angles_target]
+    msg.finger_angles_target = joint_array(request.finger_angles_target)
     msg.gravity = bool(request.gravity)
     msg.handle = handle_geometry
     msg.status = int(result.status)
     msg.status_message = str(result.status_message or result.status_name)
     msg.max_force = float(result.max_force)
     msg.palm_position = _vec(result.palm_position, Point)
-    msg.finger_angles = [float(a) for a in result.finger_angles]
+    msg.finger_angles = joint_array(result.finger_angles)
     msg.contacts = [_contact_msg(c.body, c.fingertip, c.position, c.normal, c.force,
                                  attr(c, "other", default="")) for c in result.contacts]
     msg.internal_contacts = [_contact_msg(c.body1, _is_fingertip(c.body1), c.position, c.normal,
@@ -251,17 +279,18 @@ def evaluation_msg(request, result, eval_id: int, stamp_ns: int, handle_geometry
     msg.fingertips_in_contact = int(result.fingertips_in_contact)
     msg.objective = float(objective) if objective is not None else math.nan
     msg.steps = int(result.steps)
-    msg.cpu_time = float(result.cpu_time)
+    msg.cpu_time = duration_msg(result.cpu_time)
     certificate = _certificate(result, config, static_force)
     for name in CERTIFICATE_FIELDS:
         setattr(msg, name, float(getattr(certificate, name)) if certificate is not None else math.nan)
     return msg
 
 
-def rejected_evaluation(why: str, eval_id: int, stamp_ns: int) -> GripEvaluation:
+def rejected_evaluation(why: str, eval_id: int, stamp_ns: int,
+                        frame_id: str = WALL_FRAME) -> GripEvaluation:
     """GripEvaluation for a request refused before simulating (status INVALID_INPUT)."""
     msg = GripEvaluation()
-    msg.stamp = stamp_msg(stamp_ns)
+    msg.header = header(stamp_ns, frame_id)
     msg.id = int(eval_id)
     msg.status = GripEvaluation.STATUS_INVALID_INPUT
     msg.status_message = why
@@ -280,10 +309,11 @@ def joint_state(angles: Sequence[float], stamp_ns: int) -> JointState:
     return msg
 
 
-def progress_msg(progress, max_evaluations: int, stamp_ns: int) -> SearchProgress:
+def progress_msg(progress, max_evaluations: int, stamp_ns: int,
+                 frame_id: str = WALL_FRAME) -> SearchProgress:
     """SearchProgress from the optimiser's per-generation progress."""
     msg = SearchProgress()
-    msg.stamp = stamp_msg(stamp_ns)
+    msg.header = header(stamp_ns, frame_id)
     msg.generation = int(progress.generation)
     msg.evaluations = int(progress.evaluations)
     msg.max_evaluations = int(max_evaluations)
@@ -302,14 +332,30 @@ def _finite_or(value, fallback: float) -> float:
     return value if math.isfinite(value) or math.isnan(fallback) else fallback
 
 
-def outcome_msg(result, stamp_ns: int) -> SearchOutcome:
+def outcome_msg(result, stamp_ns: int, frame_id: str = WALL_FRAME) -> SearchOutcome:
     """SearchOutcome (recorded) from a FindMaxForce.Result."""
     msg = SearchOutcome()
-    msg.stamp = stamp_msg(stamp_ns)
-    for key in ("success", "message", "max_force", "best", "evaluations", "failed_evaluations",
+    msg.header = header(stamp_ns, frame_id)
+    for key in ("success", "message", "error_code", "error_msg", "max_force", "max_force_lower",
+                "max_force_upper", "best", "evaluations", "failed_evaluations",
                 "bag_path") + UNCERTAINTY_FIELDS:
         setattr(msg, key, getattr(result, key))
     return msg
+
+
+def force_interval(forces, answer: float) -> dict:
+    """The answer's interval [N] as FindMaxForce.Result / LookupMaxForce fields: the smallest and
+    the largest of the runs' forces that held (``forces``; 0 = none held), widened to include
+    the answer itself; the answer alone when none held. The one place that decides it."""
+    held = [float(f) for f in forces if f > 0 and math.isfinite(f)]
+    answer = float(answer)
+    return {"max_force_lower": min(held + [answer]) if held else answer,
+            "max_force_upper": max(held + [answer]) if held else answer}
+
+
+def answer_interval(outcome) -> dict:
+    """:func:`force_interval` of an optimiser ``SearchResult``: its restarts' best forces."""
+    return force_interval([run.max_force for run in outcome.restarts], outcome.max_force)
 
 
 #: FindMaxForce.Result / SearchOutcome fields in which a search states its own uncertainty.
@@ -325,6 +371,17 @@ def search_uncertainty(outcome) -> dict:
             "restart_spread": float(outcome.restart_spread),
             "agreement_tolerance": float(outcome.agreement_tolerance),
             "restart_forces": [float(run.max_force) for run in outcome.restarts]}
+
+
+def error_code(outcome, canceled_by_client: bool) -> int:
+    """FindMaxForce.Result.error_code of a finished search (see the .action's constants)."""
+    from hand_grip_msgs.action import FindMaxForce  # noqa: PLC0415 - the result's constants
+    result = FindMaxForce.Result
+    if outcome.canceled and canceled_by_client:
+        return result.ERROR_CANCELED
+    if outcome.canceled:   # by SIGINT/SIGTERM, or the context ended under the goal
+        return result.ERROR_SHUTTING_DOWN
+    return result.ERROR_NONE if outcome.success and not outcome.canceled else result.ERROR_NO_GRIP
 
 
 def to_plain(msg):

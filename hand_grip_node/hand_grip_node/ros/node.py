@@ -1,17 +1,20 @@
 """The ROS 2 node ``hand_grip``: Algorithm 1 as a service, Algorithm 2 as an action.
 
-* service ``/hand_grip/evaluate_grip`` (hand_grip_msgs/srv/EvaluateGrip): one evaluation.
-* action ``/hand_grip/find_max_force`` (hand_grip_msgs/action/FindMaxForce): the CMA-ES search,
+Every name is private or relative (:mod:`names`): in the namespace ``/right`` the service is
+``/right/hand_grip/evaluate_grip``; frames carry the parameter ``frame_prefix``.
+
+* service ``~/evaluate_grip`` (hand_grip_msgs/srv/EvaluateGrip): one evaluation.
+* action ``~/find_max_force`` (hand_grip_msgs/action/FindMaxForce): the CMA-ES search,
   feedback after every generation; a cancel stops it before the next evaluation starts and the
   goal ends canceled with the best grip so far.  One goal runs at a time: a goal arriving while
   another runs is accepted and at once aborted with ``success=false`` and a message saying so
   (no queue: the client decides whether to resend).  Goals with bad fields are accepted and
   aborted the same way with the field named in ``message`` (a rejection in the goal callback
   could not tell the client why).
-* publishes ``/hand_grip/evaluations`` (every GripEvaluation), ``/joint_states``, ``/tf``
-  (wall -> palm -> every URDF link) and ``/hand_grip/markers`` (the latest grip),
-  ``/robot_description`` (URDF, transient local).
-* serves ``/hand_grip/lookup_max_force`` from the grip atlas (issue 6, parameter atlas_path).
+* publishes ``~/evaluations`` (every GripEvaluation), ``joint_states``, ``/tf``
+  (wall -> palm -> every URDF link) and ``~/markers`` (the latest grip),
+  ``robot_description`` (URDF) and ``/tf_static`` (parent_frame -> wall), both transient local.
+* serves ``~/lookup_max_force`` from the grip atlas (parameter atlas_path).
 * records one rosbag2/MCAP bag per goal and one per node run for service calls, in ``bag_dir``.
 
 Callbacks stay short: validation and message building live in :mod:`messages`, the search in
@@ -58,12 +61,14 @@ from ..search.optimiser import SearchSettings, find_max_force
 from ..search.synergies import PostureSynergies
 from . import messages as m
 from .markers import MarkerSettings, grip_markers
-from .names import (ACTION, NODE_NAME, SERVICE, TOPIC_EVALUATIONS, TOPIC_JOINT_STATES, TOPIC_MARKERS,
-                    TOPIC_OUTCOME, TOPIC_PROGRESS, TOPIC_ROBOT_DESCRIPTION, TOPIC_TF)
+from .names import (ACTION, NODE_NAME, SERVICE, TOPIC_EVALUATIONS, TOPIC_JOINT_STATES,
+                    TOPIC_MARKERS, TOPIC_OUTCOME, TOPIC_PROGRESS, TOPIC_ROBOT_DESCRIPTION, TOPIC_TF,
+                    TOPIC_TF_STATIC, WALL_FRAME)
 from .recorder import BagWriter, Qos
-from .transforms import grip_transforms
+from .transforms import grip_transforms, wall_transform
 
 CONFIG_FILE = "hand_grip_node.yaml"
+PARAMS_KEY = f"/**/{NODE_NAME}"   # the node key of CONFIG_FILE: this node in any namespace
 
 QOS_LATCHED = Qos(depth=1, transient_local=True)
 QOS_EVENTS = Qos(depth=100)
@@ -75,6 +80,7 @@ RECORDED_TOPICS = {
     TOPIC_JOINT_STATES: (JointState, QOS_STATE),
     TOPIC_MARKERS: (MarkerArray, QOS_STATE),
     TOPIC_TF: (TFMessage, QOS_TF),
+    TOPIC_TF_STATIC: (TFMessage, QOS_LATCHED),
     TOPIC_PROGRESS: (SearchProgress, QOS_EVENTS),
     TOPIC_OUTCOME: (SearchOutcome, QOS_LATCHED),
 }
@@ -82,6 +88,18 @@ RECORDED_TOPICS = {
 _INT_MAX = 2 ** 31 - 1
 # name -> (description, range (lo, hi) or None); defaults come from config/hand_grip_node.yaml
 PARAMETERS = {
+    "hand": ("which hand this node simulates: right | left; '' = config/hand_model.yaml's hand "
+             "(read at start)", None),
+    "frame_prefix": ("prefix of every frame this node publishes (e.g. 'right/'): wall, palm, "
+                     "links; as robot_state_publisher's frame_prefix (read at start)", None),
+    "parent_frame": ("z-up frame (REP 103) the wall frame hangs in, on /tf_static; not "
+                     "prefixed, so hands can share it (read at start)", None),
+    "wall_position.x": ("wall frame origin in parent_frame, x [m] (read at start)", (-1e3, 1e3)),
+    "wall_position.y": ("wall frame origin in parent_frame, y [m] (read at start)", (-1e3, 1e3)),
+    "wall_position.z": ("wall frame origin in parent_frame, z [m] (read at start)", (-1e3, 1e3)),
+    "tf.publish_links": ("true: /tf has wall -> palm and every link; false: only wall -> palm, "
+                         "for a robot_state_publisher posing the links from joint_states "
+                         "(read at start)", None),
     "default_handle": ("handle preset for requests with an empty HandleGeometry; '' = the "
                        "default of config/handles.yaml", None),
     "gravity": ("true: gravity on for every request; false: as each request says", None),
@@ -106,9 +124,9 @@ PARAMETERS = {
     "recording.bag_dir": ("folder for bags, relative to the working directory", None),
     "recording.flush_period": ("seconds between chunk flushes (what a SIGKILL can lose)",
                                (0.05, 1.0)),
-    "atlas_path": ("grip atlas (Parquet) for /hand_grip/lookup_max_force; '' = "
-                   "$HAND_GRIP_ATLAS or data/atlas_default.parquet (issue 6)", None),
-    "markers.enabled": ("publish /hand_grip/markers", None),
+    "atlas_path": ("grip atlas (Parquet) for ~/lookup_max_force; '' = "
+                   "$HAND_GRIP_ATLAS or data/atlas_default.parquet", None),
+    "markers.enabled": ("publish ~/markers", None),
     "markers.force_scale": ("contact force arrow length [m per N]", (0.0, 1.0)),
     "markers.wall_size": ("side of the drawn wall patch [m]", (0.0, 10.0)),
     "markers.wall_thickness": ("thickness of the drawn wall patch [m]", (0.0, 1.0)),
@@ -128,13 +146,14 @@ PARAMETERS = {
 # a read-only parameter"). The rest (default handle, gravity, the default search budget within
 # the caps, markers) stays dynamic: each request reads it afresh.
 READ_ONLY = frozenset(
-    [name for name in PARAMETERS if name.startswith(("limits.", "recording.", "shutdown."))]
-    + ["search.workers", "search.max_evaluations_cap", "search.population_size_cap",
+    [name for name in PARAMETERS
+     if name.startswith(("limits.", "recording.", "shutdown.", "wall_position.", "tf."))]
+    + ["hand", "frame_prefix", "parent_frame", "search.workers", "search.max_evaluations_cap", "search.population_size_cap",
        "service.workers", "simulation.serialize", "executor_threads", "atlas_path"])
 
 
-def load_defaults() -> dict:
-    """Flat {dotted name: value} of config/hand_grip_node.yaml (checkout, then installed copy)."""
+def config_file() -> Path:
+    """config/hand_grip_node.yaml: the checkout's (config folder), else the installed copy."""
     candidates = [resolve_config_dir() / CONFIG_FILE]
     try:
         from ament_index_python.packages import get_package_share_directory
@@ -143,9 +162,15 @@ def load_defaults() -> dict:
         pass
     for path in candidates:
         if path.exists():
-            data = yaml.safe_load(path.read_text())["hand_grip"]["ros__parameters"]
-            return exact_keys(_flatten(data), PARAMETERS, str(path))
+            return path
     raise FileNotFoundError(f"{CONFIG_FILE} not found in {[str(c) for c in candidates]}")
+
+
+def load_defaults() -> dict:
+    """Flat {dotted name: value} of config/hand_grip_node.yaml (:func:`config_file`)."""
+    path = config_file()
+    data = yaml.safe_load(path.read_text())[PARAMS_KEY]["ros__parameters"]
+    return exact_keys(_flatten(data), PARAMETERS, str(path))
 
 
 def _flatten(data: dict, prefix: str = "") -> dict:
@@ -228,7 +253,8 @@ class HandGripNode(Node):
                                    _descriptor(description, limits, name in READ_ONLY))
 
         self._sim = Simulator(self.p("simulation.serialize"))
-        self._sim_config = simulator_config()
+        self._sim_config = self.hand_config(self.p("hand"))
+        self._frame_prefix = self.p("frame_prefix")
         self._description = simcore.hand_description(self._sim_config)
         self._urdf = generate_urdf(self._description)
         self._tree = kinematic_tree(self._description)
@@ -254,7 +280,14 @@ class HandGripNode(Node):
         self._pub_joints = self.create_publisher(JointState, TOPIC_JOINT_STATES, QOS_STATE.rclpy())
         self._pub_markers = self.create_publisher(MarkerArray, TOPIC_MARKERS, QOS_STATE.rclpy())
         self._pub_tf = self.create_publisher(TFMessage, TOPIC_TF, QOS_TF.rclpy())
+        self._pub_tf_static = self.create_publisher(TFMessage, TOPIC_TF_STATIC, latched)
         self._pub_description.publish(String(data=self._urdf))
+        self._wall_tf = wall_transform(
+            self.p("parent_frame"), [self.p(f"wall_position.{c}") for c in "xyz"], self.now_ns(),
+            self._frame_prefix)
+        self._pub_tf_static.publish(self._wall_tf)
+        # the fully qualified names (namespace applied) under which the bags record each topic
+        self._recorded = {topic: self.resolve_topic_name(topic) for topic in RECORDED_TOPICS}
 
         group = ReentrantCallbackGroup()
         self.create_service(EvaluateGrip, SERVICE, self.on_evaluate_grip, callback_group=group)
@@ -262,11 +295,24 @@ class HandGripNode(Node):
                                     goal_callback=self.on_goal, cancel_callback=self.on_cancel,
                                     callback_group=group)
         self.add_atlas_lookup(group)
-        self.get_logger().info(f"ready: service {SERVICE}, action {ACTION}; bags in "
+        self.get_logger().info(f"ready: {self._sim_config.hand_model['hand']} hand, service "
+                               f"{self.resolve_service_name(SERVICE)}, action "
+                               f"{self.resolve_topic_name(ACTION)}, frames "
+                               f"{self._wall_tf.transforms[0].header.frame_id} -> "
+                               f"{self._frame_prefix}wall; bags in "
                                f"{self.bag_dir()} (recording {'on' if self.p('recording.enabled') else 'off'})")
 
+    @staticmethod
+    def hand_config(hand: str):
+        """The simulator config of the config folder, for ``hand`` ('' = hand_model.yaml's)."""
+        if not hand:
+            return simulator_config()
+        if hand not in simcore.HANDS:
+            raise ValueError(f"hand: {echo(hand)} is not one of {', '.join(simcore.HANDS)}")
+        return simcore.load_config(resolve_config_dir(), overrides={"hand": hand})
+
     def add_atlas_lookup(self, group) -> None:
-        """/hand_grip/lookup_max_force from the grip atlas (issue 6); a missing atlas only
+        """~/lookup_max_force from the grip atlas; a missing atlas only
         makes that service answer success=false, and a failure here never stops the node."""
         try:
             from .lookup_service import add_lookup_service
@@ -313,8 +359,10 @@ class HandGripNode(Node):
         root.mkdir(parents=True, exist_ok=True)
         bag = BagWriter(path, flush_period=self.p("recording.flush_period"))
         for topic, (msg_type, qos) in RECORDED_TOPICS.items():
-            bag.add_topic(topic, msg_type, qos)
-        bag.write(TOPIC_ROBOT_DESCRIPTION, String(data=self._urdf), time.time_ns())
+            bag.add_topic(self._recorded[topic], msg_type, qos)
+        t = time.time_ns()
+        bag.write(self._recorded[TOPIC_ROBOT_DESCRIPTION], String(data=self._urdf), t)
+        bag.write(self._recorded[TOPIC_TF_STATIC], self._wall_tf, t)
         return bag
 
     def service_bag(self):
@@ -322,6 +370,9 @@ class HandGripNode(Node):
             if self._service_bag is None and self.p("recording.enabled"):
                 self._service_bag = self.open_bag(_utc_name("service", f"pid{os.getpid()}"))
             return self._service_bag
+
+    def wall_frame(self) -> str:
+        return self._frame_prefix + WALL_FRAME
 
     def request_handle(self, handle_msg):
         return m.handle(handle_msg, self._presets, self.p("default_handle") or self._default_preset,
@@ -337,9 +388,14 @@ class HandGripNode(Node):
         handle_arg = request.handle
         evaluation = m.evaluation_msg(request, result, self.next_id(), stamp,
                                       m.handle_msg(handle_arg, self._presets), objective,
-                                      config=self._sim_config, static_force=static_force)
-        joints = m.joint_state(evaluation.finger_angles or evaluation.finger_angles_target, stamp)
-        transforms = grip_transforms(result, self._description, stamp, self._tree)
+                                      config=self._sim_config, static_force=static_force,
+                                      frame_id=self.wall_frame())
+        joints = m.joint_state(result.finger_angles if len(result.finger_angles)
+                               else request.finger_angles_target, stamp)
+        transforms = grip_transforms(result, self._description, stamp, self._tree,
+                                     self._frame_prefix)
+        if not self.p("tf.publish_links"):
+            del transforms.transforms[1:]     # wall -> palm only: the links come from joint_states
         self._pub_evaluations.publish(evaluation)
         self._pub_joints.publish(joints)
         if transforms.transforms:
@@ -348,16 +404,16 @@ class HandGripNode(Node):
         if self.p("markers.enabled"):
             geometry = self._presets.get(handle_arg) if isinstance(handle_arg, str) else handle_arg
             markers = grip_markers(result, self._description, geometry, stamp,
-                                   MarkerSettings.from_parameters(self.p))
+                                   MarkerSettings.from_parameters(self.p), self._frame_prefix)
             self._pub_markers.publish(markers)
         if bag is not None:
             t = time.time_ns()
-            bag.write(TOPIC_EVALUATIONS, evaluation, t)
-            bag.write(TOPIC_JOINT_STATES, joints, t)
+            bag.write(self._recorded[TOPIC_EVALUATIONS], evaluation, t)
+            bag.write(self._recorded[TOPIC_JOINT_STATES], joints, t)
             if transforms.transforms:
-                bag.write(TOPIC_TF, transforms, t)
+                bag.write(self._recorded[TOPIC_TF], transforms, t)
             if markers is not None:
-                bag.write(TOPIC_MARKERS, markers, t)
+                bag.write(self._recorded[TOPIC_MARKERS], markers, t)
         return evaluation
 
     # ------------------------------------------------------------ service
@@ -394,7 +450,8 @@ class HandGripNode(Node):
         self.get_logger().warning(f"evaluate_grip refused: {printable(why)}")
         response.success = False
         response.message = why
-        response.evaluation = m.rejected_evaluation(why, self.next_id(), self.now_ns())
+        response.evaluation = m.rejected_evaluation(why, self.next_id(), self.now_ns(),
+                                                    self.wall_frame())
         return response
 
     def evaluation_request(self, req):
@@ -444,23 +501,28 @@ class HandGripNode(Node):
 
     def on_execute(self, goal_handle):
         if self._stopping.is_set():
-            return self.abort(goal_handle, self.shutting_down_message())
+            return self.abort(goal_handle, self.shutting_down_message(),
+                              code=FindMaxForce.Result.ERROR_SHUTTING_DOWN)
         if not self._goal_lock.acquire(blocking=False):
             return self.abort(goal_handle, "busy: another FindMaxForce goal is running; this node "
-                                           "runs one goal at a time (resend when it has finished)")
+                                           "runs one goal at a time (resend when it has finished)",
+                              code=FindMaxForce.Result.ERROR_BUSY)
         try:
             return self.run_goal(goal_handle)
         except Exception as exc:  # never die of a request
             self.get_logger().error(f"find_max_force failed: {exc!r}")
-            return self.abort(goal_handle, f"search failed: {exc}")
+            return self.abort(goal_handle, f"search failed: {exc}",
+                              code=FindMaxForce.Result.ERROR_INTERNAL)
         finally:
             self._goal_lock.release()
 
-    def abort(self, goal_handle, why: str, result=None):
+    def abort(self, goal_handle, why: str, result=None,
+              code: int = FindMaxForce.Result.ERROR_INVALID_GOAL):
         self.get_logger().warning(f"find_max_force aborted: {printable(why)}")
         result = result or FindMaxForce.Result()
         result.success = False
-        result.message = why
+        result.message = result.error_msg = why
+        result.error_code = code
         if goal_handle.is_active:
             goal_handle.abort()
         return result
@@ -503,13 +565,14 @@ class HandGripNode(Node):
 
         def on_generation(progress):
             feedback = FindMaxForce.Feedback()
-            msg = m.progress_msg(progress, settings.max_evaluations, self.now_ns())
+            msg = m.progress_msg(progress, settings.max_evaluations, self.now_ns(),
+                                 self.wall_frame())
             for key in ("generation", "evaluations", "max_evaluations", "best_force",
                         "best_objective", "sigma", "restart"):
                 setattr(feedback, key, getattr(msg, key))
             goal_handle.publish_feedback(feedback)
             if bag is not None:
-                bag.write(TOPIC_PROGRESS, msg)
+                bag.write(self._recorded[TOPIC_PROGRESS], msg)
 
         # every published evaluation by its result, to find the optimiser's answer afterwards (with
         # verification the answer is a median replica, not the smallest objective)
@@ -531,14 +594,15 @@ class HandGripNode(Node):
                 success=bool(outcome.success and not outcome.canceled), message=outcome.message,
                 max_force=float(outcome.max_force), evaluations=int(outcome.evaluations),
                 failed_evaluations=int(outcome.failed_evaluations), bag_path=bag_path,
-                **m.search_uncertainty(outcome))
+                **m.search_uncertainty(outcome), **m.answer_interval(outcome))
             answer = published.get(id(outcome.best_result))
             if answer is not None:   # the published message of the best grip, with its F_static
                 msg = answer[1]
                 result.best = m.evaluation_msg(outcome.best_request, outcome.best_result, msg.id, 0,
                                                msg.handle, outcome.best_objective,
-                                               config=self._sim_config)
-                result.best.stamp = msg.stamp
+                                               config=self._sim_config,
+                                               frame_id=self.wall_frame())
+                result.best.header.stamp = msg.header.stamp
             if outcome.canceled and goal_handle.is_cancel_requested:
                 goal_handle.canceled()
             elif outcome.canceled and self._stopping.is_set():
@@ -549,9 +613,13 @@ class HandGripNode(Node):
                 goal_handle.succeed()
             else:
                 goal_handle.abort()
+            result.error_code = m.error_code(outcome, goal_handle.is_cancel_requested)
+            if result.error_code != FindMaxForce.Result.ERROR_NONE:
+                result.error_msg = result.message
             self.get_logger().info(f"find_max_force {goal_id}: {result.message}")
             if bag is not None:
-                bag.write(TOPIC_OUTCOME, m.outcome_msg(result, self.now_ns()))
+                bag.write(self._recorded[TOPIC_OUTCOME],
+                          m.outcome_msg(result, self.now_ns(), self.wall_frame()))
             return result
         finally:
             if bag is not None:

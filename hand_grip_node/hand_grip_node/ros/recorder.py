@@ -367,9 +367,45 @@ class RecordedMessage:
     log_time: int
     data: bytes
     qos: Qos
+    schema: str = ""      # the ros2msg definition the bag recorded for the type
 
     def decode(self):
-        return deserialize_message(self.data, message_class(self.type))
+        """The message: the generated class when the bag's schema is today's definition, else
+        (a bag of an older interface version) decoded with the bag's own schema by rosbags, an
+        object with that version's fields."""
+        if not self.schema or self.schema == _current_definition(self.type):
+            return deserialize_message(self.data, message_class(self.type))
+        return _recorded_typestore(self.type, self.schema).deserialize_cdr(self.data, self.type)
+
+
+_DEFINITIONS: dict = {}
+_TYPESTORES: dict = {}
+
+
+def _current_definition(name: str) -> str:
+    if name not in _DEFINITIONS:
+        try:
+            _DEFINITIONS[name] = message_definition(name)
+        except (LookupError, OSError, ImportError):
+            _DEFINITIONS[name] = None
+    return _DEFINITIONS[name]
+
+
+def _recorded_typestore(name: str, schema: str):
+    """A rosbags typestore holding ``name`` as ``schema`` defines it (with its dependencies)."""
+    key = (name, schema)
+    if key not in _TYPESTORES:
+        from rosbags.typesys import Stores, get_typestore, get_types_from_msg  # noqa: PLC0415
+
+        store = get_typestore(Stores.EMPTY)
+        types = {}
+        for part in [name + "\n" + schema.split(SEPARATOR)[0]] + schema.split(SEPARATOR)[1:]:
+            head, _, body = part.strip("\n").partition("\n")
+            kind = head[len("MSG: "):].strip() if head.startswith("MSG: ") else head.strip()
+            types.update(get_types_from_msg(body, kind))
+        store.register(types)
+        _TYPESTORES[key] = store
+    return _TYPESTORES[key]
 
 
 @dataclass
@@ -387,6 +423,14 @@ class BagContents:
 
     def decoded(self, topic: str) -> list:
         return [m.decode() for m in self.of(topic)]
+
+    def of_type(self, type_name: str) -> list:
+        """The messages of type ``pkg/msg/Type``, whatever namespace their topic was in (a
+        node in ``/right`` records ``/right/hand_grip/evaluations``)."""
+        return [m for m in self.messages if m.type == type_name]
+
+    def decoded_type(self, type_name: str) -> list:
+        return [m.decode() for m in self.of_type(type_name)]
 
 
 def find_mcap(path) -> Path:
@@ -433,11 +477,12 @@ def _scan(contents: BagContents) -> Iterator[RecordedMessage]:
     schemas, channels = {}, {}
     for record in iter_records(contents):
         if isinstance(record, Schema):
-            schemas[record.id] = record.name
+            schemas[record.id] = (record.name, record.data.decode("utf-8", "replace"))
         elif isinstance(record, Channel):
             qos = Qos.from_profiles(record.metadata.get("offered_qos_profiles", ""))
-            channels[record.id] = (record.topic, schemas.get(record.schema_id, ""), qos)
-            contents.topics.setdefault(record.topic, (channels[record.id][1], qos))
+            name, schema = schemas.get(record.schema_id, ("", ""))
+            channels[record.id] = (record.topic, name, qos, schema)
+            contents.topics.setdefault(record.topic, (name, qos))
         else:
-            topic, name, qos = channels[record.channel_id]
-            yield RecordedMessage(topic, name, record.log_time, record.data, qos)
+            topic, name, qos, schema = channels[record.channel_id]
+            yield RecordedMessage(topic, name, record.log_time, record.data, qos, schema)

@@ -1,12 +1,14 @@
-"""TF of one evaluated grip (issue 12): ``wall`` -> ``palm`` -> every URDF link, as a
-``tf2_msgs/msg/TFMessage`` for ``/tf``.
+"""TF of one evaluated grip: ``wall`` -> ``palm`` -> every URDF link, as a
+``tf2_msgs/msg/TFMessage`` for ``/tf``; and the constant ``world`` -> ``wall`` for ``/tf_static``.
 
-RViz's RobotModel (fixed frame ``wall``) and Foxglove pose the URDF of ``/robot_description``
-from these transforms, so they show the grip the markers show.  Every transform changes with
-each grip (the palm moves, every joint bends), so all go on ``/tf``; nothing is constant enough
-for ``/tf_static``.  Links of bodies take their frame from the simulated body pose (the same
-poses the markers draw); the massless link between the thumb CMC's two axes (:mod:`urdf`) is
-placed by the first axis' simulated angle.
+RViz's RobotModel and Foxglove pose the URDF of ``robot_description`` from these transforms, so
+they show the grip the markers show.  Every grip transform changes with each grip (the palm
+moves, every joint bends), so those go on ``/tf``; only the wall's place in the z-up world
+(REP 103: the wall frame has +y up, docs/design.md) is constant and goes on ``/tf_static``.
+Links of bodies take their frame from the simulated body pose (the same poses the markers draw);
+the massless link between the thumb CMC's two axes (:mod:`urdf`) is placed by the first axis'
+simulated angle.  Every frame but the parent (world) frame carries the node's ``frame_prefix``
+(``right/palm``), as robot_state_publisher's ``frame_prefix`` does, so two hands never share one.
 """
 from __future__ import annotations
 
@@ -20,8 +22,14 @@ from ..core.geometry import axis_matrix, matrix_quaternion, quaternion_matrix
 from ..core.results import body_poses
 from ..core.urdf import kinematic_tree
 from .messages import stamp_msg
+from .names import WALL_FRAME
 
-WORLD = "wall"
+# The wall frame's axes in the z-up world frame (columns x, y, z): the wall stands upright with
+# its +y along the world's +z (up) and its +z (out of the wall, towards the climber) along the
+# world's -y; +x stays +x. A rotation of +90 degrees about x.
+WALL_AXES_IN_WORLD = np.array([[1.0, 0.0, 0.0],
+                               [0.0, 0.0, -1.0],
+                               [0.0, 1.0, 0.0]])
 
 
 def link_poses(result, description, tree=None) -> dict:
@@ -51,6 +59,7 @@ def link_poses(result, description, tree=None) -> dict:
 
 
 def _transform(parent: str, child: str, pose, stamp) -> TransformStamped:
+    """``child`` posed in ``parent``: ``pose`` = (position, rotation matrix)."""
     (x, y, z), rot = pose
     qx, qy, qz, qw = matrix_quaternion(rot)
     msg = TransformStamped()
@@ -68,8 +77,21 @@ def relative(parent_pose, child_pose) -> tuple:
     return pr.T @ (np.asarray(cp) - np.asarray(pp)), pr.T @ cr
 
 
-def grip_transforms(result, description, stamp_ns: int, tree=None) -> TFMessage:
-    """TFMessage: ``wall`` -> root link (``palm``), then each URDF joint's parent -> child."""
+def wall_transform(parent_frame: str, wall_position, stamp_ns: int,
+                   frame_prefix: str = "") -> TFMessage:
+    """TFMessage for ``/tf_static``: ``parent_frame`` (z-up) -> ``<frame_prefix>wall``, the wall's
+    origin at ``wall_position`` [m] of the parent frame, its axes :data:`WALL_AXES_IN_WORLD`."""
+    out = TFMessage()
+    out.transforms.append(_transform(parent_frame, frame_prefix + WALL_FRAME,
+                                     (tuple(float(v) for v in wall_position), WALL_AXES_IN_WORLD),
+                                     stamp_msg(stamp_ns)))
+    return out
+
+
+def grip_transforms(result, description, stamp_ns: int, tree=None,
+                    frame_prefix: str = "") -> TFMessage:
+    """TFMessage: ``wall`` -> root link (``palm``), then each URDF joint's parent -> child, every
+    frame named ``<frame_prefix><frame>``."""
     links, joints = tree or kinematic_tree(description)
     poses = link_poses(result, description, (links, joints))
     stamp = stamp_msg(stamp_ns)
@@ -77,10 +99,11 @@ def grip_transforms(result, description, stamp_ns: int, tree=None) -> TFMessage:
     root = links[0].name
     if root not in poses:
         return out
-    out.transforms.append(_transform(WORLD, root, poses[root], stamp))
+    out.transforms.append(_transform(frame_prefix + WALL_FRAME, frame_prefix + root, poses[root],
+                                     stamp))
     for joint in joints:
         if joint.parent in poses and joint.child in poses:
-            out.transforms.append(_transform(joint.parent, joint.child,
+            out.transforms.append(_transform(frame_prefix + joint.parent, frame_prefix + joint.child,
                                              relative(poses[joint.parent], poses[joint.child]),
                                              stamp))
     return out

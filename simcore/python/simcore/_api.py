@@ -215,7 +215,8 @@ def _build_settings(sim: Dict[str, Any]):
 def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
                 overrides: Optional[Mapping[str, Any]] = None) -> SimConfig:
     """Read the config folder ``config_dir`` (None: ``$HAND_GRIP_CONFIG_DIR``). `overrides` may
-    replace simulation.yaml keys (e.g. {"time_step": 0.05}) and "strength"."""
+    replace simulation.yaml keys (e.g. {"time_step": 0.05}), "strength" and "hand" (hand_model.yaml's
+    "right" | "left", so one config folder serves both hands)."""
     d = config_folder(config_dir)
     data = {f: _read_yaml(d / f) for f in _CONFIG_FILES}
     hand, joints, sim, handles = (data[f] for f in _CONFIG_FILES)
@@ -226,6 +227,8 @@ def load_config(config_dir: Optional[Union[str, os.PathLike]] = None,
     for k, v in (overrides or {}).items():
         if k == "strength":
             strength = float(v)
+        elif k == "hand":
+            hand = {**hand, "hand": v}
         else:
             sim[k] = v
     if not (math.isfinite(strength) and strength > 0):
