@@ -175,10 +175,11 @@ def test_cli_evaluate_prints_yaml(node):
                          capture_output=True, text=True, timeout=90)
     assert run.returncode == 0, run.stderr[-2000:]
     answer = yaml.safe_load(run.stdout)
-    assert answer["success"] and answer["evaluation"]["max_force"] > 0
-    assert answer["evaluation"]["static_force"] > 0 and "F_static" in answer["summary"]
+    assert answer["success"] and answer["evaluation"]["max_force_N"] > 0
+    assert answer["evaluation"]["static_force_N"] > 0 and "F_static" in answer["summary"]
+    assert answer["evaluation"]["status"] == "ok" and len(answer["evaluation"]["finger_angles_deg"]) == 16
     bad = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "evaluate", "--orientation",
                           "0", "0", "0", "0", "--timeout", "30"], capture_output=True, text=True,
                          timeout=90)
-    assert bad.returncode == 1
+    assert bad.returncode == 2   # invalid input (1 is a grip that did not hold)
     assert yaml.safe_load(bad.stdout)["message"].startswith("hand_orientation")

@@ -1,26 +1,38 @@
 """``hand-grip``: the project's command line (ros2cli is not installable here).
 
-  hand-grip evaluate ...        call /hand_grip/evaluate_grip, print the answer as YAML
+  hand-grip lookup ...          the grip atlas' F_max and its interval, at once (no node needed)
+  hand-grip evaluate ...        call the node's evaluate_grip, print the answer
   hand-grip optimise ...        send a FindMaxForce goal, progress bar; Ctrl-C cancels it
   hand-grip bag info BAG        topics, counts, duration, forces (also unfinished bags)
   hand-grip bag recover BAG     rewrite an unfinished (killed) bag as a complete one
   hand-grip bag play BAG        republish a bag with its timing (--rate, --loop)
   hand-grip report BAG          PNG: force per evaluation, best so far, the best grip
   hand-grip demo                start the node, run one goal, print and report, stop the node
-  hand-grip reproduce ...       the paper's Table 2 / Figs. 3-4 (issue 4)
-  hand-grip atlas SPEC ...      the grip atlas sweep on Dask (issue 6)
+  hand-grip reproduce ...       the paper's Table 2 / Figs. 3-4
+  hand-grip atlas SPEC ...      the grip atlas sweep on Dask
 
 Defaults for the grip inputs come from ``simcore.reference_request()`` (a known-good pull-down
 grip on the default handle), so ``hand-grip evaluate`` and ``hand-grip optimise`` work bare.
+Angles for people are in degrees, every printed unit is in its key (``max_force_N``,
+``finger_angles_deg``); ``--json`` prints the same data as JSON.
+
+exit codes: 0 ok; 1 the grip did not hold / no grip known; 2 usage or invalid input;
+            3 the node is unreachable (not found within --wait s, or no answer in --timeout s)
 """
 from __future__ import annotations
 
+# Only the standard library at import: `hand-grip --help` must not load rclpy, numpy or pycma.
 import argparse
 import math
 import signal
 import sys
 
-from .client import call_service, fill_common, grip_summary, print_yaml, reference, run_goal, with_ros
+EXIT_OK, EXIT_NO_GRIP, EXIT_INVALID, EXIT_UNREACHABLE = 0, 1, 2, 3   # as app.client's
+EXIT_CODES = ("exit codes: 0 ok; 1 the grip did not hold / no grip known; 2 usage or invalid "
+              "input; 3 the node is unreachable")
+# subcommands whose parsers live in the studies (heavy imports): built only when named
+STUDIES = {"reproduce": "the paper's Table 2 and Figs. 3-4 (simcore directly, no node)",
+           "atlas": "the grip atlas sweep (Algorithm 2 over a grid of inputs, on Dask)"}
 
 # ---------------------------------------------------------------- argument helpers
 
@@ -44,16 +56,53 @@ def _add_grip_inputs(p: argparse.ArgumentParser, posture: bool) -> None:
                    help="handle preset of config/handles.yaml (default: the node's default handle)")
     g.add_argument("--handle-size", nargs="+", type=float, metavar="V",
                    help="custom handle: WIDTH HEIGHT DEPTH [m] [INCLINATION rad]")
+    _add_node_options(p)
     p.add_argument("--timeout", type=float, default=60.0,
                    help="seconds for the whole call: finding the node and its answer (optimise: "
                         "at the deadline the goal is canceled and its best grip so far shown; "
                         "default 60)")
 
 
+def _add_node_options(p) -> None:
+    p.add_argument("--namespace", default="", metavar="NS",
+                   help="the node's namespace, e.g. right for /right/hand_grip (default: none)")
+    p.add_argument("--wait", type=float, default=None, metavar="S",
+                   help="seconds to find the node before exit code 3 (default 5)")
+    _add_json(p)
+
+
+def _add_json(p) -> None:
+    p.add_argument("--json", action="store_true", help="print the result as JSON instead of YAML")
+
+
+def _discovery(args) -> float:
+    from .client import DISCOVERY_TIMEOUT
+    return DISCOVERY_TIMEOUT if args.wait is None else float(args.wait)
+
+
+def _check_handle(args) -> None:
+    """Refuse an unknown --handle before looking for the node (exit 2 at once)."""
+    if not args.handle:
+        return
+    from ..core.config import load_yaml
+    presets = load_yaml("handles.yaml").get("presets", {})
+    if args.handle not in presets:
+        raise SystemExit(_usage_error(f"--handle: unknown preset {args.handle!r}; known: "
+                                      f"{', '.join(sorted(presets))}"))
+
+
+def _usage_error(text: str) -> int:
+    print(f"error: {text}", file=sys.stderr)
+    return EXIT_INVALID
+
+
 # ---------------------------------------------------------------- evaluate
 
 def cmd_evaluate(args) -> int:
+    _check_handle(args)
     from hand_grip_msgs.srv import EvaluateGrip
+
+    from .client import call_service, fill_common, reference, with_ros
     req = EvaluateGrip.Request()
     fill_common(req, args)
     ref = reference()
@@ -64,13 +113,16 @@ def cmd_evaluate(args) -> int:
     else:
         angles = args.angles or ref.finger_angles_target
         req.finger_angles_target = [math.radians(a) if args.degrees else float(a) for a in angles]
-    return with_ros("hand_grip_cli_evaluate", lambda ros: call_service(ros, req, args.timeout))
+    return with_ros("hand_grip_cli_evaluate", lambda ros: call_service(
+        ros, req, args.timeout, args.namespace, _discovery(args), args.json))
 
 
 # ---------------------------------------------------------------- optimise
 
 def _goal_from_args(args):
     from hand_grip_msgs.action import FindMaxForce
+
+    from .client import fill_common
     goal = FindMaxForce.Goal()
     fill_common(goal, args)
     goal.max_evaluations = int(args.max_evaluations)
@@ -80,31 +132,53 @@ def _goal_from_args(args):
 
 
 def cmd_optimise(args) -> int:
+    _check_handle(args)
+    from .client import with_ros
     return with_ros("hand_grip_cli_optimise", lambda ros: _optimise(ros, args))
 
 
 def _optimise(ros, args) -> int:
     from action_msgs.msg import GoalStatus
-    status, result, _ = run_goal(ros, _goal_from_args(args), args.timeout, progress=not args.quiet)
+    from hand_grip_msgs.action import FindMaxForce
+
+    from .client import grip_summary, print_result, run_goal
+    status, result, _ = run_goal(ros, _goal_from_args(args), args.timeout, progress=not args.quiet,
+                                 namespace=args.namespace, discovery=_discovery(args))
     data = grip_summary(result)
     data["status"] = {GoalStatus.STATUS_SUCCEEDED: "succeeded", GoalStatus.STATUS_CANCELED:
                       "canceled", GoalStatus.STATUS_ABORTED: "aborted"}.get(status, str(status))
-    print_yaml(data)
-    return 0 if result.success else 1
+    print_result(data, args.json)
+    if result.success:
+        return EXIT_OK
+    return EXIT_INVALID if result.error_code == FindMaxForce.Result.ERROR_INVALID_GOAL else EXIT_NO_GRIP
+
+
+# ---------------------------------------------------------------- lookup
+
+def cmd_lookup(args) -> int:
+    """The atlas answer: read the atlas here (fast path), or ask a node's lookup service."""
+    from .client import lookup_atlas, lookup_node, print_result, with_ros
+    if args.node:
+        return with_ros("hand_grip_cli_lookup", lambda ros: lookup_node(ros, args))
+    data, code = lookup_atlas(args)
+    print_result(data, args.json)
+    return code
 
 
 # ---------------------------------------------------------------- bag, report, demo
 
 def cmd_bag_info(args) -> int:
     from ..ros.bag import info
-    print_yaml(info(args.bag))
-    return 0
+    from .client import print_result
+    print_result(info(args.bag), args.json)
+    return EXIT_OK
 
 
 def cmd_bag_recover(args) -> int:
     from ..ros.recover import recover
-    print_yaml(recover(args.bag))
-    return 0
+    from .client import print_result
+    print_result(recover(args.bag), args.json)
+    return EXIT_OK
 
 
 def cmd_bag_play(args) -> int:
@@ -121,8 +195,13 @@ def cmd_bag_play(args) -> int:
 
 def cmd_report(args) -> int:
     from .report import write_report
-    print(write_report(args.bag, args.output))
-    return 0
+    out = write_report(args.bag, args.output)
+    if args.json:
+        from .client import print_result
+        print_result({"report": str(out)}, True)
+    else:
+        print(out)
+    return EXIT_OK
 
 
 def cmd_demo(args) -> int:
@@ -132,30 +211,76 @@ def cmd_demo(args) -> int:
 
 # ---------------------------------------------------------------- parser
 
-def build_parser() -> argparse.ArgumentParser:
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        return version("hand_grip_node")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+class _Version(argparse.Action):
+    """--version: the installed package's version, looked up only when asked."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, **kwargs):
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"hand-grip {_version()}")
+        parser.exit()
+
+
+def build_parser(studies=tuple(STUDIES)) -> argparse.ArgumentParser:
+    """The whole parser; the study commands in ``studies`` get their real parsers (their
+    modules import pycma and the search), the others a placeholder that only lists them."""
     parser = argparse.ArgumentParser(
         prog="hand-grip", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action=_Version, help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
 
+    p = sub.add_parser("lookup", help="the grip atlas' F_max and its interval (no node needed)",
+                       description="Look the pose up in the grip atlas and print its F_max with "
+                                   "its interval, the distance to the nearest atlas case and "
+                                   "whether the pose lies inside the atlas. Reads the atlas "
+                                   "file here (milliseconds); --node asks a running node's "
+                                   "lookup service instead. " + EXIT_CODES + ".")
+    g = p.add_argument_group("pose (wall frame; defaults: simcore.reference_request())")
+    g.add_argument("--orientation", nargs=4, type=float, metavar=("X", "Y", "Z", "W"),
+                   help="hand orientation: quaternion of the palm frame in the wall frame")
+    g.add_argument("--direction", "--force-direction", dest="force_direction", nargs=3,
+                   type=float, metavar=("X", "Y", "Z"),
+                   help="unit pull on the hand; 0 0 0 = -y_palm ('along the palm, pulling')")
+    g.add_argument("--handle", metavar="PRESET", default="",
+                   help="handle preset (default: the atlas' default handle)")
+    g.add_argument("--gravity", action="store_true", help="the atlas cases with gravity")
+    p.add_argument("--atlas", default="", metavar="PARQUET",
+                   help="atlas file (default: $HAND_GRIP_ATLAS or data/atlas_default.parquet)")
+    p.add_argument("--node", action="store_true",
+                   help="ask the node's lookup service (its atlas_path) instead of reading the file")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="with --node: seconds for finding the node and its answer (default 10)")
+    _add_node_options(p)
+    p.set_defaults(func=cmd_lookup)
+
     p = sub.add_parser("evaluate", help="one Algorithm-1 evaluation via the node's service",
-                       description="Call /hand_grip/evaluate_grip once and print the response as "
-                                   "YAML. Exit 0 when the grip held (status OK), 1 otherwise, 2 "
-                                   "when the node is not reachable.")
+                       description="Call the node's evaluate_grip service once and print the "
+                                   "answer (angles in degrees). " + EXIT_CODES + ".")
     _add_grip_inputs(p, posture=True)
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("optimise", aliases=["optimize"],
                        help="Algorithm 2 (CMA-ES) via the node's action, with a progress bar",
                        description="Send one FindMaxForce goal, draw a progress bar from its "
-                                   "feedback and print max force, grip and bag as YAML. Ctrl-C "
-                                   "cancels the goal and prints the best grip so far.")
+                                   "feedback and print max force with its interval, grip and "
+                                   "bag. Ctrl-C cancels the goal and prints the best grip so "
+                                   "far. " + EXIT_CODES + ".")
     _add_grip_inputs(p, posture=False)
     p.add_argument("--max-evaluations", type=int, default=0,
                    help="evaluation budget (0 = the node's default)")
     p.add_argument("--population", type=int, default=0,
                    help="CMA-ES population size (0 = the node's default)")
     p.add_argument("--seed", type=int, default=1, help="CMA-ES seed (default 1)")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=cmd_optimise)
 
     p = sub.add_parser("bag", help="inspect or replay a recorded bag",
@@ -169,6 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "largest F_max of any evaluation "
                                        "(largest_evaluation_force) as YAML.")
     q.add_argument("bag", help="bag directory (or its .mcap file)")
+    _add_json(q)
     q.set_defaults(func=cmd_bag_info)
     q = bag_sub.add_parser("recover", help="rewrite an unfinished (killed) bag as a complete one",
                            description="Read an unfinished bag linearly (every complete record "
@@ -178,6 +304,7 @@ def build_parser() -> argparse.ArgumentParser:
                                        "Run it only once the writer is gone; a finished bag "
                                        "is left as it is.")
     q.add_argument("bag", help="bag directory")
+    _add_json(q)
     q.set_defaults(func=cmd_bag_recover)
     q = bag_sub.add_parser("play", help="republish the recorded topics with their timing",
                            description="Republish every recorded message on its topic, with "
@@ -198,6 +325,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "best-so-far curve and a render of the best grip.")
     p.add_argument("bag", help="bag directory (or its .mcap file)")
     p.add_argument("-o", "--output", help="PNG path (default: report.png inside the bag)")
+    _add_json(p)
     p.set_defaults(func=cmd_report)
 
     from .demo import add_arguments as add_demo_arguments
@@ -209,15 +337,22 @@ def build_parser() -> argparse.ArgumentParser:
     add_demo_arguments(p)
     p.set_defaults(func=cmd_demo)
 
-    from ..studies import reproduce
-    from ..studies.atlas import sweep
-    reproduce.add_parser(sub)   # issue 4
-    sweep.add_parser(sub)       # issue 6
+    for name, text in STUDIES.items():
+        if name not in studies:
+            sub.add_parser(name, help=text, add_help=False)
+        elif name == "reproduce":
+            from ..studies import reproduce
+            reproduce.add_parser(sub)
+        else:
+            from ..studies.atlas import sweep
+            sweep.add_parser(sub)
     return parser
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    named = [word for word in argv if word in STUDIES][:1]
+    args = build_parser(studies=named).parse_args(argv)
     return int(args.func(args) or 0)
 
 

@@ -11,9 +11,10 @@ import signal
 import sys
 import time
 
-import yaml
+from ..ros.names import ACTION, LOOKUP_SERVICE, SERVICE, resolve
 
-from ..ros.names import ACTION, SERVICE
+# Exit codes of every command that talks to the node or answers a grip question
+EXIT_OK, EXIT_NO_GRIP, EXIT_INVALID, EXIT_UNREACHABLE = 0, 1, 2, 3
 
 # wait_for_service/-server see only the request side; a reply sent before the server has
 # matched this client's reply reader is dropped. Measured in this repo's tests: ~1 in 100
@@ -23,6 +24,13 @@ DISCOVERY_SETTLE = 0.3
 # search before its next evaluation (15-40 ms) and a generation in flight takes at most ~1 s.
 CANCEL_GRACE = 10.0
 RESEND_AFTER = 10.0   # s; an evaluation takes 15-40 ms (simcore), so 10 s means a lost reply
+# s to find the node before saying it is unreachable. Estimate: localhost discovery of a running
+# node takes 0.1-0.5 s here (simple discovery, 2 cores busy); 5 s is ten times that.
+DISCOVERY_TIMEOUT = 5.0
+
+
+class Unreachable(TimeoutError):
+    """The node's service or action was not found within the discovery timeout."""
 
 
 
@@ -72,7 +80,68 @@ class RosSession:
 
 
 def print_yaml(data) -> None:
+    import yaml
     print(yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100), end="")
+
+
+def print_result(data, as_json: bool = False) -> None:
+    """A command's result on stdout: YAML for people, or JSON (``--json``) for programs."""
+    if as_json:
+        import json
+        print(json.dumps(data, allow_nan=False, default=str) if _finite(data)
+              else json.dumps(_nan_to_none(data), default=str))
+    else:
+        print_yaml(data)
+
+
+def _finite(data) -> bool:
+    if isinstance(data, float):
+        return math.isfinite(data)
+    if isinstance(data, dict):
+        return all(_finite(v) for v in data.values())
+    if isinstance(data, (list, tuple)):
+        return all(_finite(v) for v in data)
+    return True
+
+
+def _nan_to_none(data):
+    """JSON has no NaN or inf: they become null."""
+    if isinstance(data, float) and not math.isfinite(data):
+        return None
+    if isinstance(data, dict):
+        return {k: _nan_to_none(v) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [_nan_to_none(v) for v in data]
+    return data
+
+
+#: GripEvaluation.status -> its name (the constants of the .msg)
+def status_name(code: int) -> str:
+    from hand_grip_msgs.msg import GripEvaluation
+    names = {getattr(GripEvaluation, n): n[len("STATUS_"):].lower()
+             for n in dir(GripEvaluation) if n.startswith("STATUS_")}
+    return names.get(int(code), str(code))
+
+
+def evaluation_summary(evaluation) -> dict:
+    """A GripEvaluation for people: status by name, angles in degrees, every unit in its key."""
+    from simcore import JOINT_NAMES
+
+    from ..ros.messages import duration_s, to_plain
+    plain = to_plain(evaluation)
+    out = {"status": status_name(evaluation.status), "status_message": evaluation.status_message,
+           "frame_id": evaluation.header.frame_id, "max_force_N": float(evaluation.max_force),
+           "static_force_N": float(evaluation.static_force),
+           "fingertips_in_contact": int(evaluation.fingertips_in_contact),
+           "palm_position_init_m": list(plain["palm_position_init"].values()),
+           "palm_position_m": list(plain["palm_position"].values()),
+           "finger_angles_target_deg": {n: round(math.degrees(a), 3) for n, a in
+                                        zip(JOINT_NAMES, evaluation.finger_angles_target)},
+           "finger_angles_deg": {n: round(math.degrees(a), 3) for n, a in
+                                 zip(JOINT_NAMES, evaluation.finger_angles)},
+           "contacts": len(evaluation.contacts), "steps": int(evaluation.steps),
+           "cpu_time_s": duration_s(evaluation.cpu_time), "objective": float(evaluation.objective)}
+    return out
 
 
 def call(ros, client, request, timeout: float):
@@ -90,64 +159,77 @@ def call(ros, client, request, timeout: float):
                 raise
 
 
-def call_service(ros, req, timeout: float) -> int:
-    """One EvaluateGrip call; ``timeout`` bounds the whole call, discovery included."""
+def _unreachable(kind: str, name: str, waited: float) -> Unreachable:
+    return Unreachable(f"{kind} {name} not found within {waited:g} s: is hand-grip-node running "
+                       "on this ROS_DOMAIN_ID (and in this --namespace)?")
+
+
+def service_client(ros, srv_type, name: str, discovery: float):
+    client = ros.node.create_client(srv_type, name)
+    if not client.wait_for_service(timeout_sec=discovery):
+        raise _unreachable("service", name, discovery)
+    time.sleep(DISCOVERY_SETTLE)
+    return client
+
+
+def call_service(ros, req, timeout: float, namespace: str = "",
+                 discovery: float = DISCOVERY_TIMEOUT, as_json: bool = False) -> int:
+    """One EvaluateGrip call; ``timeout`` bounds the whole call, discovery (at most
+    ``discovery`` s) included."""
+    from hand_grip_msgs.msg import GripEvaluation
     from hand_grip_msgs.srv import EvaluateGrip
 
     from ..core.text import force_label
-    from ..ros.messages import to_plain
     deadline = time.monotonic() + timeout
-    client = ros.node.create_client(EvaluateGrip, SERVICE)
-    if not client.wait_for_service(timeout_sec=timeout):
-        raise TimeoutError(f"service {SERVICE} not available (is hand-grip-node running on this "
-                           "ROS_DOMAIN_ID?)")
-    time.sleep(DISCOVERY_SETTLE)
+    client = service_client(ros, EvaluateGrip, resolve(SERVICE, namespace), min(discovery, timeout))
     t0 = time.monotonic()
     response = call(ros, client, req, deadline - time.monotonic())
-    data = to_plain(response)
-    data["latency_s"] = round(time.monotonic() - t0, 4)
+    data = {"success": bool(response.success), "message": response.message,
+            "latency_s": round(time.monotonic() - t0, 4),
+            "evaluation": evaluation_summary(response.evaluation)}
     if response.evaluation.status == 0:
         data["summary"] = force_label(response.evaluation.max_force, response.evaluation.static_force)
-    print_yaml(data)
-    return 0 if response.success else 1
+    print_result(data, as_json)
+    if response.success:
+        return EXIT_OK
+    return (EXIT_INVALID if response.evaluation.status == GripEvaluation.STATUS_INVALID_INPUT
+            else EXIT_NO_GRIP)
 
 
 def with_ros(name: str, body) -> int:
-    """body(ros) with an rclpy session; a timeout becomes exit code 2 with the reason."""
+    """body(ros) with an rclpy session; a node not found is exit code 3 with the reason, an
+    answer that did not come in time too."""
     ros = RosSession(name)
     try:
         return body(ros)
     except TimeoutError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_UNREACHABLE
     finally:
         ros.close()
 
 
 class ProgressBar:
-    def __init__(self, total: int, stream=sys.stderr, width: int = 30):
-        self.total, self.stream, self.width = max(int(total), 1), stream, width
-        self.tty = stream.isatty()
-        self.t0 = time.monotonic()
+    """tqdm's bar over a goal's evaluations, with the search's state beside it."""
+
+    def __init__(self, total: int, stream=sys.stderr):
+        from tqdm import tqdm
+        self.bar = tqdm(total=max(int(total), 1), unit="evaluation", file=stream,
+                        dynamic_ncols=True, mininterval=0.0)
 
     def update(self, fb) -> None:
-        self.total = max(int(fb.max_evaluations), 1)
-        done = min(int(fb.evaluations), self.total)
-        filled = int(self.width * done / self.total)
-        line = (f"[{'#' * filled}{'.' * (self.width - filled)}] {done}/{self.total} evaluations, "
-                f"restart {getattr(fb, 'restart', 0)}, generation {fb.generation}, "
-                f"best {fb.best_force:.1f} N, "
-                f"{time.monotonic() - self.t0:.1f} s")
-        self.stream.write(("\r" + line) if self.tty else (line + "\n"))
-        self.stream.flush()
+        self.bar.total = max(int(fb.max_evaluations), 1)
+        self.bar.n = min(int(fb.evaluations), self.bar.total)
+        self.bar.set_postfix_str(f"restart {getattr(fb, 'restart', 0)}, generation "
+                                 f"{fb.generation}, best {fb.best_force:.1f} N", refresh=False)
+        self.bar.refresh()
 
     def close(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
-            self.stream.flush()
+        self.bar.close()
 
 
-def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
+def run_goal(ros, goal, timeout: float, progress: bool = True, log=None, namespace: str = "",
+             discovery: float = DISCOVERY_TIMEOUT):
     """Send a FindMaxForce goal, show feedback, cancel on Ctrl-C. Returns (status, result, n_feedback).
 
     ``timeout`` bounds the whole goal: finding the server, its acceptance and the result. At the
@@ -158,12 +240,12 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
     from hand_grip_msgs.action import FindMaxForce
     log = log or (lambda text: print(text, file=sys.stderr))
     deadline = time.monotonic() + timeout
-    client = ActionClient(ros.node, FindMaxForce, ACTION)
-    if not client.wait_for_server(timeout_sec=timeout):
-        raise TimeoutError(f"action {ACTION} not available (is hand-grip-node running on this "
-                           "ROS_DOMAIN_ID?)")
+    name = resolve(ACTION, namespace)
+    client = ActionClient(ros.node, FindMaxForce, name)
+    if not client.wait_for_server(timeout_sec=min(discovery, timeout)):
+        raise _unreachable("action", name, min(discovery, timeout))
     time.sleep(DISCOVERY_SETTLE)
-    bar = ProgressBar(goal.max_evaluations or 1)
+    bar = ProgressBar(goal.max_evaluations or 1) if progress else None
     feedback = []
 
     def on_feedback(msg):
@@ -188,16 +270,25 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None):
     except KeyboardInterrupt:
         why = "Ctrl-C"
     if why is not None:
-        if progress:
+        if bar is not None:
             bar.close()
+            bar = None
         log(f"{why}: canceling the goal (the result keeps the best grip so far)")
         grace = time.monotonic() + CANCEL_GRACE
         ros.wait(handle.cancel_goal_async(), CANCEL_GRACE)
         ros.wait(result_future, max(grace - time.monotonic(), 0.1))
-    if progress:
+    if bar is not None:
         bar.close()
     answer = result_future.result()
     return answer.status, answer.result, len(feedback)
+
+
+def error_name(code: int) -> str:
+    """FindMaxForce.Result.error_code -> its name ('none', 'busy', ...)."""
+    from hand_grip_msgs.action import FindMaxForce
+    names = {getattr(FindMaxForce.Result, n): n[len("ERROR_"):].lower()
+             for n in dir(FindMaxForce.Result) if n.startswith("ERROR_")}
+    return names.get(int(code), str(code))
 
 
 def grip_summary(result) -> dict:
@@ -209,7 +300,10 @@ def grip_summary(result) -> dict:
     return {
         "success": bool(result.success),
         "message": result.message,
+        "error_code": error_name(result.error_code),
         "max_force_N": round(float(result.max_force), 3),
+        "max_force_interval_N": [round(float(result.max_force_lower), 3),
+                                 round(float(result.max_force_upper), 3)],
         "summary": force_label(best.max_force, best.static_force) if result.success else result.message,
         "evaluations": int(result.evaluations),
         "failed_evaluations": int(result.failed_evaluations),
@@ -231,3 +325,106 @@ def grip_summary(result) -> dict:
         },
         "bag": result.bag_path,
     }
+
+
+# ---------------------------------------------------------------- the atlas lookup
+
+def _lookup_pose(args):
+    ref = reference()
+    q = args.orientation or ref.hand_orientation
+    e = args.force_direction if args.force_direction is not None else ref.force_direction
+    return [float(v) for v in q], [float(v) for v in e]
+
+
+def lookup_summary(success, message, max_force, lower, upper, inside, distance, grip_force,
+                   seconds) -> dict:
+    return {"success": bool(success), "message": message,
+            "max_force_N": round(float(max_force), 3),
+            "max_force_interval_N": [round(float(lower), 3), round(float(upper), 3)],
+            "inside": bool(inside), "distance": float(distance),
+            "nearest_case_max_force_N": (round(float(grip_force), 3)
+                                         if grip_force is not None else None),
+            "latency_ms": round(seconds * 1e3, 3)}
+
+
+def load_atlas(path):
+    """The GripAtlas of a Parquet file, through a pickled copy in the user's cache folder
+    (keyed by the file's path, size and modification time): reading Parquet needs pyarrow,
+    whose import alone takes longer than a whole cached lookup."""
+    import hashlib
+    import os
+    import pickle
+    from pathlib import Path
+
+    from ..studies.lookup import GripAtlas
+    path = Path(path).resolve()
+    stat = path.stat()
+    key = hashlib.sha256(f"{path}|{stat.st_size}|{stat.st_mtime_ns}".encode()).hexdigest()[:24]
+    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "hand_grip"
+    cached = cache / f"atlas-{key}.pickle"
+    try:
+        with open(cached, "rb") as fh:
+            return pickle.load(fh)
+    except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
+        pass
+    atlas = GripAtlas.load(path)
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        tmp = cached.with_suffix(f".{os.getpid()}.tmp")
+        with open(tmp, "wb") as fh:
+            pickle.dump(atlas, fh, protocol=pickle.HIGHEST_PROTOCOL)
+        tmp.replace(cached)
+    except OSError:
+        pass          # no cache: the next lookup reads the Parquet file again
+    return atlas
+
+
+def lookup_atlas(args):
+    """(printed data, exit code) of a lookup in the atlas file, without ROS."""
+    t0 = time.monotonic()
+    from ..studies.lookup import default_atlas_path
+    path = args.atlas or default_atlas_path()
+    try:
+        atlas = load_atlas(path)
+    except (OSError, ValueError) as exc:
+        print(f"error: no atlas loaded from {path}: {exc}", file=sys.stderr)
+        return {"success": False, "message": str(exc)}, EXIT_INVALID
+    q, e = _lookup_pose(args)
+    try:
+        result = atlas.lookup(q, e, handle=args.handle, gravity=bool(args.gravity))
+    except ValueError as exc:          # names the field (hand_orientation: ...)
+        print(f"error: {exc}", file=sys.stderr)
+        return {"success": False, "message": str(exc)}, EXIT_INVALID
+    from ..ros.lookup_service import lookup_interval
+    interval = lookup_interval(atlas, result)
+    data = lookup_summary(result.success, result.message, result.max_force,
+                          interval["max_force_lower"], interval["max_force_upper"], result.inside,
+                          result.distance, (result.grip or {}).get("max_force"),
+                          time.monotonic() - t0)
+    return data, EXIT_OK if result.success else EXIT_NO_GRIP
+
+
+def lookup_node(ros, args) -> int:
+    """One LookupMaxForce call to a running node."""
+    from hand_grip_msgs.srv import LookupMaxForce
+    t0 = time.monotonic()
+    deadline = t0 + args.timeout
+    client = service_client(ros, LookupMaxForce, resolve(LOOKUP_SERVICE, args.namespace),
+                            min(args.wait if args.wait is not None else DISCOVERY_TIMEOUT,
+                                args.timeout))
+    req = LookupMaxForce.Request()
+    q, e = _lookup_pose(args)
+    req.hand_orientation.x, req.hand_orientation.y, req.hand_orientation.z, \
+        req.hand_orientation.w = q
+    req.force_direction.x, req.force_direction.y, req.force_direction.z = e
+    req.handle_preset, req.gravity = args.handle, bool(args.gravity)
+    response = call(ros, client, req, deadline - time.monotonic())
+    print_result(lookup_summary(response.success, response.message, response.max_force,
+                                response.max_force_lower, response.max_force_upper,
+                                response.inside, response.distance, response.grip.max_force,
+                                time.monotonic() - t0), args.json)
+    if response.success:
+        return EXIT_OK
+    field_refused = response.message.split(":", 1)[0] in ("hand_orientation", "force_direction",
+                                                           "handle_preset")
+    return EXIT_INVALID if field_refused else EXIT_NO_GRIP

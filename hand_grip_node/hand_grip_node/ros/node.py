@@ -68,6 +68,7 @@ from .recorder import BagWriter, Qos
 from .transforms import grip_transforms, wall_transform
 
 CONFIG_FILE = "hand_grip_node.yaml"
+HANDS = ("right", "left")   # config/hand_model.yaml's `hand:` values (simcore checks them too)
 PARAMS_KEY = f"/**/{NODE_NAME}"   # the node key of CONFIG_FILE: this node in any namespace
 
 QOS_LATCHED = Qos(depth=1, transient_local=True)
@@ -307,8 +308,8 @@ class HandGripNode(Node):
         """The simulator config of the config folder, for ``hand`` ('' = hand_model.yaml's)."""
         if not hand:
             return simulator_config()
-        if hand not in simcore.HANDS:
-            raise ValueError(f"hand: {echo(hand)} is not one of {', '.join(simcore.HANDS)}")
+        if hand not in HANDS:
+            raise ValueError(f"hand: {echo(hand)} is not one of {', '.join(HANDS)}")
         return simcore.load_config(resolve_config_dir(), overrides={"hand": hand})
 
     def add_atlas_lookup(self, group) -> None:

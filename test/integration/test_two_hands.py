@@ -1,0 +1,126 @@
+"""A right and a left hand in one ROS graph, as hand_grip_node/launch/two_hands.launch.py starts
+them (the same namespaces and parameters, from hand_grip_node.ros.hands): two node processes at
+once, each called; answers, bags, TF frames and joint states never mix."""
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hand_grip_node.ros.hands import hands
+from hand_grip_node.ros.names import SERVICE, TOPIC_JOINT_STATES, TOPIC_TF_STATIC, resolve
+from hand_grip_node.ros.recorder import read_bag
+
+pytestmark = pytest.mark.integration
+LAUNCH = Path(__file__).resolve().parents[2] / "hand_grip_node" / "launch" / "two_hands.launch.py"
+
+
+@pytest.fixture(scope="module")
+def two(tmp_path_factory, h):
+    root = tmp_path_factory.mktemp("bags")
+    procs = {}
+    try:
+        for hand in hands():
+            procs[hand.name] = (hand, h.NodeProcess(Path(hand.bag_dir(root)),
+                                                    extra=hand.ros_arguments(root)))
+        yield procs
+    finally:
+        for _, proc in procs.values():
+            assert proc.stop() == 0, proc.log()[-3000:]
+
+
+def _mirrored(req):
+    """The request mirrored through the wall's x = 0 plane (a left hand's view of a right hand's
+    grip; test_simcore_model: the left hand is the right one's mirror image)."""
+    q, p, e = req.hand_orientation, req.palm_position_init, req.force_direction
+    q.y, q.z = -q.y, -q.z
+    p.x, e.x = -p.x, -e.x
+    return req
+
+
+def test_launch_file_starts_the_hands_of_the_shared_module():
+    if importlib.util.find_spec("launch") is None or importlib.util.find_spec("launch_ros") is None:
+        pytest.skip("ROS 2 launch is not installed here (no wheel); a Jazzy install has it")
+    spec = importlib.util.spec_from_file_location("two_hands_launch", LAUNCH)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    description = module.generate_launch_description()
+    assert len(description.entities) == 3
+
+
+def test_two_hands_answer_record_and_publish_apart(two, ros, h):
+    from hand_grip_msgs.msg import GripEvaluation
+    from hand_grip_msgs.srv import EvaluateGrip
+    from sensor_msgs.msg import JointState
+    from tf2_msgs.msg import TFMessage
+    from rclpy.qos import DurabilityPolicy, QoSProfile
+
+    node = ros.node("two_hands_client")
+    got = {name: {"joints": [], "evaluations": []} for name in two}
+    tf, tf_static = [], []
+    clients = {}
+    for name, (hand, _) in two.items():
+        ns = hand.namespace
+        node.create_subscription(JointState, resolve(TOPIC_JOINT_STATES, ns),
+                                 got[name]["joints"].append, 10)
+        node.create_subscription(GripEvaluation, resolve("~/evaluations", ns),
+                                 got[name]["evaluations"].append, 10)
+        clients[name] = node.create_client(EvaluateGrip, resolve(SERVICE, ns))
+    node.create_subscription(TFMessage, "/tf", tf.append, 100)
+    node.create_subscription(TFMessage, TOPIC_TF_STATIC, tf_static.append, QoSProfile(
+        depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    # no node serves the un-namespaced name any more: two hands, two services, none shared
+    assert node.get_service_names_and_types() is not None
+    for name, client in clients.items():
+        assert client.wait_for_service(timeout_sec=20), name
+    assert not any(n == "/hand_grip/evaluate_grip" for n, _ in node.get_service_names_and_types())
+
+    right_req = h.reference_service_request()
+    responses = {"right": h.call(clients["right"], right_req, 60),
+                 "left": h.call(clients["left"], _mirrored(h.reference_service_request()), 60)}
+    for name, response in responses.items():
+        assert response.success, (name, response.message)
+        assert response.evaluation.header.frame_id == f"{name}/wall"
+    # the left node simulates a left hand: the mirrored request holds what the right hand holds
+    right, left = (responses[n].evaluation for n in ("right", "left"))
+    assert abs(right.max_force - left.max_force) <= 0.02 * right.max_force, \
+        (right.max_force, left.max_force)
+    assert left.palm_position.x == pytest.approx(-right.palm_position.x, abs=2e-3)
+
+    # joint states and evaluations: each namespace carries only its own node's messages
+    assert h.wait_until(lambda: all(g["joints"] and g["evaluations"] for g in got.values()), 10)
+    for name, g in got.items():
+        assert [e.id for e in g["evaluations"]] == [responses[name].evaluation.id]
+        assert g["evaluations"][0].header.frame_id == f"{name}/wall"
+        np.testing.assert_allclose(g["joints"][-1].position,
+                                   list(responses[name].evaluation.finger_angles))
+    # TF: every frame of a hand carries its prefix; the two walls hang in the one z-up world
+    assert h.wait_until(lambda: len({t.header.frame_id.split("/")[0]
+                                     for m in tf for t in m.transforms}) >= 2, 10)
+    for name in two:
+        mine = [t for m in tf for t in m.transforms if t.header.frame_id.startswith(f"{name}/")]
+        assert mine and all(t.child_frame_id.startswith(f"{name}/") for t in mine)
+        assert (mine[0].header.frame_id, mine[0].child_frame_id) == (f"{name}/wall", f"{name}/palm")
+    assert all(t.header.frame_id.split("/")[0] in two for m in tf for t in m.transforms)
+    assert h.wait_until(lambda: len(tf_static) >= 2, 10)
+    statics = {t.child_frame_id: t for m in tf_static for t in m.transforms}
+    assert set(statics) == {"right/wall", "left/wall"}
+    for name, (hand, _) in two.items():
+        t = statics[f"{name}/wall"]
+        assert t.header.frame_id == "world"
+        assert t.transform.translation.x == pytest.approx(hand.overrides["wall_position.x"])
+        r = t.transform.rotation      # +90 degrees about x: the wall's +y is the world's +z
+        assert (r.x, r.y, r.z, r.w) == pytest.approx((math.sqrt(0.5), 0, 0, math.sqrt(0.5)))
+
+    # bags: each hand's folder holds one service bag with only its own namespace's topics
+    for name, (hand, proc) in two.items():
+        bags = sorted(proc.bag_dir.glob("service_*"))
+        assert len(bags) == 1, bags
+        assert h.wait_until(lambda: read_bag(bags[0]).of(f"/{hand.namespace}/hand_grip/evaluations"), 5)
+        contents = read_bag(bags[0])
+        assert all(t.startswith(f"/{hand.namespace}/") or t in ("/tf", "/tf_static")
+                   for t in contents.topics), list(contents.topics)
+        recorded = contents.decoded(f"/{hand.namespace}/hand_grip/evaluations")
+        assert [e.id for e in recorded] == [responses[name].evaluation.id]
+        assert recorded[0].max_force == responses[name].evaluation.max_force
