@@ -12,7 +12,7 @@ import pytest
 
 from hand_grip_node.app.cli import build_parser
 
-COMMANDS = [[], ["evaluate"], ["optimise"], ["bag"], ["bag", "info"], ["bag", "recover"],
+COMMANDS = [[], ["lookup"], ["evaluate"], ["optimise"], ["bag"], ["bag", "info"], ["bag", "recover"],
             ["bag", "play"], ["report"], ["demo"], ["reproduce"], ["atlas"]]
 
 
@@ -88,3 +88,63 @@ def test_play_options_documented():
     play = PARSERS[("bag", "play")]
     options = {o for a in play._actions for o in a.option_strings}
     assert {"--rate", "--loop", "--topics", "--delay"} <= options
+
+
+HEAVY = ("rclpy", "cma", "numpy", "simcore", "pyarrow", "matplotlib")
+
+
+@pytest.mark.parametrize("command", [[], ["evaluate"], ["optimise"], ["lookup"], ["bag", "info"]],
+                         ids=lambda c: " ".join(c) or "hand-grip")
+def test_help_imports_no_heavy_module(command):
+    """--help answers from the standard library: none of rclpy, pycma, numpy, simcore is loaded."""
+    code = ("import sys\nfrom hand_grip_node.app import cli\ntry:\n    cli.main(%r)\n"
+            "except SystemExit:\n    pass\nprint(sorted(m for m in sys.modules if m.split('.')[0] "
+            "in %r))" % ([*command, "--help"], HEAVY))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def _cli(*words, env=None):
+    return subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", *words],
+                          capture_output=True, text=True, timeout=60, env=env)
+
+
+def test_exit_codes_without_a_node():
+    """No node on the domain: exit 3 with a message after --wait; a bad handle: exit 2 at once,
+    before looking for the node; --version prints the package's version."""
+    import os
+    env = {**os.environ, "ROS_DOMAIN_ID": "101", "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
+    out = _cli("evaluate", "--wait", "0.5", "--timeout", "5", env=env)
+    assert out.returncode == 3 and "not found within 0.5 s" in out.stderr, out.stderr
+    out = _cli("optimise", "--handle", "nope", env=env)
+    assert out.returncode == 2 and "--handle: unknown preset 'nope'" in out.stderr, out.stderr
+    out = _cli("--version")
+    assert out.returncode == 0 and out.stdout.startswith("hand-grip ")
+
+
+def test_lookup_answers_from_the_atlas_with_its_interval(tmp_path):
+    """`hand-grip lookup --json` gives the atlas' own answer, and an interval around it."""
+    import json
+    import os
+
+    from hand_grip_node.studies.lookup import GripAtlas, default_atlas_path
+    atlas = GripAtlas.load(default_atlas_path())
+    row = next(r for r in atlas.rows if r["success"])
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path)}
+    args = ["lookup", "--json", "--orientation", *map(str, row["hand_orientation"]),
+            "--direction", *map(str, row["force_direction"]), "--handle", row["handle"]]
+    if row["gravity"]:
+        args.append("--gravity")
+    expected = atlas.lookup(row["hand_orientation"], row["force_direction"], handle=row["handle"],
+                            gravity=row["gravity"])
+    for attempt in ("parquet", "cached"):
+        out = _cli(*args, env=env)
+        assert out.returncode == 0, (attempt, out.stderr)
+        answer = json.loads(out.stdout)
+        assert answer["max_force_N"] == pytest.approx(expected.max_force, abs=1e-3), attempt
+        lower, upper = answer["max_force_interval_N"]
+        assert lower <= answer["max_force_N"] <= upper
+    assert list(tmp_path.glob("hand_grip/atlas-*.pickle"))
+    bad = _cli("lookup", "--orientation", "0", "0", "0", "0", env=env)
+    assert bad.returncode == 2 and "hand_orientation" in bad.stderr

@@ -214,7 +214,7 @@ class ProgressBar:
 
     def __init__(self, total: int, stream=sys.stderr):
         from tqdm import tqdm
-        self.bar = tqdm(total=max(int(total), 1), unit="evaluation", file=stream,
+        self.bar = tqdm(total=max(int(total), 1), desc="evaluations", unit="eval", file=stream,
                         dynamic_ncols=True, mininterval=0.0)
 
     def update(self, fb) -> None:
