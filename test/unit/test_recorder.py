@@ -6,6 +6,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import pytest
 import yaml
@@ -177,3 +178,27 @@ def test_writer_refuses_an_existing_directory(tmp_path):
     (tmp_path / "exists").mkdir()
     with pytest.raises(FileExistsError):
         BagWriter(tmp_path / "exists")
+
+
+OLD_BAG = Path(__file__).parent / "data" / "bag_0_1_0"   # written by interface version 0.1.0
+
+
+def test_a_bag_of_the_previous_interface_version_stays_readable(tmp_path):
+    """A 0.1.0 bag (bare stamp, float cpu_time, no error_code) is decoded with its own recorded
+    schema; `bag info` and the report read it like a new one."""
+    from hand_grip_node.app.report import write_report
+    from hand_grip_node.ros.bag import info
+    from hand_grip_node.ros.messages import duration_s
+
+    contents = read_bag(OLD_BAG)
+    evaluation = contents.decoded("/hand_grip/evaluations")[0]
+    assert not hasattr(evaluation, "header") and evaluation.stamp.sec == 1_700_000_000
+    assert duration_s(evaluation.cpu_time) == pytest.approx(0.011766871)
+    assert evaluation.max_force == pytest.approx(35.236312666886136)
+    outcome = contents.decoded("/hand_grip/find_max_force/outcome")[0]
+    assert not hasattr(outcome, "error_code") and outcome.best.id == evaluation.id
+    summary = info(OLD_BAG)
+    assert summary["finished"] and summary["evaluations"] == 1
+    assert summary["search_best_force"] == pytest.approx(evaluation.max_force)
+    out = write_report(OLD_BAG, tmp_path / "report.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
