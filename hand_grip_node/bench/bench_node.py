@@ -13,6 +13,11 @@ figure (``figure``, ``value``, ``unit``, extra fields; ``target`` where an issue
                                        |arrival span - 225 ms|
   simcore_random_cpu_ms_max / _p90     CPU time of random (often bad) placements, fast stage 2
                                        (the robustness test's former bound: 2000 ms)
+  cli_import_ms                        `python -X importtime` total of hand_grip_node.app.cli
+  cli_help_wall_ms_<command>           wall time of `hand-grip [COMMAND] --help` (target 300 ms)
+  cli_lookup_wall_ms                   wall time of `hand-grip lookup` (cached atlas; target 300 ms)
+  cli_evaluate_overhead_ms             `hand-grip evaluate` wall minus the evaluation's own CPU
+                                       time: rclpy start, discovery and the call (target 1500 ms)
 
     python hand_grip_node/bench/bench_node.py [--calls 10] [--cancels 3] [--lookups 200]
 """
@@ -38,9 +43,10 @@ os.environ.pop("ROS_LOCALHOST_ONLY", None)
 from hand_grip_node.app.client import DISCOVERY_SETTLE, RosSession, call, fill_common  # noqa: E402
 from hand_grip_node.app.demo import node_command, stop_process  # noqa: E402
 from hand_grip_node.core.config import resolve_config_dir  # noqa: E402
-from hand_grip_node.ros.names import ACTION, SERVICE  # noqa: E402
+from hand_grip_node.ros.names import ACTION as _ACTION  # noqa: E402
+from hand_grip_node.ros.names import LOOKUP_SERVICE, SERVICE as _SERVICE, resolve  # noqa: E402
 
-LOOKUP = "/hand_grip/lookup_max_force"
+SERVICE, ACTION, LOOKUP = (resolve(n) for n in (_SERVICE, _ACTION, LOOKUP_SERVICE))
 # Small searches: the bench is cheap on 2 cores (the same budget as the integration tests).
 SMALL = ["-p", "search.max_evaluations:=16", "-p", "search.population_size:=6",
          "-p", "search.workers:=2", "-p", "recording.enabled:=false"]
@@ -210,13 +216,53 @@ def bench_simcore_random(evaluations: int):
     emit("simcore_random_cpu_ms_p90", 1e3 * np.percentile(cpu, 90), "ms", evaluations=evaluations)
 
 
+def _wall(*words) -> tuple:
+    """(wall seconds, stdout) of one `hand-grip` run in a fresh interpreter."""
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", *words],
+                         capture_output=True, text=True, timeout=120)
+    if out.returncode not in (0, 1):
+        raise RuntimeError(f"hand-grip {' '.join(words)}: exit {out.returncode}: {out.stderr[-500:]}")
+    return time.perf_counter() - t0, out.stdout
+
+
+def bench_cli_start(repeats: int):
+    """What a user waits for before the CLI answers: imports and --help, the atlas lookup."""
+    out = subprocess.run([sys.executable, "-X", "importtime", "-c", "import hand_grip_node.app.cli"],
+                         capture_output=True, text=True, timeout=60)
+    total_us = max(int(line.split("|")[1]) for line in out.stderr.splitlines()
+                   if line.startswith("import time:") and line.split("|")[1].strip().isdigit())
+    emit("cli_import_ms", total_us / 1e3, "ms")
+    for command in ([], ["evaluate"], ["optimise"], ["lookup"], ["bag", "info"]):
+        walls = [_wall(*command, "--help")[0] for _ in range(repeats)]
+        emit(f"cli_help_wall_ms_{'_'.join(command) or 'hand_grip'}", 1e3 * min(walls), "ms",
+             repeats=repeats, median_ms=round(1e3 * float(np.median(walls)), 1), target_ms=300)
+    _wall("lookup")                                   # fills the atlas cache
+    walls = [_wall("lookup")[0] for _ in range(repeats)]
+    emit("cli_lookup_wall_ms", 1e3 * min(walls), "ms", repeats=repeats,
+         median_ms=round(1e3 * float(np.median(walls)), 1), target_ms=300)
+
+
+def bench_cli_evaluate(repeats: int):
+    """`hand-grip evaluate` against the running node: wall time beyond the simulation's."""
+    overheads = []
+    for _ in range(repeats):
+        wall, stdout = _wall("evaluate", "--json")
+        cpu = json.loads(stdout)["evaluation"]["cpu_time_s"]
+        overheads.append(wall - cpu)
+    emit("cli_evaluate_overhead_ms", 1e3 * min(overheads), "ms", repeats=repeats,
+         median_ms=round(1e3 * float(np.median(overheads)), 1), target_ms=1500)
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--calls", type=int, default=10)
     p.add_argument("--cancels", type=int, default=3)
     p.add_argument("--lookups", type=int, default=200)
     p.add_argument("--random-evaluations", type=int, default=120)
+    p.add_argument("--cli-repeats", type=int, default=5)
     args = p.parse_args(argv)
+    bench_cli_start(args.cli_repeats)
     bench_simcore_random(args.random_evaluations)
     with tempfile.TemporaryDirectory() as tmp:
         log_path = Path(tmp) / "node.log"
@@ -235,6 +281,7 @@ def main(argv=None) -> int:
             bench_lookup(ros, args.lookups)
             bench_cancel(ros, args.cancels)
             bench_bag_play(ros, Path(tmp))
+            bench_cli_evaluate(args.cli_repeats)
         finally:
             if ros is not None:
                 ros.close()

@@ -11,3 +11,12 @@ Subpackages, each importing only from the ones listed before it (docs/design.md,
               the MCAP recorder and the bag tools. The only place that imports rclpy.
 * ``app``     the ``hand-grip`` command line, the demo and the bag report.
 """
+
+
+def __getattr__(name):
+    """``hand_grip_node.Client`` (app.api), imported only when used: the package stays free of
+    rclpy for everything else."""
+    if name == "Client":
+        from .app.api import Client
+        return Client
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -108,6 +108,7 @@ def test_cancel_mid_goal_ends_it_with_the_best_so_far(ros, h, action):
     assert answer.status == GoalStatus.STATUS_CANCELED
     assert answer.result.evaluations >= 6
     assert answer.result.message.startswith("canceled")
+    assert answer.result.error_code == FindMaxForce.Result.ERROR_CANCELED
     assert answer.result.best.id > 0          # the best grip so far
     assert read_bag(answer.result.bag_path).finished
 
@@ -131,6 +132,8 @@ def test_bad_goal_aborted_with_the_field(ros, h, action, node, field):
     assert answer.status == GoalStatus.STATUS_ABORTED
     assert not answer.result.success
     assert answer.result.message.startswith(field), answer.result.message
+    assert answer.result.error_code == FindMaxForce.Result.ERROR_INVALID_GOAL
+    assert answer.result.error_msg == answer.result.message
     assert node.alive()
 
 
@@ -142,6 +145,7 @@ def test_second_goal_is_refused_while_one_runs_and_service_answers(h, action, ro
     second = result_of(ros, h, send(ros, h, action, h.reference_goal(max_evaluations=6)), 10)
     assert second.status == GoalStatus.STATUS_ABORTED
     assert second.result.message.startswith("busy"), second.result.message
+    assert second.result.error_code == FindMaxForce.Result.ERROR_BUSY
     client = ros.node("svc_during_goal").create_client(EvaluateGrip, "/hand_grip/evaluate_grip")
     assert client.wait_for_service(timeout_sec=10)
     response = h.call(client, h.reference_service_request(), 30)

@@ -47,4 +47,5 @@ def test_signal_during_goal_aborts_it_and_exits_cleanly(h, ros, tmp_path, sig):
     assert contents.finished and not contents.error
     outcome = contents.decoded("/hand_grip/find_max_force/outcome")
     assert len(outcome) == 1 and outcome[0].message == answer.result.message
+    assert outcome[0].error_code == answer.result.error_code == outcome[0].ERROR_SHUTTING_DOWN
     assert len(contents.of("/hand_grip/evaluations")) == answer.result.evaluations

@@ -70,11 +70,18 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
     node.create_subscription(TFMessage, "/tf", tf.append, 100)
     node.create_subscription(TFMessage, TOPIC_TF_STATIC, tf_static.append, QoSProfile(
         depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-    # no node serves the un-namespaced name any more: two hands, two services, none shared
-    assert node.get_service_names_and_types() is not None
     for name, client in clients.items():
         assert client.wait_for_service(timeout_sec=20), name
-    assert not any(n == "/hand_grip/evaluate_grip" for n, _ in node.get_service_names_and_types())
+    # every service and topic of each node lies in its namespace (tf2's two topics aside)
+    for name, (hand, _) in two.items():
+        ns = f"/{hand.namespace}"
+        assert h.wait_until(lambda: resolve(SERVICE, hand.namespace) in dict(
+            node.get_service_names_and_types_by_node("hand_grip", ns)), 10)
+        services = dict(node.get_service_names_and_types_by_node("hand_grip", ns))
+        topics = dict(node.get_publisher_names_and_types_by_node("hand_grip", ns))
+        assert all(s.startswith(f"{ns}/") for s in services), services
+        assert {t for t in topics if not t.startswith(f"{ns}/")} <= {"/tf", "/tf_static", "/rosout",
+                                                                    "/parameter_events"}, topics
 
     right_req = h.reference_service_request()
     responses = {"right": h.call(clients["right"], right_req, 60),

@@ -64,7 +64,9 @@ class RosSession:
         import rclpy
         from rclpy.signals import SignalHandlerOptions
         self.rclpy = rclpy
-        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+        self.own_context = not rclpy.ok()     # a program that runs rclpy already keeps its own
+        if self.own_context:
+            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name)
 
     def wait(self, future, timeout: float):
@@ -75,7 +77,7 @@ class RosSession:
 
     def close(self):
         self.node.destroy_node()
-        if self.rclpy.ok():
+        if self.own_context and self.rclpy.ok():
             self.rclpy.shutdown()
 
 
@@ -229,8 +231,11 @@ class ProgressBar:
 
 
 def run_goal(ros, goal, timeout: float, progress: bool = True, log=None, namespace: str = "",
-             discovery: float = DISCOVERY_TIMEOUT):
+             discovery: float = DISCOVERY_TIMEOUT, feedback_callback=None, should_cancel=None):
     """Send a FindMaxForce goal, show feedback, cancel on Ctrl-C. Returns (status, result, n_feedback).
+
+    ``feedback_callback(feedback)`` gets every FindMaxForce.Feedback; the goal is canceled as soon
+    as ``should_cancel()`` is true (checked every 0.1 s).
 
     ``timeout`` bounds the whole goal: finding the server, its acceptance and the result. At the
     deadline (as on Ctrl-C) the goal is canceled and the canceled goal's result, the best grip so
@@ -250,12 +255,16 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None, namespa
 
     def on_feedback(msg):
         feedback.append(msg.feedback)
-        if progress:
+        if bar is not None:
             bar.update(msg.feedback)
+        if feedback_callback is not None:
+            feedback_callback(msg.feedback)
 
-    # Ctrl-C (and SIGTERM) cancel the goal, even where the shell started us with SIGINT ignored
-    signal.signal(signal.SIGINT, signal.default_int_handler)
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
+    import threading
+    if threading.current_thread() is threading.main_thread():
+        # Ctrl-C (and SIGTERM) cancel the goal, even where the shell started us with SIGINT ignored
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        signal.signal(signal.SIGTERM, signal.default_int_handler)
     handle = ros.wait(client.send_goal_async(goal, feedback_callback=on_feedback),
                       max(deadline - time.monotonic(), 0.1))
     if not handle.accepted:
@@ -264,8 +273,11 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None, namespa
     why = None
     try:
         while not result_future.done() and time.monotonic() < deadline:
+            if should_cancel is not None and should_cancel():
+                why = "cancel requested"
+                break
             ros.rclpy.spin_until_future_complete(ros.node, result_future, timeout_sec=0.1)
-        if not result_future.done():
+        if why is None and not result_future.done():
             why = f"no result within {timeout:g} s"
     except KeyboardInterrupt:
         why = "Ctrl-C"

@@ -23,6 +23,7 @@ from typing import Mapping, Sequence
 
 from ..core.text import ECHO_LIMIT, echo
 from ..studies.lookup import GripAtlas, default_atlas_path
+from .interval import force_interval
 from .names import LOOKUP_SERVICE, NODE_NAME
 
 
@@ -36,9 +37,7 @@ def _number(value) -> float:
 
 def lookup_interval(atlas: GripAtlas, result) -> dict:
     """The interval of a lookup's interpolated F_max: each weighted atlas case's own interval
-    (its runs' forces, :func:`messages.force_interval`) interpolated with the same weights."""
-    from .messages import force_interval  # noqa: PLC0415 - ROS messages only when asked
-
+    (its runs' forces, :func:`interval.force_interval`) interpolated with the same weights."""
     if not result.success or not result.weights:
         return {"max_force_lower": float(result.max_force),
                 "max_force_upper": float(result.max_force)}

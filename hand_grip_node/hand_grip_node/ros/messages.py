@@ -24,6 +24,7 @@ from ..core.config import simulator_config
 from ..core.geometry import norm_text, scaled_norm
 from ..core.results import attr
 from ..core.text import echo
+from .interval import force_interval
 from .names import WALL_FRAME
 
 
@@ -343,18 +344,10 @@ def outcome_msg(result, stamp_ns: int, frame_id: str = WALL_FRAME) -> SearchOutc
     return msg
 
 
-def force_interval(forces, answer: float) -> dict:
-    """The answer's interval [N] as FindMaxForce.Result / LookupMaxForce fields: the smallest and
-    the largest of the runs' forces that held (``forces``; 0 = none held), widened to include
-    the answer itself; the answer alone when none held. The one place that decides it."""
-    held = [float(f) for f in forces if f > 0 and math.isfinite(f)]
-    answer = float(answer)
-    return {"max_force_lower": min(held + [answer]) if held else answer,
-            "max_force_upper": max(held + [answer]) if held else answer}
-
-
 def answer_interval(outcome) -> dict:
-    """:func:`force_interval` of an optimiser ``SearchResult``: its restarts' best forces."""
+    """The interval fields of a FindMaxForce.Result from an optimiser ``SearchResult``: today
+    :func:`interval.force_interval` of its restarts' best forces. The one place that decides
+    what a search's interval is."""
     return force_interval([run.max_force for run in outcome.restarts], outcome.max_force)
 
 

@@ -604,19 +604,20 @@ class HandGripNode(Node):
                                                config=self._sim_config,
                                                frame_id=self.wall_frame())
                 result.best.header.stamp = msg.header.stamp
+            # read before the goal's state changes (is_cancel_requested: CANCELING only)
+            result.error_code = m.error_code(outcome, goal_handle.is_cancel_requested)
+            if result.error_code != FindMaxForce.Result.ERROR_NONE:
+                result.error_msg = result.message
             if outcome.canceled and goal_handle.is_cancel_requested:
                 goal_handle.canceled()
             elif outcome.canceled and self._stopping.is_set():
                 result.success = False
-                result.message = self.shutting_down_message(outcome)
+                result.message = result.error_msg = self.shutting_down_message(outcome)
                 goal_handle.abort()
             elif outcome.success:
                 goal_handle.succeed()
             else:
                 goal_handle.abort()
-            result.error_code = m.error_code(outcome, goal_handle.is_cancel_requested)
-            if result.error_code != FindMaxForce.Result.ERROR_NONE:
-                result.error_msg = result.message
             self.get_logger().info(f"find_max_force {goal_id}: {result.message}")
             if bag is not None:
                 bag.write(self._recorded[TOPIC_OUTCOME],

@@ -1,0 +1,52 @@
+"""The public Python client (hand_grip_node.Client) against a node in another process: the
+three calls of a climbing simulation, feedback, cancel, and a node that is not there."""
+
+import pytest
+
+pytestmark = pytest.mark.integration
+
+
+def _client_class():
+    from hand_grip_node.app.api import Client
+    return Client
+
+
+def test_lookup_evaluate_and_find_max_force(node, ros, h):
+    import simcore
+    from hand_grip_msgs.action import FindMaxForce
+
+    ref = simcore.reference_request()
+    with _client_class()(discovery=20) as hand:
+        answer = hand.lookup(ref.hand_orientation, ref.force_direction)
+        assert answer.success, answer.message
+        assert answer.max_force_lower <= answer.max_force <= answer.max_force_upper
+        grip = hand.evaluate()                       # every input from reference_request()
+        assert grip.success and grip.evaluation.max_force > 0, grip.message
+        refused = hand.evaluate(hand_orientation=(0, 0, 0, 0))
+        assert not refused.success and refused.message.startswith("hand_orientation")
+        seen = []
+        result = hand.find_max_force(max_evaluations=12, population_size=6, feedback=seen.append)
+        assert result.success and result.error_code == FindMaxForce.Result.ERROR_NONE
+        assert result.error_msg == "" and seen and seen[-1].evaluations <= 12
+        assert result.max_force_lower <= result.max_force <= result.max_force_upper
+        assert result.max_force_lower == min(
+            [f for f in result.restart_forces if f > 0] + [result.max_force])
+
+        def cancel_at_first(feedback):
+            hand.cancel()
+
+        canceled = hand.find_max_force(max_evaluations=200, population_size=6,
+                                       feedback=cancel_at_first)
+        assert not canceled.success and canceled.error_code == FindMaxForce.Result.ERROR_CANCELED
+        assert canceled.evaluations < 200 and canceled.message.startswith("canceled")
+        bad = hand.find_max_force(max_evaluations=10 ** 6)
+        assert bad.error_code == FindMaxForce.Result.ERROR_INVALID_GOAL
+        assert bad.error_msg.startswith("max_evaluations")
+    assert node.alive()
+
+
+def test_a_node_that_is_not_there_is_unreachable(ros):
+    from hand_grip_node.app.client import Unreachable
+    with _client_class()(namespace="nobody_here", discovery=0.5) as hand:
+        with pytest.raises(Unreachable, match="/nobody_here/hand_grip/evaluate_grip"):
+            hand.evaluate()
