@@ -200,5 +200,10 @@ def test_a_bag_of_the_previous_interface_version_stays_readable(tmp_path):
     summary = info(OLD_BAG)
     assert summary["finished"] and summary["evaluations"] == 1
     assert summary["search_best_force"] == pytest.approx(evaluation.max_force)
+    assert summary["answer"]["max_force_N"] == summary["search_best_force"]
+    assert summary["answer"]["is"].startswith("search_best_force")
+    from hand_grip_node.app.report import answer_of
+    assert answer_of(outcome, evaluation)[:3] == (outcome.max_force,) * 3   # no interval in 0.1.0
+    assert answer_of(None, evaluation)[3] == "highest F_max of one evaluation"
     out = write_report(OLD_BAG, tmp_path / "report.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

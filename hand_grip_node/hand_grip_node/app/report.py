@@ -1,5 +1,6 @@
-"""``hand-grip report BAG``: one PNG per bag — force per evaluation, best-so-far curve and the
-best grip rendered from its recorded markers."""
+"""``hand-grip report BAG``: one PNG per bag — the answer as a line (with its interval as a band),
+every evaluation's F_max as a point, failures marked, and the answer's grip rendered from its
+recorded markers."""
 from __future__ import annotations
 
 import math
@@ -14,6 +15,20 @@ from ..ros.recorder import read_bag
 
 def _vector(v) -> tuple:
     return (v.x, v.y, v.z)
+
+
+def answer_of(outcome, best):
+    """(F_max, lower, upper, label) of the bag's answer: the search outcome's verified answer
+    with its interval, else (a service bag) the highest F_max of one evaluation; None without
+    either."""
+    if outcome is not None:
+        lower = getattr(outcome, "max_force_lower", outcome.max_force)   # 0.1.0 bags: no interval
+        upper = getattr(outcome, "max_force_upper", outcome.max_force)
+        return float(outcome.max_force), float(lower), float(upper), "the answer (search outcome)"
+    if best is not None:
+        return float(best.max_force), float(best.max_force), float(best.max_force), \
+            "highest F_max of one evaluation"
+    return None
 
 
 def write_report(bag, output=None, title: str | None = None) -> Path:
@@ -44,14 +59,18 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     chosen = "search result" if outcomes else "highest F_max"
     index = list(range(1, len(evaluations) + 1))
     forces = [e.max_force if e.status == 0 else float("nan") for e in evaluations]
-    best_so_far, running = [], 0.0
-    for e in evaluations:
-        running = max(running, e.max_force) if e.status == 0 else running
-        best_so_far.append(running)
+    answer = answer_of(outcomes[-1] if outcomes else None, best)
 
-    fig = plt.figure(figsize=(13, 5.5))
+    fig = plt.figure(figsize=(14, 5.5))
     ax = fig.add_subplot(1, 2, 1)
-    ax.plot(index, forces, "o", ms=4, color="tab:blue", label="F_max of the evaluation")
+    if answer is not None:
+        force, lower, upper, label = answer
+        if upper > lower:
+            ax.axhspan(lower, upper, color="tab:green", alpha=0.15,
+                       label=f"its interval {lower:.1f}-{upper:.1f} N")
+        ax.axhline(force, color="tab:green", lw=2.5, label=f"{label}: {force:.1f} N")
+    ax.plot(index, forces, "o", ms=4, color="tab:blue", alpha=0.6,
+            label="F_max of each evaluation (raw, unverified)")
     # the certificate's F_static (the largest force the same contacts could hold), where computed
     statics = [e.static_force if e.status == 0 and math.isfinite(e.static_force) else math.nan
                for e in evaluations]
@@ -62,12 +81,13 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
     if failed:
         ax.plot(failed, [0.0] * len(failed), "x", color="tab:red",
                 label=f"failed ({len(failed)})")
-    ax.step(index, best_so_far, where="post", color="tab:green", lw=2, label="highest F_max so far")
     ax.set_xlabel("evaluation")
     ax.set_ylabel("support force F_max [N]")
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
-    ax.set_title(title or Path(bag).name)
+    # below the axes, never over the points
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8, frameon=False)
+    ax.set_title(title or (f"{Path(bag).name}\n{answer[3]} {answer[0]:.1f} N"
+                           if answer is not None else Path(bag).name), fontsize=9)
 
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
     stamp = stamp_of(best) if best is not None else None

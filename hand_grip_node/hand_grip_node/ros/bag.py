@@ -39,9 +39,20 @@ def info(path) -> dict:
     }
     outcomes = contents.decoded_type(TYPE_OUTCOME)
     if outcomes:
-        summary["search_best_force"] = outcomes[-1].max_force
-        summary["outcome"] = {"success": outcomes[-1].success, "message": outcomes[-1].message,
-                              "max_force": outcomes[-1].max_force}
+        last = outcomes[-1]
+        summary["search_best_force"] = last.max_force
+        summary["outcome"] = {"success": last.success, "message": last.message,
+                              "max_force": last.max_force}
+        summary["answer"] = {
+            "max_force_N": last.max_force,
+            "max_force_interval_N": [getattr(last, "max_force_lower", last.max_force),
+                                     getattr(last, "max_force_upper", last.max_force)],
+            "is": "search_best_force: the search's verified answer; largest_evaluation_force is "
+                  "one raw evaluation, never verified"}
+    elif ok:
+        summary["answer"] = {"max_force_N": summary["largest_evaluation_force"],
+                             "is": "largest_evaluation_force: no search outcome in this bag "
+                                   "(a service bag); the highest F_max of one evaluation"}
     if not contents.finished:
         summary["note"] = ("unfinished file (no footer: the writer was killed or is still "
                            "running); read up to the last complete chunk"
