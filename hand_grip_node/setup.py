@@ -9,6 +9,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 # truth for numbers); install a copy into share/ so an installed node finds them without the
 # checkout.  The path is relative to this file, as setuptools wants.
 NODE_CONFIG = os.path.join("..", "config", "hand_grip_node.yaml")
+HANDS_CONFIG = os.path.join("..", "config", "launch", "two_hands.yaml")
 
 data_files = [
     ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
@@ -16,6 +17,9 @@ data_files = [
 ]
 if os.path.exists(os.path.join(HERE, NODE_CONFIG)):
     data_files.append(("share/" + PACKAGE + "/config", [NODE_CONFIG]))
+if os.path.exists(os.path.join(HERE, HANDS_CONFIG)):
+    data_files.append(("share/" + PACKAGE + "/config/launch", [HANDS_CONFIG]))
+data_files.append(("share/" + PACKAGE + "/launch", [os.path.join("launch", "two_hands.launch.py")]))
 
 setup(
     name=PACKAGE,

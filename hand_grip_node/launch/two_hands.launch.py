@@ -1,5 +1,5 @@
 """A right and a left hand in one ROS graph: two ``hand_grip`` nodes in the namespaces of
-config/two_hands.yaml (``/right``, ``/left``), each with its frame prefix, its wall position in
+config/launch/two_hands.yaml (``/right``, ``/left``), each with its frame prefix, its wall position in
 the shared z-up ``world`` and its own bag folder under ``bag_root``.
 
     ros2 launch hand_grip_node two_hands.launch.py [bag_root:=bags] [params_file:=...]

@@ -1,4 +1,4 @@
-"""The two hands of one ROS graph (config/two_hands.yaml), for the launch file and the tests.
+"""The two hands of one ROS graph (config/launch/two_hands.yaml), for the launch file and the tests.
 
 One source for how a right and a left hand are started: ``hand_grip_node/launch/two_hands.launch.py``
 gives :meth:`Hand.parameters` to launch_ros' ``Node(namespace=..., parameters=[...])``, and the
@@ -12,7 +12,8 @@ from pathlib import Path
 
 from ..core.config import load_yaml
 
-HANDS_FILE = "two_hands.yaml"
+# in a subfolder: the top-level config files decide simulation results (the atlas' config hash)
+HANDS_FILE = "launch/two_hands.yaml"
 
 
 @dataclass(frozen=True)
@@ -46,7 +47,7 @@ def _ros_value(value) -> str:
 
 
 def hands(folder=None) -> list:
-    """The hands of config/two_hands.yaml, in file order."""
+    """The hands of config/launch/two_hands.yaml, in file order."""
     data = load_yaml(HANDS_FILE, folder)["hands"]
     return [Hand(name, str(spec["namespace"]).strip("/"), dict(spec["parameters"]))
             for name, spec in data.items()]
