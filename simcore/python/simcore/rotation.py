@@ -4,7 +4,15 @@ and the norm of a vector that neither overflows nor underflows (unit vectors of 
 One module so that the convention (Hamilton product, scalar last, active rotations, wall frame
 as in docs/design.md) is written once; simcore's own Python and hand_grip_node both use it
 (simcore cannot import hand_grip_node). The C++ core has its own copy in simcore/src.
-Pure numpy.
+
+scipy's ``Rotation`` does what is only drawn (:func:`axis_matrix`, the TF of the thumb's massless
+link). The functions whose results become simulation inputs stay written out: scipy agrees with
+them within 5e-16 on the benchmark inputs (test_rotation.py checks every one against scipy within
+1e-12), but not to the bit, and F_max of a chaotic grip moves by per cents for one ulp of input.
+Measured on the 20 benchmark inputs: ``rotate`` (the default e_force = -y_palm) differs in the last
+bit for 2, ``matrix`` (the search's start positions) for 2, ``from_matrix`` (the atlas poses, whose
+seeds hang on them bit for bit) for 4; on 2000 random inputs ``multiply`` for 1826 and
+``about_axis`` for 1489 (bit-identical on the benchmark's).
 """
 from __future__ import annotations
 
@@ -100,10 +108,10 @@ def from_matrix(m: np.ndarray) -> Quaternion:
 
 
 def axis_matrix(axis: Sequence[float], angle: float) -> np.ndarray:
-    """Rotation matrix by ``angle`` (rad) about the unit vector ``axis`` (Rodrigues)."""
-    x, y, z = axis
-    k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + np.sin(angle) * k + (1.0 - np.cos(angle)) * (k @ k)
+    """Rotation matrix by ``angle`` (rad) about the unit vector ``axis`` (scipy's rotation vector)."""
+    from scipy.spatial.transform import Rotation  # noqa: PLC0415 - only drawing needs it
+
+    return Rotation.from_rotvec(np.asarray(axis, dtype=float) * float(angle)).as_matrix()
 
 
 def principal(axis: str, angle: float) -> np.ndarray:
