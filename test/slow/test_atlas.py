@@ -120,7 +120,7 @@ def test_killed_sweep_resumes_with_only_the_missing_cases(tmp_path):
     spec_path.write_text(yaml.safe_dump(SPEC6))
     out = tmp_path / "six.parquet"
     cmd = [sys.executable, "-m", "hand_grip_node.studies.atlas", str(spec_path), "--out", str(out),
-           "--workers", "1", "--simulator", FAKE, "--no-progress"]
+           "--workers", "1", "--simulator", FAKE, "--quiet"]
     env = dict(os.environ, FAKE_SIM_SLEEP="0.05")                # ~0.6 s per case
     proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, start_new_session=True,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

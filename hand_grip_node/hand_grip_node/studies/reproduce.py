@@ -102,7 +102,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> argparse.ArgumentParser
                         help="spawned worker processes, each running whole searches (default 0 = all cores; 1 = in this process)")
     parser.add_argument("--out", default="out/reproduce", help="output folder (default out/reproduce/)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNGs")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--quiet", action="store_true", help="no progress output")
     return parser
 
 

@@ -210,7 +210,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--list", action="store_true", help="print the cases (JSON lines) and exit")
     p.add_argument("--max-cases", type=int, default=None,
                    help="compute at most this many missing cases, then stop (a trial run)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", dest="no_progress", action="store_true", help="no progress output")
     p.add_argument("--simulator", default="simcore", help=argparse.SUPPRESS)
 
 
