@@ -4,7 +4,7 @@
   <name>hand_grip_msgs</name>
   <version>0.2.0</version>
   <description>Interfaces of hand-grip: the hand-to-handle grip evaluation (Algorithm 1) service and the maximum-force search (Algorithm 2) action.</description>
-  <maintainer email="hand-grip@example.org">hand-grip developers</maintainer>
+  <maintainer email="hand-grip@example.invalid">hand-grip developers</maintainer>
   <license>Apache-2.0</license>
 
   <buildtool_depend>ament_cmake</buildtool_depend>

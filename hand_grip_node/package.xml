@@ -2,7 +2,7 @@
 <?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
 <package format="3">
   <name>hand_grip_node</name>
-  <version>0.1.0</version>
+  <version>0.2.0</version>
   <description>
     Posture synergies, CMA-ES grip search (Algorithm 2), the rclpy node hand_grip
     (EvaluateGrip service, FindMaxForce action, joint states, markers, URDF),
@@ -13,6 +13,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>hand_grip_msgs</exec_depend>
+  <exec_depend>simcore</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
@@ -22,10 +23,20 @@
   <exec_depend>action_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- pip-only dependencies (no rosdep keys in Jazzy): simcore (this repository), cma, mcap,
-       zstandard, matplotlib; see requirements/requirements.txt -->
+  <exec_depend>python3-scipy</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <!-- No rosdep key (checked against rosdistro's rosdep/python.yaml): pycma (cma), mcap's
+       zstandard, pyarrow, dask[distributed]. Install them with pip from
+       requirements/requirements.txt (README "Using the packages in an existing ROS 2 Jazzy
+       workspace"). -->
 
   <test_depend>python3-pytest</test_depend>
 

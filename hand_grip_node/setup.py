@@ -20,10 +20,11 @@ if os.path.exists(os.path.join(HERE, NODE_CONFIG)):
 if os.path.exists(os.path.join(HERE, HANDS_CONFIG)):
     data_files.append(("share/" + PACKAGE + "/config/launch", [HANDS_CONFIG]))
 data_files.append(("share/" + PACKAGE + "/launch", [os.path.join("launch", "two_hands.launch.py")]))
+data_files.append(("share/" + PACKAGE + "/rviz", [os.path.join("rviz", "hand_grip.rviz")]))
 
 setup(
     name=PACKAGE,
-    version="0.1.0",
+    version="0.2.0",
     packages=find_packages(exclude=["test", "test.*"]),
     data_files=data_files,
     install_requires=["setuptools"],

@@ -69,3 +69,30 @@ def test_vendored_tf2_msgs_has_upstreams_type_hash():
         assert type_hash(name) == upstream.hash_rihs01(name), name
     assert type_hash("tf2_msgs/msg/TFMessage") == \
         "RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087"
+
+
+def test_wall_hangs_in_a_z_up_world_and_the_rviz_view_names_the_nodes_topics():
+    """/tf_static: parent -> <prefix>wall, the wall's +y along the world's +z; the shipped RViz
+    config shows the topics and the frame the node publishes."""
+    from pathlib import Path
+
+    import yaml
+
+    from hand_grip_node.ros.names import (PARENT_FRAME, TOPIC_MARKERS, TOPIC_ROBOT_DESCRIPTION,
+                                          resolve)
+    from hand_grip_node.ros.transforms import wall_transform
+    msg = wall_transform("world", (0.2, 0.0, 1.5), 7, "right/")
+    (t,) = msg.transforms
+    assert (t.header.frame_id, t.child_frame_id) == ("world", "right/wall")
+    rot = quaternion_matrix((t.transform.rotation.x, t.transform.rotation.y,
+                             t.transform.rotation.z, t.transform.rotation.w))
+    np.testing.assert_allclose(rot @ [0, 1, 0], [0, 0, 1], atol=1e-15)    # wall up = world up
+    np.testing.assert_allclose(rot @ [0, 0, 1], [0, -1, 0], atol=1e-15)   # out of the wall
+    assert (t.transform.translation.x, t.transform.translation.z) == (0.2, 1.5)
+    rviz = yaml.safe_load((Path(__file__).resolve().parents[2] / "hand_grip_node" / "rviz"
+                           / "hand_grip.rviz").read_text())["Visualization Manager"]
+    assert rviz["Global Options"]["Fixed Frame"] == PARENT_FRAME
+    topics = {d["Class"]: d.get("Topic", d.get("Description Topic", {})).get("Value")
+              for d in rviz["Displays"]}
+    assert topics["rviz_default_plugins/RobotModel"] == resolve(TOPIC_ROBOT_DESCRIPTION)
+    assert topics["rviz_default_plugins/MarkerArray"] == resolve(TOPIC_MARKERS)
