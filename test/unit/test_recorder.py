@@ -207,3 +207,35 @@ def test_a_bag_of_the_previous_interface_version_stays_readable(tmp_path):
     assert answer_of(None, evaluation)[3] == "highest F_max of one evaluation"
     out = write_report(OLD_BAG, tmp_path / "report.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_recorded_bytes_are_what_rosbags_serialises():
+    """cdr.wire_bytes of the node's messages round-trips through rosbags' own CDR serialiser to
+    the same bytes (up to Fast DDS' tail padding to 4 bytes). The recorder keeps rclpy's
+    serialiser because rosbags needs its own message objects: converting an rclpy MarkerArray
+    of a grip costs about three times cdr.wire_bytes (16.2 vs 5.4 ms measured, NODE.md "Bags"),
+    which every recorded evaluation would pay."""
+    import simcore
+
+    from hand_grip_node.core.handles import handle_presets
+    from hand_grip_node.ros import messages as m
+    from hand_grip_node.ros.cdr import wire_bytes
+    from hand_grip_node.ros.markers import MarkerSettings, grip_markers
+    from hand_grip_node.ros.node import load_defaults
+    from hand_grip_node.ros.recorder import _recorded_typestore, type_name
+
+    cfg = simcore.load_config()
+    req = simcore.reference_request(cfg)
+    res = simcore.evaluate(req, cfg)
+    presets, _ = handle_presets(cfg)
+    evaluation = m.evaluation_msg(req, res, 1, 5, m.handle_msg(req.handle, presets), -1.0,
+                                  config=cfg, frame_id="right/wall")
+    markers = grip_markers(res, simcore.hand_description(cfg), presets[req.handle], 5,
+                           MarkerSettings.from_parameters(load_defaults().__getitem__), "right/")
+    for msg in (m.joint_state(evaluation.finger_angles, 5), evaluation, markers):
+        name = type_name(type(msg))
+        store = _recorded_typestore(name, message_definition(name))
+        data = wire_bytes(msg)
+        again = bytes(store.serialize_cdr(store.deserialize_cdr(data, name), name))
+        assert len(data) - 3 <= len(again) <= len(data) and data[:len(again)] == again, name
+        assert not any(data[len(again):]), name               # the tail padding is zero
