@@ -100,9 +100,16 @@ def _usage_error(text: str) -> int:
 
 def cmd_evaluate(args) -> int:
     _check_handle(args)
+    from .client import call_service, with_ros
+    return with_ros("hand_grip_cli_evaluate", lambda ros: call_service(
+        ros, lambda: _evaluate_request(args), args.timeout, args.namespace, _discovery(args),
+        args.json))
+
+
+def _evaluate_request(args):
     from hand_grip_msgs.srv import EvaluateGrip
 
-    from .client import call_service, fill_common, reference, with_ros
+    from .client import fill_common, reference
     req = EvaluateGrip.Request()
     fill_common(req, args)
     ref = reference()
@@ -113,8 +120,7 @@ def cmd_evaluate(args) -> int:
     else:
         angles = args.angles or ref.finger_angles_target
         req.finger_angles_target = [math.radians(a) if args.degrees else float(a) for a in angles]
-    return with_ros("hand_grip_cli_evaluate", lambda ros: call_service(
-        ros, req, args.timeout, args.namespace, _discovery(args), args.json))
+    return req
 
 
 # ---------------------------------------------------------------- optimise

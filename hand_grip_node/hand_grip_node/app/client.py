@@ -51,7 +51,8 @@ def fill_common(msg, args) -> None:
     if args.handle_size:
         sizes = list(args.handle_size) + [0.0] * (4 - len(args.handle_size))
         if len(args.handle_size) not in (3, 4):
-            raise SystemExit("--handle-size needs WIDTH HEIGHT DEPTH [INCLINATION]")
+            print("error: --handle-size needs WIDTH HEIGHT DEPTH [INCLINATION]", file=sys.stderr)
+            raise SystemExit(EXIT_INVALID)
         msg.handle.width, msg.handle.height, msg.handle.depth, msg.handle.inclination = sizes
     elif not args.handle and isinstance(ref.handle, str):
         msg.handle.preset = ref.handle
@@ -166,24 +167,31 @@ def _unreachable(kind: str, name: str, waited: float) -> Unreachable:
                        "on this ROS_DOMAIN_ID (and in this --namespace)?")
 
 
-def service_client(ros, srv_type, name: str, discovery: float):
+def service_client(ros, srv_type, name: str, discovery: float, meanwhile=None):
+    """A client of ``name`` once its server is found; ``meanwhile()`` runs while discovery goes
+    on in the middleware's threads (building a request from simcore's defaults takes ~0.3 s)."""
     client = ros.node.create_client(srv_type, name)
+    if meanwhile is not None:
+        meanwhile()
     if not client.wait_for_service(timeout_sec=discovery):
         raise _unreachable("service", name, discovery)
     time.sleep(DISCOVERY_SETTLE)
     return client
 
 
-def call_service(ros, req, timeout: float, namespace: str = "",
+def call_service(ros, build_request, timeout: float, namespace: str = "",
                  discovery: float = DISCOVERY_TIMEOUT, as_json: bool = False) -> int:
-    """One EvaluateGrip call; ``timeout`` bounds the whole call, discovery (at most
-    ``discovery`` s) included."""
+    """One EvaluateGrip call of ``build_request()`` (built while the node is being discovered);
+    ``timeout`` bounds the whole call, discovery (at most ``discovery`` s) included."""
     from hand_grip_msgs.msg import GripEvaluation
     from hand_grip_msgs.srv import EvaluateGrip
 
     from ..core.text import force_label
     deadline = time.monotonic() + timeout
-    client = service_client(ros, EvaluateGrip, resolve(SERVICE, namespace), min(discovery, timeout))
+    built = []
+    client = service_client(ros, EvaluateGrip, resolve(SERVICE, namespace), min(discovery, timeout),
+                            meanwhile=lambda: built.append(build_request()))
+    req = built[0]
     t0 = time.monotonic()
     response = call(ros, client, req, deadline - time.monotonic())
     data = {"success": bool(response.success), "message": response.message,
