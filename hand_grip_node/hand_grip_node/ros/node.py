@@ -149,8 +149,9 @@ PARAMETERS = {
 READ_ONLY = frozenset(
     [name for name in PARAMETERS
      if name.startswith(("limits.", "recording.", "shutdown.", "wall_position.", "tf."))]
-    + ["hand", "frame_prefix", "parent_frame", "search.workers", "search.max_evaluations_cap", "search.population_size_cap",
-       "service.workers", "simulation.serialize", "executor_threads", "atlas_path"])
+    + ["hand", "frame_prefix", "parent_frame", "search.workers", "search.max_evaluations_cap",
+       "search.population_size_cap", "service.workers", "simulation.serialize", "executor_threads",
+       "atlas_path"])
 
 
 def config_file() -> Path:
