@@ -52,8 +52,8 @@ def stop_process(proc: subprocess.Popen, timeout: float = 10.0) -> int:
 
 
 def run_demo(args) -> int:
-    from .client import RosSession, fill_common, grip_summary, print_yaml, run_goal
-    from hand_grip_msgs.action import FindMaxForce
+    from .api import Client
+    from .client import grip_summary, print_yaml
 
     t_start = time.monotonic()
     params = Path(args.params_file) if args.params_file else resolve_config_dir() / "hand_grip_node.yaml"
@@ -68,21 +68,20 @@ def run_demo(args) -> int:
     print(f"starting the node (ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}): {' '.join(cmd)}",
           file=sys.stderr)
     node = subprocess.Popen(cmd)
-    ros = None
+    hand = None
     try:
-        ros = RosSession("hand_grip_demo")
-        goal = FindMaxForce.Goal()
-        fill_common(goal, _Defaults())
-        goal.max_evaluations = int(args.max_evaluations)
-        goal.seed = int(args.seed)
+        # the node just started: finding it may take as long as its start (the whole budget)
+        hand = Client(discovery=args.timeout, node_name="hand_grip_demo")
         print("FindMaxForce goal: default pull-down grip (simcore.reference_request()), "
-              f"handle '{goal.handle.preset or 'node default'}'", file=sys.stderr)
-        status, result, n_feedback = run_goal(
-            ros, goal, timeout=max(args.timeout - (time.monotonic() - t_start), 0.1))
+              "and handle", file=sys.stderr)
+        feedback = []
+        result = hand.find_max_force(
+            max_evaluations=int(args.max_evaluations), seed=int(args.seed), progress=True,
+            feedback=feedback.append, timeout=max(args.timeout - (time.monotonic() - t_start), 0.1))
         if node.poll() is not None:
             raise RuntimeError(f"the node exited with code {node.returncode}")
         summary = grip_summary(result)
-        summary["feedback_messages"] = n_feedback
+        summary["feedback_messages"] = len(feedback)
         if result.bag_path and not args.no_report:
             from .report import write_report
             summary["report"] = str(write_report(result.bag_path))
@@ -93,17 +92,7 @@ def run_demo(args) -> int:
         print(f"demo failed: {exc}", file=sys.stderr)
         return 2
     finally:
-        if ros is not None:
-            ros.close()
+        if hand is not None:
+            hand.close()
         code = stop_process(node)
         print(f"node stopped (exit code {code})", file=sys.stderr)
-
-
-class _Defaults:
-    """The grip inputs of the demo: everything from simcore.reference_request()."""
-
-    orientation = None
-    force_direction = None
-    gravity = False
-    handle = ""
-    handle_size = None
