@@ -96,3 +96,23 @@ def test_wall_hangs_in_a_z_up_world_and_the_rviz_view_names_the_nodes_topics():
               for d in rviz["Displays"]}
     assert topics["rviz_default_plugins/RobotModel"] == resolve(TOPIC_ROBOT_DESCRIPTION)
     assert topics["rviz_default_plugins/MarkerArray"] == resolve(TOPIC_MARKERS)
+
+
+def test_the_foxglove_layout_shows_the_nodes_topics_in_the_world_frame():
+    import json
+    from pathlib import Path
+
+    from hand_grip_node.ros.names import (PARENT_FRAME, TOPIC_EVALUATIONS, TOPIC_MARKERS,
+                                          TOPIC_OUTCOME, TOPIC_ROBOT_DESCRIPTION, resolve)
+    layout = json.loads((Path(__file__).resolve().parents[2] / "config" / "foxglove"
+                         / "hand_grip.json").read_text())
+    panels = layout["configById"]
+    three_d = panels["3D!hand"]
+    assert three_d["followTf"] == PARENT_FRAME
+    assert {resolve(TOPIC_ROBOT_DESCRIPTION), resolve(TOPIC_MARKERS), "/tf",
+            "/tf_static"} <= set(three_d["topics"])
+    plotted = {p["value"].split(".")[0] for p in panels["Plot!force"]["paths"]}
+    assert plotted == {resolve(TOPIC_EVALUATIONS), resolve(TOPIC_OUTCOME)}
+    assert panels["RawMessages!outcome"]["topicPath"] == resolve(TOPIC_OUTCOME)
+    shown = json.dumps(layout["layout"])
+    assert all(panel in shown for panel in panels)
