@@ -39,6 +39,14 @@ def _mirrored(req):
     return req
 
 
+def _services(node, namespace) -> dict:
+    """{service: types} of the node ``hand_grip`` in ``namespace``; {} until it is discovered."""
+    try:
+        return dict(node.get_service_names_and_types_by_node("hand_grip", namespace))
+    except Exception:   # rclpy's NodeNameNonExistentError before discovery
+        return {}
+
+
 def test_launch_file_starts_the_hands_of_the_shared_module():
     if importlib.util.find_spec("launch") is None or importlib.util.find_spec("launch_ros") is None:
         pytest.skip("ROS 2 launch is not installed here (no wheel); a Jazzy install has it")
@@ -75,9 +83,8 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
     # every service and topic of each node lies in its namespace (tf2's two topics aside)
     for name, (hand, _) in two.items():
         ns = f"/{hand.namespace}"
-        assert h.wait_until(lambda: resolve(SERVICE, hand.namespace) in dict(
-            node.get_service_names_and_types_by_node("hand_grip", ns)), 10)
-        services = dict(node.get_service_names_and_types_by_node("hand_grip", ns))
+        assert h.wait_until(lambda: resolve(SERVICE, hand.namespace) in _services(node, ns), 10)
+        services = _services(node, ns)
         topics = dict(node.get_publisher_names_and_types_by_node("hand_grip", ns))
         assert all(s.startswith(f"{ns}/") for s in services), services
         assert {t for t in topics if not t.startswith(f"{ns}/")} <= {"/tf", "/tf_static", "/rosout",
@@ -119,6 +126,21 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
         assert t.transform.translation.x == pytest.approx(hand.overrides["wall_position.x"])
         r = t.transform.rotation      # +90 degrees about x: the wall's +y is the world's +z
         assert (r.x, r.y, r.z, r.w) == pytest.approx((math.sqrt(0.5), 0, 0, math.sqrt(0.5)))
+
+    # the lookup: the left node answers from the right hand's atlas with the mirrored pose
+    from hand_grip_msgs.srv import LookupMaxForce
+    answers = {}
+    for name, (hand, _) in two.items():
+        client = node.create_client(LookupMaxForce, resolve("~/lookup_max_force", hand.namespace))
+        assert client.wait_for_service(timeout_sec=20)
+        req = LookupMaxForce.Request()
+        source = right_req if name == "right" else _mirrored(h.reference_service_request())
+        req.hand_orientation, req.force_direction = source.hand_orientation, source.force_direction
+        answers[name] = h.call(client, req, 20)
+        assert answers[name].success, (name, answers[name].message)
+    assert answers["left"].max_force == answers["right"].max_force
+    assert answers["left"].grip.palm_position.x == -answers["right"].grip.palm_position.x
+    assert answers["left"].grip.hand_orientation.y == -answers["right"].grip.hand_orientation.y
 
     # bags: each hand's folder holds one service bag with only its own namespace's topics
     for name, (hand, proc) in two.items():

@@ -86,27 +86,50 @@ def grip_msg(row: Mapping | None):
                           float(row["objective"]), static_force=False)
 
 
-class LookupHandler:
-    """The service callback: one atlas, GripEvaluation messages cached per atlas row."""
+def mirror_pose(q, e) -> tuple:
+    """A pose (quaternion, force direction) mirrored through the wall's x = 0 plane: the other
+    hand's pose of the same grip (the left hand is the right one's mirror image, docs/design.md;
+    the handle presets are symmetric about x = 0)."""
+    x, y, z, w = q
+    return (x, -y, -z, w), (-e[0], e[1], e[2])
 
-    def __init__(self, atlas: GripAtlas | None, error: str = ""):
-        self.atlas, self.error = atlas, error
+
+def mirror_grip(msg):
+    """A GripEvaluation mirrored through the wall's x = 0 plane, in place (joint angles keep
+    their values: the mirrored hand flexes the same way)."""
+    q = msg.hand_orientation
+    q.y, q.z = -q.y, -q.z
+    for point in (msg.force_direction, msg.palm_position_init, msg.palm_position):
+        point.x = -point.x
+    for contact in (*msg.contacts, *msg.internal_contacts):
+        for vector in (contact.position, contact.normal, contact.force):
+            vector.x = -vector.x
+    return msg
+
+
+class LookupHandler:
+    """The service callback: one atlas, GripEvaluation messages cached per atlas row.
+    ``mirror``: the atlas is of the other hand; queries and grips go through :func:`mirror_pose`
+    and :func:`mirror_grip`."""
+
+    def __init__(self, atlas: GripAtlas | None, error: str = "", mirror: bool = False):
+        self.atlas, self.error, self.mirror = atlas, error, mirror
         self._grips: dict[int, object] = {}
 
     @classmethod
-    def from_path(cls, atlas_path: str | Path | None) -> "LookupHandler":
+    def from_path(cls, atlas_path: str | Path | None, mirror: bool = False) -> "LookupHandler":
         path = Path(atlas_path) if atlas_path else default_atlas_path()
         try:
-            return cls(GripAtlas.load(path))
+            return cls(GripAtlas.load(path), mirror=mirror)
         except Exception as exc:  # noqa: BLE001 - the node keeps running, the service says why
-            return cls(None, f"no atlas loaded from {path}: {exc}")
+            return cls(None, f"no atlas loaded from {path}: {exc}", mirror)
 
     def _grip(self, row):
         if row is None:
             return grip_msg(None)
         key = int(row["case_index"])
         if key not in self._grips:
-            self._grips[key] = grip_msg(row)
+            self._grips[key] = mirror_grip(grip_msg(row)) if self.mirror else grip_msg(row)
         return self._grips[key]
 
     @staticmethod
@@ -124,9 +147,10 @@ class LookupHandler:
                                           f"(printable, at most {ECHO_LIMIT} characters)")
         if self.atlas is None:
             return self._refuse(response, self.error)
+        pose = ((q.x, q.y, q.z, q.w), (e.x, e.y, e.z))
         try:
-            result = self.atlas.lookup((q.x, q.y, q.z, q.w), (e.x, e.y, e.z), handle=preset,
-                                       gravity=bool(request.gravity))
+            result = self.atlas.lookup(*(mirror_pose(*pose) if self.mirror else pose),
+                                       handle=preset, gravity=bool(request.gravity))
         except ValueError as exc:
             return self._refuse(response, str(exc))     # starts with the field's name
         response.success, response.message = bool(result.success), result.message
@@ -139,21 +163,25 @@ class LookupHandler:
         return response
 
 
-def add_lookup_service(node, atlas_path: str | Path | None = None, callback_group=None):
-    """Create ``~/lookup_max_force`` on ``node``; returns the rclpy service.
+def add_lookup_service(node, atlas_path: str | Path | None = None, callback_group=None,
+                       mirror: bool = False):
+    """Create ``~/lookup_max_force`` on ``node``; returns the rclpy service. ``mirror``: the
+    node simulates the other hand than the atlas' (a left node on a right hand's atlas).
 
     ``atlas_path`` empty/None = :func:`default_atlas_path` (``data/atlas_default.parquet``).
     The handler (with the loaded atlas) is ``service.lookup_handler``.
     """
     from hand_grip_msgs.srv import LookupMaxForce  # noqa: PLC0415
 
-    handler = LookupHandler.from_path(atlas_path)
+    handler = LookupHandler.from_path(atlas_path, mirror)
     if handler.atlas is None:
         node.get_logger().warning(f"lookup_max_force: {handler.error}")
     else:
         info = handler.atlas.describe()
         node.get_logger().info(f"lookup_max_force: atlas {info['path']} with {info['cases']} "
-                               f"cases ({info['failures']} without a grip)")
+                               f"cases ({info['failures']} without a grip)"
+                               + (", of the other hand: queries and grips mirrored" if mirror
+                                  else ""))
         if not handler.atlas.config_matches():
             node.get_logger().warning(
                 "lookup_max_force: the atlas was computed with other config files than the "

@@ -318,7 +318,10 @@ class HandGripNode(Node):
         makes that service answer success=false, and a failure here never stops the node."""
         try:
             from .lookup_service import add_lookup_service
-            add_lookup_service(self, self.p("atlas_path") or None, callback_group=group)
+            # the atlas is of config/hand_model.yaml's hand (its config hash covers that file)
+            mirror = self._sim_config.hand_model["hand"] != simulator_config().hand_model["hand"]
+            add_lookup_service(self, self.p("atlas_path") or None, callback_group=group,
+                               mirror=mirror)
         except Exception as exc:
             self.get_logger().warning(f"lookup_max_force not available: {exc!r}")
 
