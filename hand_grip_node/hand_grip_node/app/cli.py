@@ -67,7 +67,7 @@ def _add_node_options(p) -> None:
     p.add_argument("--namespace", default="", metavar="NS",
                    help="the node's namespace, e.g. right for /right/hand_grip (default: none)")
     p.add_argument("--wait", type=float, default=None, metavar="S",
-                   help="seconds to find the node before exit code 3 (default 5)")
+                   help="seconds to find the node before exit code 3 (default 10)")
     _add_json(p)
 
 

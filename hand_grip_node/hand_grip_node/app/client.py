@@ -24,9 +24,10 @@ DISCOVERY_SETTLE = 0.3
 # search before its next evaluation (15-40 ms) and a generation in flight takes at most ~1 s.
 CANCEL_GRACE = 10.0
 RESEND_AFTER = 10.0   # s; an evaluation takes 15-40 ms (simcore), so 10 s means a lost reply
-# s to find the node before saying it is unreachable. Estimate: localhost discovery of a running
-# node takes 0.1-0.5 s here (simple discovery, 2 cores busy); 5 s is ten times that.
-DISCOVERY_TIMEOUT = 5.0
+# s to find the node before saying it is unreachable. Measured: Fast DDS' localhost discovery of a
+# running node (even of a minimal rclpy server) took 25 ms or 0.5-2.5 s over 18 tries, once more
+# than 5 s with the cores loaded; 10 s is four times the slowest ordinary case.
+DISCOVERY_TIMEOUT = 10.0
 
 
 class Unreachable(TimeoutError):
