@@ -3,8 +3,17 @@
 #   hand-grip-node --ros-args --params-file config/hand_grip_node.yaml
 # Ranges are enforced by the parameter descriptors; what decides files, caps, limits, workers and
 # threads (node.READ_ONLY) is read-only after start. Units SI (m, N, rad, s). One line per value.
-hand_grip:
+/**/hand_grip:             # matches a node named hand_grip in any namespace (/right/hand_grip too)
   ros__parameters:
+    hand: ""                # right | left; "" = the `hand:` of config/hand_model.yaml (the left is its mirror, docs/design.md "Frames")
+    frame_prefix: ""        # prefix of every published frame (wall, palm, links), e.g. "right/": two hands never share a frame
+    parent_frame: world     # the z-up frame (REP 103) the wall frame hangs in on /tf_static; not prefixed: one world for every hand
+    wall_position:          # origin of the wall frame in parent_frame (the handle's base centre, docs/design.md)
+      x: 0.0                # m, range +-1000; estimate: 0 puts the handle at the origin
+      y: 0.0                # m
+      z: 0.0                # m
+    tf:
+      publish_links: true   # true: /tf has wall -> palm and every URDF link; false: wall -> palm only (a robot_state_publisher poses the links)
     default_handle: ""      # preset for requests with an empty HandleGeometry; "" = the `default:` of config/handles.yaml
     gravity: false          # true: gravity on for every request (the paper's second Table 2 run); false: as requested
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import pytest
 import yaml
@@ -177,3 +178,64 @@ def test_writer_refuses_an_existing_directory(tmp_path):
     (tmp_path / "exists").mkdir()
     with pytest.raises(FileExistsError):
         BagWriter(tmp_path / "exists")
+
+
+OLD_BAG = Path(__file__).parent / "data" / "bag_0_1_0"   # written by interface version 0.1.0
+
+
+def test_a_bag_of_the_previous_interface_version_stays_readable(tmp_path):
+    """A 0.1.0 bag (bare stamp, float cpu_time, no error_code) is decoded with its own recorded
+    schema; `bag info` and the report read it like a new one."""
+    from hand_grip_node.app.report import write_report
+    from hand_grip_node.ros.bag import info
+    from hand_grip_node.ros.messages import duration_s
+
+    contents = read_bag(OLD_BAG)
+    evaluation = contents.decoded("/hand_grip/evaluations")[0]
+    assert not hasattr(evaluation, "header") and evaluation.stamp.sec == 1_700_000_000
+    assert duration_s(evaluation.cpu_time) == pytest.approx(0.011766871)
+    assert evaluation.max_force == pytest.approx(35.236312666886136)
+    outcome = contents.decoded("/hand_grip/find_max_force/outcome")[0]
+    assert not hasattr(outcome, "error_code") and outcome.best.id == evaluation.id
+    summary = info(OLD_BAG)
+    assert summary["finished"] and summary["evaluations"] == 1
+    assert summary["search_best_force"] == pytest.approx(evaluation.max_force)
+    assert summary["answer"]["max_force_N"] == summary["search_best_force"]
+    assert summary["answer"]["is"].startswith("search_best_force")
+    from hand_grip_node.app.report import answer_of
+    assert answer_of(outcome, evaluation)[:3] == (outcome.max_force,) * 3   # no interval in 0.1.0
+    assert answer_of(None, evaluation)[3] == "highest F_max of one evaluation"
+    out = write_report(OLD_BAG, tmp_path / "report.png")
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_recorded_bytes_are_what_rosbags_serialises():
+    """cdr.wire_bytes of the node's messages round-trips through rosbags' own CDR serialiser to
+    the same bytes (up to Fast DDS' tail padding to 4 bytes). The recorder keeps rclpy's
+    serialiser because rosbags needs its own message objects: converting an rclpy MarkerArray
+    of a grip costs about three times cdr.wire_bytes (16.2 vs 5.4 ms measured, NODE.md "Bags"),
+    which every recorded evaluation would pay."""
+    import simcore
+
+    from hand_grip_node.core.handles import handle_presets
+    from hand_grip_node.ros import messages as m
+    from hand_grip_node.ros.cdr import wire_bytes
+    from hand_grip_node.ros.markers import MarkerSettings, grip_markers
+    from hand_grip_node.ros.node import load_defaults
+    from hand_grip_node.ros.recorder import _recorded_typestore, type_name
+
+    cfg = simcore.load_config()
+    req = simcore.reference_request(cfg)
+    res = simcore.evaluate(req, cfg)
+    presets, _ = handle_presets(cfg)
+    evaluation = m.evaluation_msg(req, res, 1, 5, m.handle_msg(req.handle, presets), -1.0,
+                                  config=cfg, frame_id="right/wall")
+    markers = grip_markers(res, simcore.hand_description(cfg), presets[req.handle], 5,
+                           MarkerSettings.from_parameters(load_defaults().__getitem__), "right/")
+    for msg in (m.joint_state(evaluation.finger_angles, 5), evaluation, markers):
+        name = type_name(type(msg))
+        store = _recorded_typestore(name, message_definition(name))
+        data = wire_bytes(msg)
+        again = bytes(store.serialize_cdr(store.deserialize_cdr(data, name), name))
+        assert len(data) - 3 <= len(again) <= len(data) and data[:len(again)] == again, name
+        assert not any(data[len(again):]), name               # the tail padding is zero

@@ -1,10 +1,10 @@
-"""ROS 2 service ``/hand_grip/lookup_max_force`` (hand_grip_msgs/srv/LookupMaxForce, issue 6).
+"""ROS 2 service ``~/lookup_max_force`` (hand_grip_msgs/srv/LookupMaxForce) of the grip atlas.
 
 Answers from a grip atlas loaded once (:class:`hand_grip_node.studies.lookup.GripAtlas`): the
 interpolated F_max, the grip of the nearest successful atlas case, the distance to it and
 whether the query was inside the atlas. ``add_lookup_service(node, atlas_path)`` puts it on an
-existing node (the ``hand_grip`` node, parameter ``atlas_path``); ``main()`` runs a node with
-only this service::
+existing node (the ``hand_grip`` node, parameter ``atlas_path``); ``main()`` runs a node
+``hand_grip`` with only this service::
 
     python -m hand_grip_node.lookup_service [--atlas data/atlas_default.parquet]
 
@@ -23,7 +23,8 @@ from typing import Mapping, Sequence
 
 from ..core.text import ECHO_LIMIT, echo
 from ..studies.lookup import GripAtlas, default_atlas_path
-from .names import LOOKUP_SERVICE
+from .interval import force_interval
+from .names import LOOKUP_SERVICE, NODE_NAME
 
 
 def _three(values) -> list:
@@ -32,6 +33,22 @@ def _three(values) -> list:
 
 def _number(value) -> float:
     return math.nan if value is None else float(value)
+
+
+def lookup_interval(atlas: GripAtlas, result) -> dict:
+    """The interval of a lookup's interpolated F_max: each weighted atlas case's own interval
+    (its runs' forces, :func:`interval.force_interval`) interpolated with the same weights."""
+    if not result.success or not result.weights:
+        return {"max_force_lower": float(result.max_force),
+                "max_force_upper": float(result.max_force)}
+    lower = upper = 0.0
+    for index, weight in result.weights:
+        row = atlas.rows[int(index)]
+        case = force_interval(list(row.get("restart_forces") or ()), float(row["max_force"]))
+        lower += weight * case["max_force_lower"]
+        upper += weight * case["max_force_upper"]
+    total = sum(weight for _, weight in result.weights)
+    return {"max_force_lower": lower / total, "max_force_upper": upper / total}
 
 
 def grip_msg(row: Mapping | None):
@@ -69,27 +86,50 @@ def grip_msg(row: Mapping | None):
                           float(row["objective"]), static_force=False)
 
 
-class LookupHandler:
-    """The service callback: one atlas, GripEvaluation messages cached per atlas row."""
+def mirror_pose(q, e) -> tuple:
+    """A pose (quaternion, force direction) mirrored through the wall's x = 0 plane: the other
+    hand's pose of the same grip (the left hand is the right one's mirror image, docs/design.md;
+    the handle presets are symmetric about x = 0)."""
+    x, y, z, w = q
+    return (x, -y, -z, w), (-e[0], e[1], e[2])
 
-    def __init__(self, atlas: GripAtlas | None, error: str = ""):
-        self.atlas, self.error = atlas, error
+
+def mirror_grip(msg):
+    """A GripEvaluation mirrored through the wall's x = 0 plane, in place (joint angles keep
+    their values: the mirrored hand flexes the same way)."""
+    q = msg.hand_orientation
+    q.y, q.z = -q.y, -q.z
+    for point in (msg.force_direction, msg.palm_position_init, msg.palm_position):
+        point.x = -point.x
+    for contact in (*msg.contacts, *msg.internal_contacts):
+        for vector in (contact.position, contact.normal, contact.force):
+            vector.x = -vector.x
+    return msg
+
+
+class LookupHandler:
+    """The service callback: one atlas, GripEvaluation messages cached per atlas row.
+    ``mirror``: the atlas is of the other hand; queries and grips go through :func:`mirror_pose`
+    and :func:`mirror_grip`."""
+
+    def __init__(self, atlas: GripAtlas | None, error: str = "", mirror: bool = False):
+        self.atlas, self.error, self.mirror = atlas, error, mirror
         self._grips: dict[int, object] = {}
 
     @classmethod
-    def from_path(cls, atlas_path: str | Path | None) -> "LookupHandler":
+    def from_path(cls, atlas_path: str | Path | None, mirror: bool = False) -> "LookupHandler":
         path = Path(atlas_path) if atlas_path else default_atlas_path()
         try:
-            return cls(GripAtlas.load(path))
+            return cls(GripAtlas.load(path), mirror=mirror)
         except Exception as exc:  # noqa: BLE001 - the node keeps running, the service says why
-            return cls(None, f"no atlas loaded from {path}: {exc}")
+            return cls(None, f"no atlas loaded from {path}: {exc}", mirror)
 
     def _grip(self, row):
         if row is None:
             return grip_msg(None)
         key = int(row["case_index"])
         if key not in self._grips:
-            self._grips[key] = grip_msg(row)
+            self._grips[key] = mirror_grip(grip_msg(row)) if self.mirror else grip_msg(row)
         return self._grips[key]
 
     @staticmethod
@@ -107,34 +147,41 @@ class LookupHandler:
                                           f"(printable, at most {ECHO_LIMIT} characters)")
         if self.atlas is None:
             return self._refuse(response, self.error)
+        pose = ((q.x, q.y, q.z, q.w), (e.x, e.y, e.z))
         try:
-            result = self.atlas.lookup((q.x, q.y, q.z, q.w), (e.x, e.y, e.z), handle=preset,
-                                       gravity=bool(request.gravity))
+            result = self.atlas.lookup(*(mirror_pose(*pose) if self.mirror else pose),
+                                       handle=preset, gravity=bool(request.gravity))
         except ValueError as exc:
             return self._refuse(response, str(exc))     # starts with the field's name
         response.success, response.message = bool(result.success), result.message
         response.max_force = float(result.max_force)
+        for key, value in lookup_interval(self.atlas, result).items():
+            setattr(response, key, value)
         response.grip = self._grip(result.grip)
         response.distance = float(result.distance)
         response.inside = bool(result.inside)
         return response
 
 
-def add_lookup_service(node, atlas_path: str | Path | None = None, callback_group=None):
-    """Create ``/hand_grip/lookup_max_force`` on ``node``; returns the rclpy service.
+def add_lookup_service(node, atlas_path: str | Path | None = None, callback_group=None,
+                       mirror: bool = False):
+    """Create ``~/lookup_max_force`` on ``node``; returns the rclpy service. ``mirror``: the
+    node simulates the other hand than the atlas' (a left node on a right hand's atlas).
 
     ``atlas_path`` empty/None = :func:`default_atlas_path` (``data/atlas_default.parquet``).
     The handler (with the loaded atlas) is ``service.lookup_handler``.
     """
     from hand_grip_msgs.srv import LookupMaxForce  # noqa: PLC0415
 
-    handler = LookupHandler.from_path(atlas_path)
+    handler = LookupHandler.from_path(atlas_path, mirror)
     if handler.atlas is None:
         node.get_logger().warning(f"lookup_max_force: {handler.error}")
     else:
         info = handler.atlas.describe()
         node.get_logger().info(f"lookup_max_force: atlas {info['path']} with {info['cases']} "
-                               f"cases ({info['failures']} without a grip)")
+                               f"cases ({info['failures']} without a grip)"
+                               + (", of the other hand: queries and grips mirrored" if mirror
+                                  else ""))
         if not handler.atlas.config_matches():
             node.get_logger().warning(
                 "lookup_max_force: the atlas was computed with other config files than the "
@@ -147,7 +194,8 @@ def add_lookup_service(node, atlas_path: str | Path | None = None, callback_grou
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """A node ``hand_grip_lookup`` with only the lookup service (for tests and light use)."""
+    """A node ``hand_grip`` with only the lookup service (for tests and light use): the same
+    service name as the full node's."""
     import rclpy  # noqa: PLC0415
     from rclpy.executors import ExternalShutdownException  # noqa: PLC0415
 
@@ -157,7 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                                                     "data/atlas_default.parquet)")
     args, ros_args = parser.parse_known_args(argv)
     rclpy.init(args=[sys.argv[0], *ros_args])
-    node = rclpy.create_node("hand_grip_lookup")
+    node = rclpy.create_node(NODE_NAME)
     add_lookup_service(node, args.atlas or None)
     try:
         rclpy.spin(node)

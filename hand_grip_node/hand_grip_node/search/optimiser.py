@@ -230,10 +230,10 @@ class _Search:
         self.tick = None              # progress report while a batch runs (set per run)
         # candidates verified per run: verification.top, but at most half of a run's share of
         # the budget (a small test budget searches raw); the same for every run of the search
-        check_ = settings.verification
+        verification = settings.verification
         share = settings.max_evaluations // max(1, settings.restarts.count)
-        self.n_verify = (min(check_.top, share // (2 * check_.replicas))
-                         if check_.replicas > 1 else 0)
+        self.n_verify = (min(verification.top, share // (2 * verification.replicas))
+                         if verification.replicas > 1 else 0)
         # the replicas' start jitter: drawn in the calling thread, in candidate order
         self.jitter_rng = np.random.default_rng([settings.seed, 0x5EED])
 
