@@ -74,4 +74,6 @@ measurement:
   min_fingertips: 4         # a draw counts with >= 4 fingertips on the handle (Eq. 2 halves a 3-fingertip grip: 0.5 vs 0.9)
   max_palm_travel_m: 0.02   # m, and a palm travel <= 2 cm (estimate: Eq. 2 charges 20 N for it; answers travel 4-13 mm)
   seed: 2026                # the draws' own random stream (any fixed value; no search draws from it)
+  finalists: 3              # the best 3 distinct grips by Eq. 2 are measured, the best measured is the answer (estimate: 45 draws, ~20 % of a search)
+  selection_seed: 2027      # the stream of the draws that choose it (the answer is quoted on seed's draws, never seen by the choice)
   workers: 2                # threads (estimate: the machine's 2 cores)

@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GripEvaluation.msg"
   "msg/SearchProgress.msg"
   "msg/SearchOutcome.msg"
+  "msg/ForceMeasurement.msg"
   "srv/EvaluateGrip.srv"
   "srv/LookupMaxForce.srv"
   "action/FindMaxForce.action"

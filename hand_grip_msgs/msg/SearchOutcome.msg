@@ -18,6 +18,7 @@ string error_msg                  # empty when error_code is ERROR_NONE
 float64 max_force                 # [N] the answer: F_max of the best verified grip
 float64 max_force_lower           # [N] lower end of the answer's interval
 float64 max_force_upper           # [N] upper end of the answer's interval
+ForceMeasurement measurement # the answer's grip measured at a hand's placement noise (docs/design.md)
 GripEvaluation best
 uint32 evaluations
 uint32 failed_evaluations

@@ -30,6 +30,20 @@ Prints one JSON line per figure:
                                      force the ramp's path does not (simcore/README.md, Known
                                      limitations)
 
+The answer as a measurement (docs/design.md "What F_max means"; issue 26's bars in ``target``):
+
+  search_measured_seed_spread_median / _max   the seed spread of the answer's measured force
+  search_measured_coverage           share of (seed a, seed b) pairs of an input where a's interval
+                                     holds b's measured force
+  search_measured_reproduced         share of answers whose measured force, on 15 other fresh draws,
+                                     is within ``agreement_tolerance`` of the quoted one
+  search_measured_vs_answer          median measured force / raw answer, and how many raw answers
+                                     lie inside their measured interval
+  search_measured_budget_gain        |mean measured force at 2x budget - at 1x| / at 1x
+  search_continuity_10um / _500um    median over the answers of |median F_max of 8 copies - answer| /
+                                     answer, copies from starts moved by 10 um / 0.1 mrad and by the
+                                     measurement's placement noise (0.5 mm / 5 mrad)
+
 and the same spread/wall figures with the suffix ``_single`` for the paper-faithful search that
 was the default before issue 11 (one CMA-ES run of 200 evaluations, ``SINGLE``), in the same run.
 Every search is one line in ``--records`` (JSONL) as well. CPU-heavy (the full set is
@@ -46,6 +60,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -53,6 +68,7 @@ import numpy as np
 from hand_grip_node.studies.atlas.spec import case_pose
 from hand_grip_node.studies.atlas.store import config_hash
 from hand_grip_node.core.config import simulator_config
+from hand_grip_node.search.measurement import MeasurementSettings, jittered_requests, measure
 from hand_grip_node.search.optimiser import SearchSettings, find_max_force, reproduced_forces
 
 #: (label, direction, pull angle deg, twist deg, gravity). Without gravity: 6 poses per direction
@@ -85,6 +101,10 @@ QUICK_PART_INPUTS = 2
 #: The search before issue 11: one CMA-ES run of 200 evaluations from the full crimp.
 SINGLE = {"max_evaluations": 200, "restarts": {"count": 1},
           "verification": {"replicas": 1, "top": 0}}
+#: the answer's measurement (optimiser.yaml measurement:) and the offset of the seed of the other
+#: fresh draws that re-measure it (search_measured_reproduced: any stream the search never uses)
+MEASUREMENT = MeasurementSettings.from_config()
+REMEASURE_SEED_OFFSET = 1000
 #: re-simulations of each default answer from jittered starts (search_answer_reproduced).
 #: Estimate: 8, so that a median within the tolerance needs at least half of the copies to hold
 #: (5 of them, as many as the search's own verification, would let 3 lucky copies decide)
@@ -118,8 +138,14 @@ def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
            "restarts": len(res.restarts), "restarts_agreeing": res.restarts_agreeing,
            "restart_forces": [run.max_force for run in res.restarts],
            "fingertips": int(res.best_result.fingertips_in_contact) if res.success else 0}
+    m = res.measurement
+    rec.update(measured_force=m.value if m else 0.0, measured_lower=m.lower if m else 0.0,
+               measured_upper=m.upper if m else 0.0)
     if reproduce and res.success:
         rec["reproduced_forces"] = reproduced_forces(res.best_request, REPRODUCE_REPLICAS, settings, seed)
+        rec["placement_forces"] = placement_forces(res.best_request, seed)
+        rec["remeasured_force"] = measure(res.best_request, replace(MEASUREMENT, 
+            seed=MEASUREMENT.seed + REMEASURE_SEED_OFFSET)).value
         rec["ramp_force"] = ramp_force(res.best_request)
     if records is not None:
         records.write(json.dumps(rec) + "\n")
@@ -154,6 +180,57 @@ def reproduced_figure(results, tolerance, **extra):
          worst=f"{checked[worst]['input']} seed {checked[worst]['seed']}",
          worst_forces=[round(checked[worst]["max_force"], 1),
                        round(float(np.median(checked[worst]["reproduced_forces"])), 1)], **extra)
+
+
+def placement_forces(request, seed):
+    """F_max of REPRODUCE_REPLICAS re-simulations of an answer from starts moved by the
+    measurement's placement noise (0.5 mm / 5 mrad): the continuity figure at a hand's scale."""
+    jitter = replace(MEASUREMENT, draws=REPRODUCE_REPLICAS, seed=int(seed) + REMEASURE_SEED_OFFSET + 1)
+    import simcore
+    config = simulator_config(None, simcore)
+    return [float(simcore.evaluate(r, config).max_force) for r in jittered_requests(request, jitter, simcore)]
+
+
+def continuity_figures(results, **extra):
+    """search_continuity_10um / _500um: median over the answers of |median of the copies - answer|
+    / answer, from starts moved by the replica jitter (10 um) and the placement noise (0.5 mm)."""
+    for name, key, target in (("search_continuity_10um", "reproduced_forces", 0.02),
+                              ("search_continuity_500um", "placement_forces", 0.10)):
+        checked = [r for recs in results.values() for r in recs if r.get(key)]
+        if not checked:
+            continue
+        apart = [abs(float(np.median(r[key])) - r["max_force"]) / r["max_force"] for r in checked]
+        worst = max(range(len(checked)), key=lambda i: apart[i])
+        emit(name, float(np.median(apart)), "fraction", target=target, answers=len(checked),
+             worst=round(apart[worst], 4), worst_input=f"{checked[worst]['input']} seed {checked[worst]['seed']}",
+             **extra)
+
+
+def measured_figures(results, tolerance, **extra):
+    """The answer as a measurement (search.measurement): its seed spread, how often one seed's
+    interval holds another seed's measured force (coverage), whether 15 other fresh draws give it
+    again (reproduced), and how it stands to the raw answer."""
+    spreads = [spread([r["measured_force"] for r in recs]) for recs in results.values()]
+    worst = max(results, key=lambda k: spread([r["measured_force"] for r in results[k]]))
+    emit("search_measured_seed_spread_median", float(np.median(spreads)), "fraction", target=0.05, **extra)
+    emit("search_measured_seed_spread_max", max(spreads), "fraction", target=0.12, worst_input=worst,
+         forces=[round(r["measured_force"], 1) for r in results[worst]], **extra)
+    pairs = [(a, b) for recs in results.values() for a in recs for b in recs if a is not b]
+    covered = [a["measured_lower"] <= b["measured_force"] <= a["measured_upper"] for a, b in pairs]
+    if covered:
+        emit("search_measured_coverage", float(np.mean(covered)), "fraction", target=0.8,
+             pairs=len(covered), **extra)
+    again = [r for recs in results.values() for r in recs if r.get("remeasured_force") is not None
+             and r["measured_force"] > 0]
+    if again:
+        held = [abs(r["remeasured_force"] - r["measured_force"]) <= tolerance * r["measured_force"] for r in again]
+        emit("search_measured_reproduced", float(np.mean(held)), "fraction", target=0.9,
+             answers=len(again), tolerance=tolerance, **extra)
+    ok = [r for recs in results.values() for r in recs if r["max_force"] > 0]
+    if ok:
+        emit("search_measured_vs_answer", float(np.median([r["measured_force"] / r["max_force"] for r in ok])),
+             "ratio", answers_inside_interval=sum(r["measured_lower"] <= r["max_force"] <= r["measured_upper"]
+                                                  for r in ok), answers=len(ok), **extra)
 
 
 def ramp_force(request):
@@ -244,6 +321,8 @@ def main(argv=None) -> int:
              "restarts": default.restarts.count}
     base = run_variant(entries, seeds, {}, records, reuse, reproduce=True)
     spread_figures(base, "", **extra)
+    measured_figures(base, default.restarts.agreement_tolerance, **extra)
+    continuity_figures(base, **extra)
     reproduced_figure(base, default.restarts.agreement_tolerance, **extra)
     ramp_figure(base, default.restarts.agreement_tolerance, **extra)
     agreeing = [r["restarts_agreeing"] for recs in base.values() for r in recs]
@@ -255,6 +334,10 @@ def main(argv=None) -> int:
                              records, reuse)
         mean1 = float(np.mean([r["max_force"] for e in some for r in base[e[0]]]))
         mean2 = float(np.mean([r["max_force"] for recs in double.values() for r in recs]))
+        m1 = float(np.mean([r["measured_force"] for e in some for r in base[e[0]]]))
+        m2 = float(np.mean([r["measured_force"] for recs in double.values() for r in recs]))
+        emit("search_measured_budget_gain", abs(m2 - m1) / m1 if m1 > 0 else math.nan, "fraction",
+             target=0.03, mean_1x=round(m1, 2), mean_2x=round(m2, 2), **extra)
         emit("search_budget_gain", abs(mean2 - mean1) / mean1, "fraction", target=0.02,
              mean_1x=round(mean1, 2), mean_2x=round(mean2, 2),
              signed=round((mean2 - mean1) / mean1, 4),

@@ -60,7 +60,7 @@ class FakeSimulator:
             status=0 if ok else 5, status_name="OK" if ok else "TORQUE_LIMIT",
             status_message="" if ok else "fake torque limit", max_force=force if ok else 0.0,
             palm_position=tuple(palm + [0.0, 0.001, 0.0]), finger_angles=list(angles),
-            fingertips_in_contact=5 if posture < 1.5 else 3, progress=1.0 if ok else 0.2,
+            fingertips_in_contact=5 if posture < 1.5 else 4, progress=1.0 if ok else 0.2,   # 4: counted
             contacts=[SimpleNamespace(body="index_distal", other="handle", fingertip=True,
                                       position=(0.0, 0.015, 0.03), normal=(0.0, -1.0, 0.0),
                                       force=(0.0, -float(force) / 5, 0.0))],
@@ -278,7 +278,7 @@ def test_restamp_carries_an_atlas_over_a_change_of_the_configs_form_only(tmp_pat
     assert atlas_store.read_metadata(out)["restamped_from"] == atlas_store.config_hash()
     assert [r["max_force"] for r in after] == [r["max_force"] for r in before]
     # a row the simulator does not give again to the bit: refused, the file as it was
-    tampered = [dict(r, max_force=r["max_force"] + 1e-9 if r["success"] else 0.0) for r in after]
+    tampered = [dict(r, raw_force=r["raw_force"] + 1e-9 if r["success"] else 0.0) for r in after]
     atlas_store.write_atlas(tampered, out, atlas_store.read_metadata(out))
     differ = atlas_sweep.restamp(SPEC6, out, simulator=FAKE)
     assert len(differ) == sum(r["success"] for r in after) > 0
@@ -309,7 +309,7 @@ def test_restarts_keep_the_best_search(tmp_path):
     # the restarts share the case's budget; the row states how many reached its answer
     assert triple["evaluations"] == single["evaluations"] == 12
     assert (single["restarts"], triple["restarts"]) == (1, 3) and 0 <= triple["restart"] < 3
-    assert len(triple["restart_forces"]) == 3 and triple["max_force"] in triple["restart_forces"]
+    assert len(triple["restart_forces"]) == 3 and triple["raw_force"] in triple["restart_forces"]
     assert 1 <= triple["restarts_agreeing"] <= 3 and 0.0 <= triple["restart_spread"] <= 0.03
     assert triple["agreement_tolerance"] == 0.03
     assert triple["case_id"] != single["case_id"]            # another search, another case id

@@ -44,7 +44,7 @@ def answers():
             strength=float(r["strength"]), palm_position_init=tuple(r["palm_position_init"]),
             finger_angles_target=list(r["finger_angles_target"]))
         where = f"{r['direction']} {r['pull_angle_deg']:.0f} deg twist {r['twist_deg']:.0f}"
-        out.append((where, float(r["max_force"]), request, int(r["case_index"])))
+        out.append((where, float(r["raw_force"]), request, int(r["case_index"])))
     assert out
     return out
 

@@ -17,6 +17,7 @@ import simcore
 
 from hand_grip_node.core.config import SettingsError
 from hand_grip_node.core.geometry import matrix_quaternion, quaternion_matrix
+from hand_grip_node.search.measurement import MeasurementSettings
 from hand_grip_node.search.optimiser import (SearchProgress, SearchSettings, find_max_force,
                                              initial_palm_position)
 from hand_grip_node.search.synergies import PostureSynergies
@@ -56,7 +57,7 @@ class FakeSimulator:
                                    max_force=0.0, palm_position=tuple(palm + 0.01), progress=0.3,
                                    fingertips_in_contact=0, steps=10)
         force = 150.0 - 2000.0 * off - 20.0 * posture ** 2
-        tips = 5 if posture < 0.4 else 3
+        tips = 5 if posture < 0.4 else 4    # 4: still a grip the measurement counts
         return SimpleNamespace(status=0, status_name="OK", status_message="", max_force=force,
                                palm_position=tuple(palm + [0.0, 0.001, 0.0]), progress=1.0,
                                fingertips_in_contact=tips, steps=10)
@@ -134,14 +135,26 @@ def test_search_improves_and_reports(fake):
     result = run(fake, 2, on_generation=generations.append,
                  on_evaluation=lambda req, res, f: evaluations.append((req, res, f)))
     assert result.success and not result.canceled
-    assert result.evaluations == len(evaluations) == fake.calls <= 80
+    assert result.evaluations == len(evaluations) <= 80
+    # the answer is measured on draws of its own: simulated, never counted or reported as the
+    # search's evaluations, and carried by the result
+    m = result.measurement
+    assert m is not None and fake.calls == result.evaluations + result.measurement_simulations
+    # the best 3 grips by Eq. 2 measured on the selection draws, then the answer on its own
+    assert result.measurement_simulations == m.draws * (1 + MeasurementSettings.from_config().finalists)
+    assert m.draws == MeasurementSettings.from_config().draws and m.qualifying == sum(f > 0 for f in m.forces)
+    assert m.lower <= m.value <= m.upper and result.max_force == m.value
+    assert result.message.startswith(f"F_max {m.value:.1f} N measured")
     # one report when the search starts (generation 0), then one per generation
     assert [p.generation for p in generations] == list(range(result.generations + 1))
     assert generations[0].evaluations == 0
     assert all(isinstance(p, SearchProgress) for p in generations)
     assert [p.evaluations for p in generations] == sorted(p.evaluations for p in generations)
-    assert result.best_objective == min(f for _, _, f in evaluations)
-    assert result.max_force == pytest.approx(result.best_result.max_force)
+    # the answer is the best measured of the finalists, the best grips by Eq. 2; on the fake's
+    # smooth landscape its measured force is its own simulation's within the placement noise
+    finalists = sorted({f for _, res, f in evaluations if res.status == 0})[:MeasurementSettings.from_config().finalists]
+    assert result.best_objective in finalists
+    assert result.max_force == pytest.approx(result.best_result.max_force, rel=0.02)
     first_gen_best = max(res.max_force for _, res, _ in evaluations[:8])
     assert result.max_force > first_gen_best
     assert len(result.best_request.finger_angles_target) == 16
@@ -190,7 +203,7 @@ def test_cancellation_between_evaluations(fake):
 
 def test_budget_is_respected_with_partial_last_generation(fake):
     result = run(fake, 2, max_evaluations=13)
-    assert result.evaluations == 13 and fake.calls == 13
+    assert result.evaluations == 13 and fake.calls == 13 + result.measurement_simulations
 
 
 class NarrowFake(FakeSimulator):
@@ -286,9 +299,11 @@ def test_restarts_run_share_the_budget_and_state_their_agreement(fake):
     assert [r.start_posture for r in runs] == ["full_crimp", "half_crimp", "open_hand"]
     # the placement probe (one evaluation here) and the three runs spend exactly the budget
     assert result.evaluations == 120 and sum(r.evaluations for r in runs) == 119
-    assert result.max_force == max(r.max_force for r in runs if r.best_objective == result.best_objective)
+    # the runs' forces and their agreement are single simulations: the answer's grip's own one
+    raw = result.best_result.max_force
+    assert raw == max(r.max_force for r in runs if r.best_objective == result.best_objective)
     forces = [r.max_force for r in runs]
-    near = [f for f in forces if abs(f - result.max_force) <= 0.03 * result.max_force]
+    near = [f for f in forces if abs(f - raw) <= 0.03 * raw]
     assert result.restarts_agreeing == len(near) >= 1
     assert result.restart_spread == pytest.approx((max(near) - min(near)) / max(near))
     assert f"{result.restarts_agreeing} of 3 restarts" in result.message
@@ -315,7 +330,8 @@ def test_open_ended_restarts_end_each_run_where_pycma_stops_and_spend_the_budget
     runs = result.restarts
     assert len(runs) >= 3 and result.evaluations == len(order) <= 400
     assert all(r.stop_reason != "max_evaluations" for r in runs[:-1])
-    assert all("tolfun" in r.stop_reason for r in runs[:-1]) and len(runs) == flat.calls // 8
+    searched = flat.calls - result.measurement_simulations
+    assert all("tolfun" in r.stop_reason for r in runs[:-1]) and len(runs) == searched // 8
     # less than a generation (8) is left when the last run ends or no run would start
     assert 400 - result.evaluations < 8 or runs[-1].stop_reason == "max_evaluations"
     assert [r.start_posture for r in runs[:3]] == ["full_crimp", "half_crimp", "half_crimp"]

@@ -317,6 +317,7 @@ def grip_summary(result) -> dict:
     from simcore import JOINT_NAMES
 
     from ..core.text import force_label
+    from ..ros.interval import measured_summary
     best = result.best
     return {
         "success": bool(result.success),
@@ -325,6 +326,7 @@ def grip_summary(result) -> dict:
         "max_force_N": round(float(result.max_force), 3),
         "max_force_interval_N": [round(float(result.max_force_lower), 3),
                                  round(float(result.max_force_upper), 3)],
+        "measured": measured_summary(getattr(result, "measurement", None)),
         "summary": force_label(best.max_force, best.static_force) if result.success else result.message,
         "evaluations": int(result.evaluations),
         "failed_evaluations": int(result.failed_evaluations),

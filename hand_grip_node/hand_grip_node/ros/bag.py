@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from .interval import measured_summary
 from .names import TYPE_EVALUATION, TYPE_OUTCOME
 from .recorder import message_class, read_bag
 
@@ -47,6 +48,7 @@ def info(path) -> dict:
             "max_force_N": last.max_force,
             "max_force_interval_N": [getattr(last, "max_force_lower", last.max_force),
                                      getattr(last, "max_force_upper", last.max_force)],
+            "measured": measured_summary(getattr(last, "measurement", None)),
             "is": "search_best_force: the search's verified answer; largest_evaluation_force is "
                   "one raw evaluation, never verified"}
     elif ok:

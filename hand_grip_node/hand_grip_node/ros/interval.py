@@ -13,3 +13,20 @@ def force_interval(forces, answer: float) -> dict:
     answer = float(answer)
     return {"max_force_lower": min(held + [answer]) if held else answer,
             "max_force_upper": max(held + [answer]) if held else answer}
+
+
+def measured_summary(measurement) -> dict | None:
+    """A ForceMeasurement (FindMaxForce result, SearchOutcome) as plain data for people, or None
+    where the answer was not measured (a canceled search, no grip, a bag from before it existed)."""
+    if measurement is None or not int(getattr(measurement, "draws", 0)):
+        return None
+    return {"measured_force_N": round(float(measurement.force), 3),
+            "measured_force_interval_N": [round(float(measurement.force_lower), 3),
+                                          round(float(measurement.force_upper), 3)],
+            "confidence": float(measurement.confidence), "quantile": float(measurement.quantile),
+            "draws": int(measurement.draws), "qualifying": int(measurement.qualifying),
+            "palm_noise_mm": round(1e3 * float(measurement.palm_noise), 4),
+            "finger_noise_deg": round(math.degrees(float(measurement.angle_noise)), 4),
+            "is": "the answer's grip placed with a hand's placement noise, on draws the search "
+                  "never saw: the quantile of their F_max (0 N where a draw fails or breaks a "
+                  "grip rule) and its interval"}

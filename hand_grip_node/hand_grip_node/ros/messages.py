@@ -13,7 +13,8 @@ from typing import Iterable, Sequence
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from geometry_msgs.msg import Point, Quaternion, Vector3
-from hand_grip_msgs.msg import Contact, GripEvaluation, HandleGeometry, SearchOutcome, SearchProgress
+from hand_grip_msgs.msg import (Contact, ForceMeasurement, GripEvaluation, HandleGeometry, SearchOutcome,
+                                SearchProgress)
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Header
 from simcore.certificate import PUBLISHED_FIELDS as CERTIFICATE_FIELDS   # GripEvaluation's names
@@ -338,7 +339,7 @@ def outcome_msg(result, stamp_ns: int, frame_id: str = WALL_FRAME) -> SearchOutc
     msg = SearchOutcome()
     msg.header = header(stamp_ns, frame_id)
     for key in ("success", "message", "error_code", "error_msg", "max_force", "max_force_lower",
-                "max_force_upper", "best", "evaluations", "failed_evaluations",
+                "max_force_upper", "measurement", "best", "evaluations", "failed_evaluations",
                 "bag_path") + UNCERTAINTY_FIELDS:
         setattr(msg, key, getattr(result, key))
     return msg
@@ -349,6 +350,21 @@ def answer_interval(outcome) -> dict:
     :func:`interval.force_interval` of its restarts' best forces. The one place that decides
     what a search's interval is."""
     return force_interval([run.max_force for run in outcome.restarts], outcome.max_force)
+
+
+def measurement_msg(measurement) -> ForceMeasurement:
+    """ForceMeasurement of a ``search.measurement.Measurement`` (all zero for None: not measured)."""
+    msg = ForceMeasurement()
+    if measurement is None:
+        return msg
+    s = measurement.settings
+    msg.force, msg.force_lower, msg.force_upper = (float(measurement.value), float(measurement.lower),
+                                                   float(measurement.upper))
+    msg.confidence, msg.quantile = float(measurement.confidence), float(s.quantile)
+    msg.draws, msg.qualifying = int(measurement.draws), int(measurement.qualifying)
+    msg.palm_noise, msg.angle_noise = float(s.palm_m), float(s.angle_rad)
+    msg.min_fingertips, msg.max_palm_travel = int(s.min_fingertips), float(s.max_palm_travel_m)
+    return msg
 
 
 #: FindMaxForce.Result / SearchOutcome fields in which a search states its own uncertainty.

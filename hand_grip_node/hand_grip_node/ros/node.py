@@ -599,6 +599,7 @@ class HandGripNode(Node):
                 success=bool(outcome.success and not outcome.canceled), message=outcome.message,
                 max_force=float(outcome.max_force), evaluations=int(outcome.evaluations),
                 failed_evaluations=int(outcome.failed_evaluations), bag_path=bag_path,
+                measurement=m.measurement_msg(outcome.measurement),
                 **m.search_uncertainty(outcome), **m.answer_interval(outcome))
             msg = next((sent for evaluated, sent in published if evaluated is outcome.best_result),
                        None)

@@ -47,6 +47,8 @@ class MeasurementSettings(Settings):
     min_fingertips: int = rule((int, lambda v: 0 <= v <= 5, "an integer in [0, 5]"))   # a qualifying draw has at least this many fingertips on the handle
     max_palm_travel_m: float = rule(POSITIVE)        # ... and its palm travelled at most this far
     seed: int = rule(INTEGER)                        # the draws' own random stream
+    finalists: int = rule(count_rule(1))             # a search's best grips measured to choose its answer ...
+    selection_seed: int = rule(INTEGER)              # ... on draws of this stream (never the quoted ones)
     workers: int = rule(count_rule(1))               # simulations in parallel (threads; simcore releases the GIL)
 
 
@@ -60,6 +62,7 @@ class Measurement:
     confidence: float
     forces: tuple[float, ...]      # N per draw, 0.0 where it does not qualify
     qualifying: int                # draws that qualify
+    settings: Any = None           # the MeasurementSettings it was made with
 
     @property
     def draws(self) -> int:
@@ -112,7 +115,7 @@ def summarise(forces: Sequence[float], settings: MeasurementSettings) -> Measure
     j, k = quantile_interval(values.size, settings.quantile, settings.confidence)
     value = float(np.quantile(values, settings.quantile))
     return Measurement(value, float(values[j]), float(values[k]), float(settings.confidence),
-                       tuple(float(f) for f in forces), int(np.count_nonzero(values > 0.0)))
+                       tuple(float(f) for f in forces), int(np.count_nonzero(values > 0.0)), settings)
 
 
 def measure(request, settings: MeasurementSettings | None = None, simulator=None,

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import ThreadPoolExecutor, wait
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Sequence
 
 # cma with the module, not on a search's first generation: pycma's import takes ~2 s, which left
@@ -38,6 +38,7 @@ from ..core.config import load_simulator as _load_simulator
 from ..core.config import simulator_config
 from ..core.geometry import effective_force_direction, quaternion_matrix
 from ..core.handles import grip_point, handle_geometry, simcore_handle
+from .measurement import MeasurementSettings, measure
 from .objective import STATUS_OK, Objective
 from .settings import SearchSettings
 from .synergies import PostureSynergies
@@ -83,6 +84,10 @@ class SearchResult:
     restarts_agreeing: int = 0
     restart_spread: float = math.nan
     agreement_tolerance: float = 0.03
+    # the answer's grip measured at a hand's placement noise, on draws the search never saw
+    # (search.measurement.Measurement; None: canceled, or no grip): docs/design.md "What F_max means"
+    measurement: Any = None
+    measurement_simulations: int = 0      # simulations of the measurement (choice and quote), not in evaluations
 
 
 # ----------------------------------------------------------------------------- placement
@@ -227,6 +232,8 @@ class _Search:
         self.evaluations = self.failed = self.generations = 0
         self.canceled = False
         self.raw_best_force = 0.0     # largest F_max of any single evaluation (progress only)
+        self.finalists = []           # (value, order, x, request, result) of every recorded grip
+        self.measurement_simulations = 0
         self.tick = None              # progress report while a batch runs (set per run)
         # candidates verified per run: verification.top, but at most half of a run's share of
         # the budget (a small test budget searches raw); the same for every run of the search
@@ -266,7 +273,11 @@ class _Search:
             self.on_evaluation(request, result, value)
 
     def record(self, x, request, result, value):
-        """A candidate's fitness ``value`` (already counted) with its representative evaluation."""
+        """A candidate's fitness ``value`` (already counted) with its representative evaluation;
+        a grip that holds is a finalist of the answer's measurement."""
+        if int(result.status) == STATUS_OK:
+            self.finalists.append((float(value), len(self.finalists), np.array(x, dtype=float),
+                                   request, result))
         if value < self.best_objective:
             self.best_objective = value
             self.best_x = np.array(x, dtype=float)
@@ -436,6 +447,8 @@ class _Search:
             self.palm0 = self.palm0 + shift * step
             if self.best_x is not None:       # x of the evaluations so far: relative to the new start
                 self.best_x[:N_PALM] -= shift
+            for finalist in self.finalists:
+                finalist[2][:N_PALM] -= shift
         for value, _, x, request, result in scored:
             if self.unverified_may_count(result):
                 moved = x.copy()
@@ -579,19 +592,60 @@ class _Search:
             r += 1
         return runs
 
-    def result(self, runs: Sequence[RestartSummary], wall: float) -> SearchResult:
+    def measure_answer(self):
+        """The answer as a measurement (docs/design.md "What F_max means"): the ``finalists``
+        best distinct grips by Eq. 2 are measured on the selection draws, the one that measures
+        most becomes the answer, and its measurement on fresh draws (``seed``) is what the search
+        quotes. None where there is nothing to measure (canceled, no grip)."""
+        if self.canceled or self.stop() or not self.best_force > 0.0:
+            return None
+        settings = MeasurementSettings.from_config(self.config.directory)
+        finalists, seen = [], set()
+        for value, _, x, request, result in sorted(self.finalists, key=lambda t: (t[0], t[1])):
+            key = (tuple(request.palm_position_init), tuple(request.finger_angles_target))
+            if key not in seen:
+                seen.add(key)
+                finalists.append((value, x, request, result))
+            if len(finalists) == settings.finalists:
+                break
+        self.measurement_simulations = settings.draws * (1 + (len(finalists) if len(finalists) > 1 else 0))
+        if len(finalists) > 1:
+            selection = replace(settings, seed=settings.selection_seed)
+            measured = [measure(request, selection, self.sim, self.config).value
+                        for _, _, request, _ in finalists]
+            value, x, request, result = finalists[int(np.argmax(measured))]   # the first of ties
+            self.best_objective, self.best_x = value, np.array(x, dtype=float)
+            self.best_request, self.best_result = request, result
+        return measure(self.best_request, settings, self.sim, self.config)
+
+    def result(self, runs: Sequence[RestartSummary], wall: float, measurement=None) -> SearchResult:
         s = self.settings
         best = self.best_result
         success = best is not None and int(best.status) == STATUS_OK
         stop_reason = "canceled" if self.canceled else (runs[-1].stop_reason if runs else
                                                          "max_evaluations")
-        force = float(best.max_force) if success else 0.0
-        agreeing, spread = agreement([run.max_force for run in runs], force, s.restarts.agreement_tolerance)
-        if success:
+        raw = float(best.max_force) if success else 0.0     # the grip's one simulation from its start
+        agreeing, spread = agreement([run.max_force for run in runs], raw, s.restarts.agreement_tolerance)
+        force = raw if measurement is None else float(measurement.value)   # the answer: measured
+        if success and measurement is not None and force > 0.0:
+            message = (f"F_max {force:.1f} N measured [{measurement.lower:.1f}, "
+                       f"{measurement.upper:.1f}] over {measurement.draws} placements "
+                       f"({measurement.qualifying} qualify); its grip held {raw:.1f} N from its own "
+                       f"start with {int(best.fingertips_in_contact)} fingertips after "
+                       f"{self.evaluations} evaluations ({self.failed} failed); {agreeing} of "
+                       f"{len(runs)} restarts within {100 * s.restarts.agreement_tolerance:.0f} % of that")
+        elif success and measurement is not None:
+            m = measurement.settings
+            message = (f"no grip holds at a hand's placement noise: the best measures 0 N "
+                       f"({measurement.qualifying} of {measurement.draws} placements hold with >= "
+                       f"{m.min_fingertips} fingertips and <= {1e3 * m.max_palm_travel_m:.0f} mm of "
+                       f"palm travel); from its own start it held {raw:.1f} N")
+            success = False
+        elif success:
             message = (f"{'canceled: ' if self.canceled else ''}best F_max {force:.1f} N with "
                        f"{int(best.fingertips_in_contact)} fingertips after {self.evaluations} "
-                       f"evaluations ({self.failed} failed); {agreeing} of {len(runs)} restarts "
-                       f"within {100 * s.restarts.agreement_tolerance:.0f} % of it")
+                       f"evaluations ({self.failed} failed), not measured; {agreeing} of "
+                       f"{len(runs)} restarts within {100 * s.restarts.agreement_tolerance:.0f} % of it")
         elif best is None and self.evaluations:
             # the budget ended after the probe and the start scan, whose grips are not verified
             message = (f"{'canceled: ' if self.canceled else ''}no verified grip: the "
@@ -611,7 +665,8 @@ class _Search:
             wall_time=wall, best_coefficients=coeffs,
             palm_position_start=tuple(float(v) for v in self.palm0), stop_reason=stop_reason,
             restarts=tuple(runs), restarts_agreeing=agreeing, restart_spread=spread,
-            agreement_tolerance=s.restarts.agreement_tolerance)
+            agreement_tolerance=s.restarts.agreement_tolerance, measurement=measurement,
+            measurement_simulations=self.measurement_simulations)
 
 
 def run_posture(postures: Sequence[str], r: int) -> str:
@@ -672,7 +727,7 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
                                             postures[0])
             search.report(settings.cmaes.sigma0)
         runs = search.run_restarts(postures)
-    return search.result(runs, time.monotonic() - t_start)
+    return search.result(runs, time.monotonic() - t_start, search.measure_answer())
 
 
 def _prepare(sim, config, settings, hand_orientation, force_direction, gravity, handle, strength,

@@ -62,7 +62,7 @@ def _vec(values, n=None) -> list:
     return out if n is None or len(out) == n else (out + [math.nan] * n)[:n]
 
 
-def _certificate_columns(sim, best, config) -> dict:
+def certificate_columns(sim, best, config) -> dict:
     """The published physics-certificate figures of a case's best grip, F_static included (NaN
     without a certificate: a failed case, or a stand-in simulator)."""
     from simcore.certificate import PUBLISHED_FIELDS  # noqa: PLC0415
@@ -72,6 +72,16 @@ def _certificate_columns(sim, best, config) -> dict:
                    else None)
     return {name: float(getattr(certificate, name)) if certificate is not None else math.nan
             for name in PUBLISHED_FIELDS}
+
+
+def measurement_columns(measurement) -> dict:
+    """The answer's measured force (search.measurement.Measurement; None: not measured, NaN)."""
+    if measurement is None:
+        return {"measured_force": math.nan, "measured_force_lower": math.nan,
+                "measured_force_upper": math.nan, "measured_draws": 0, "measured_qualifying": 0}
+    return {"measured_force": float(measurement.value), "measured_force_lower": float(measurement.lower),
+            "measured_force_upper": float(measurement.upper), "measured_draws": int(measurement.draws),
+            "measured_qualifying": int(measurement.qualifying)}
 
 
 def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir=None) -> dict:
@@ -111,7 +121,9 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "success": bool(res.success), "message": str(res.message),
         "status": int(best.status) if best is not None else -1,
         "status_name": str(getattr(best, "status_name", "")) if best is not None else "NONE",
-        "max_force": float(res.max_force),
+        "max_force": float(res.max_force),          # the answer: its grip's measured force
+        # the grip's one simulation from its own start (what a re-simulation gives to the bit)
+        "raw_force": float(best.max_force) if best is not None and int(best.status) == 0 else 0.0,
         "objective": float(res.best_objective) if math.isfinite(res.best_objective) else math.nan,
         "palm_position_init": _vec(getattr(req, "palm_position_init", None), 3),
         "finger_angles_target": _vec(getattr(req, "finger_angles_target", None), len(JOINT_NAMES)),
@@ -123,7 +135,8 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "steps": int(getattr(best, "steps", 0) or 0),
         "palm_travel": float(getattr(best, "palm_travel", math.nan)),
         "limit_reason": str(getattr(best, "limit_reason", "") or ""),
-        **_certificate_columns(sim, best, config),
+        **certificate_columns(sim, best, config),
+        **measurement_columns(res.measurement),
         "evaluations": int(res.evaluations), "failed_evaluations": int(res.failed_evaluations),
         "generations": int(res.generations), "stop_reason": str(res.stop_reason),
         "restart": int(restart),

@@ -76,12 +76,14 @@ def schema():
     cols += [(k, f64) for k in CONTINUOUS_AXES[:-1]]
     cols += [("hand_orientation", lst), ("force_direction", lst), ("success", pa.bool_()),
              ("message", pa.string()), ("status", pa.int64()), ("status_name", pa.string()),
-             ("max_force", f64), ("objective", f64), ("palm_position_init", lst),
+             ("max_force", f64), ("raw_force", f64), ("objective", f64), ("palm_position_init", lst),
              ("finger_angles_target", lst), ("palm_position", lst), ("finger_angles", lst),
              ("synergy_coefficients", lst), ("fingertips_in_contact", pa.int64()),
              ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("palm_travel", f64),
              ("limit_reason", pa.string())]
     cols += [(k, f64) for k in PUBLISHED_FIELDS]      # the best grip's physics certificate
+    cols += [("measured_force", f64), ("measured_force_lower", f64), ("measured_force_upper", f64),
+             ("measured_draws", pa.int64()), ("measured_qualifying", pa.int64())]   # its measurement
     cols += [("evaluations", pa.int64()),
              ("failed_evaluations", pa.int64()), ("generations", pa.int64()),
              ("stop_reason", pa.string()), ("restart", pa.int64()), ("restarts", pa.int64()),

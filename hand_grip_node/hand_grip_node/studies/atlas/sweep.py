@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Callable, Mapping, Sequence
 
 from ...core.config import simulator_config
-from .run import SimulatorUnavailable, load_simulator, run_case, warm_up
+from .run import (SimulatorUnavailable, certificate_columns, load_simulator, measurement_columns, run_case,
+                  warm_up)
 from .spec import AtlasSpec, load_spec
 from .store import (config_hash, finished_rows, package_versions, parts_dir, read_metadata,
                     read_rows, write_atlas, write_part)
@@ -205,11 +206,13 @@ def restamp(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLik
     """Carry an atlas over a change of the config's form, not of its results (a regrouped
     settings file, booleans for 0/1, a constant moved into config/): every row's grip is
     simulated again from its start with the config in use now and must give the row's status,
-    F_max and final palm position to the bit; then each row takes the case id of the spec's case
+    single-simulation F_max (``raw_force``) and final palm position to the bit; its derived columns (the physics certificate, the
+    measured force) are computed again from that grip; then each row takes the case id of the spec's case
     with its index and inputs, and the file the current config hash and search settings (the
     hash it was computed with stays in the metadata, ``restamped_from``). Returns the rows that
     differ; where there is one, nothing is written."""
     from ...core.handles import simcore_handle  # noqa: PLC0415
+    from ...search.measurement import MeasurementSettings, measure  # noqa: PLC0415
 
     if not isinstance(spec, AtlasSpec):
         spec = load_spec(spec, config_dir)
@@ -230,10 +233,16 @@ def restamp(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLik
             strength=float(row["strength"]), palm_position_init=tuple(row["palm_position_init"]),
             finger_angles_target=list(row["finger_angles_target"]), stage2=spec.search["stage2"])
         result = sim.evaluate(request, config)
-        again = (int(result.status), float(result.max_force) if row["success"] else 0.0,
+        held = int(result.status) == 0
+        again = (int(result.status), float(result.max_force) if held else 0.0,
                  [float(v) for v in result.palm_position])
-        if again != (row["status"], row["max_force"], row["palm_position"]):
-            differ.append(f"case {row['case_index']}: {again[:2]} against {row['status'], row['max_force']}")
+        if again != (row["status"], row["raw_force"], row["palm_position"]):
+            differ.append(f"case {row['case_index']}: {again[:2]} against {row['status'], row['raw_force']}")
+        # what is derived from the grip follows today's config (the certificate's bounds, the measurement)
+        measurement = (measure(request, MeasurementSettings.from_config(spec.config_dir), sim, config)
+                       if held else None)
+        row.update(certificate_columns(sim, result if held else None, config),
+                   **measurement_columns(measurement))
         row.update(case_id=case.case_id, config_hash=config_hash(spec.config_dir))
     if not differ:
         write_atlas(rows, out, dict(metadata, config_hash=config_hash(spec.config_dir),
