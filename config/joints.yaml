@@ -13,7 +13,7 @@
 # PIP limits 0..100 deg: the straight start pose (0) is the lower stop.
 
 # One global factor on every max_torque (a climber profile).
-strength: 1.92             # factor on every max_torque (a climber profile); measured: Table 2 mean F_max 100.0 N vs the paper's 108.8 N (docs/calibration.md#strength)
+strength: 2.26             # factor on every max_torque (a climber profile); measured: Table 2 mean measured F_max 106.1 N vs the paper's 108.8 N (docs/calibration.md#strength)
 benchmark_strength: 2.83   # the benchmark's own strength, so a recalibration does not move it (docs/calibration.md#benchmark-strength)
 
 joints:

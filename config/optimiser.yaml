@@ -71,7 +71,7 @@ measurement:
   angle_rad: 5.0e-3         # rad, finger-target noise (issue 26: 5 mrad, ~0.3 deg)
   quantile: 0.5             # the median: a hand placed with that noise holds at least this half of the time
   confidence: 0.9           # level of the interval (order statistics 4-12 of 15 for the median: 96.5 %)
-  min_fingertips: 4         # a draw counts with >= 4 fingertips on the handle (Eq. 2 halves a 3-fingertip grip: 0.5 vs 0.9)
+  min_fingertips: 3         # a draw counts with >= 3 fingertips on the handle (Eq. 2 weights fewer by <= 0.25; measured: docs/calibration.md#measurement)
   max_palm_travel_m: 0.02   # m, and a palm travel <= 2 cm (estimate: Eq. 2 charges 20 N for it; answers travel 4-13 mm)
   seed: 2026                # the draws' own random stream (any fixed value; no search draws from it)
   finalists: 3              # the best 3 distinct grips by Eq. 2 are measured, the best measured is the answer (estimate: 45 draws, ~20 % of a search)

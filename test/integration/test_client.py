@@ -25,12 +25,15 @@ def test_lookup_evaluate_and_find_max_force(node, ros, h):
         refused = hand.evaluate(hand_orientation=(0, 0, 0, 0))
         assert not refused.success and refused.message.startswith("hand_orientation")
         seen = []
-        result = hand.find_max_force(max_evaluations=12, population_size=6, feedback=seen.append)
+        # 60 evaluations: a search of two or three generations often finds only grips that hold
+        # in fewer than half of the answer's measurement placements (no answer)
+        result = hand.find_max_force(max_evaluations=60, population_size=10, feedback=seen.append)
         assert result.success and result.error_code == FindMaxForce.Result.ERROR_NONE
-        assert result.error_msg == "" and seen and seen[-1].evaluations <= 12
+        assert result.error_msg == "" and seen and seen[-1].evaluations <= 60
+        # the answer's interval is its measurement's
         assert result.max_force_lower <= result.max_force <= result.max_force_upper
-        assert result.max_force_lower == min(
-            [f for f in result.restart_forces if f > 0] + [result.max_force])
+        assert (result.max_force_lower, result.max_force_upper) == (
+            result.measurement.force_lower, result.measurement.force_upper)
 
         def cancel_at_first(feedback):
             hand.cancel()

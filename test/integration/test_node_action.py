@@ -43,7 +43,9 @@ def cancel(ros, h, handle):
 @pytest.fixture(scope="module")
 def finished_goal(ros, h, action):
     feedback = []
-    handle = send(ros, h, action, h.reference_goal(max_evaluations=18, population_size=6), feedback)
+    # 60 evaluations: a search of two or three generations often finds only grips that hold in
+    # fewer than half of the answer's measurement placements (no answer)
+    handle = send(ros, h, action, h.reference_goal(max_evaluations=60, population_size=10), feedback)
     answer = result_of(ros, h, handle, 120)
     return answer, feedback
 
@@ -58,9 +60,14 @@ def test_goal_gives_feedback_and_result(finished_goal, node):
     # repeats the number of the generations completed so far)
     generations = [f.generation for _, f in feedback]
     assert generations == sorted(generations) and set(range(1, generations[-1] + 1)) <= set(generations)
-    assert feedback[-1][1].evaluations == result.evaluations == 18
+    assert feedback[-1][1].evaluations == result.evaluations == 60
     assert result.best.status == GripEvaluation.STATUS_OK
-    assert math.isclose(result.best.max_force, result.max_force)
+    # the answer is its grip's measured force, inside the measurement's interval; the grip's own
+    # simulation is the published best
+    m = result.measurement
+    assert m.draws == 15 and m.force == result.max_force and m.force_lower <= m.force <= m.force_upper
+    assert m.qualifying >= 8 and m.palm_noise > 0 and m.min_fingertips >= 3
+    assert result.best.max_force > 0 and abs(result.best.max_force - result.max_force) <= 0.5 * result.max_force
     assert len(result.best.finger_angles) == 16
     # the goal's best is a published grip: its certificate has F_static
     assert result.best.static_force > 0
@@ -94,6 +101,7 @@ def test_goal_bag_has_every_evaluation_in_order(finished_goal):
     outcome = bag.decoded("/hand_grip/find_max_force/outcome")
     assert len(outcome) == 1 and isinstance(outcome[0], SearchOutcome)
     assert outcome[0].max_force == answer.result.max_force
+    assert outcome[0].measurement == answer.result.measurement
     assert outcome[0].best.id == answer.result.best.id
 
 
@@ -177,19 +185,22 @@ def test_cli_optimise_and_bag_info(node):
 
     import yaml
     run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "optimise", "--max-evaluations",
-                          "12", "--population", "6", "--timeout", "60"],
+                          "60", "--population", "10", "--timeout", "60"],
                          capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr[-2000:]
     answer = yaml.safe_load(run.stdout)
-    assert answer["status"] == "succeeded" and answer["evaluations"] == 12
+    assert answer["status"] == "succeeded" and answer["evaluations"] == 60
+    assert answer["measured"]["measured_force_N"] == answer["max_force_N"]
+    assert answer["max_force_interval_N"] == answer["measured"]["measured_force_interval_N"]
     assert len(answer["grip"]["finger_angles_deg"]) == 16
     assert "evaluations" in run.stderr   # the progress bar
     run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "bag", "info", answer["bag"]],
                          capture_output=True, text=True, timeout=60)
     info = yaml.safe_load(run.stdout)
-    assert info["finished"] and info["evaluations"] == 12
-    # the search's answer is one of the recorded evaluations, so no larger than the largest
+    assert info["finished"] and info["evaluations"] == 60
     assert info["search_best_force"] == pytest.approx(answer["max_force_N"], abs=1e-3)
-    assert info["largest_evaluation_force"] >= info["search_best_force"] - 1e-6
+    assert info["answer"]["measured"]["measured_force_N"] == pytest.approx(answer["max_force_N"], abs=1e-3)
+    # the answer's grip is one of the recorded evaluations, so its own simulation is no larger
+    assert info["largest_evaluation_force"] >= answer["grip"]["own_simulation_force_N"] - 1e-3
     assert {t["name"] for t in info["topics"]} >= {"/hand_grip/evaluations", "/joint_states",
                                                    "/hand_grip/markers", "/robot_description"}

@@ -36,10 +36,10 @@ def test_node_bags_deserialise_in_rosbags_byte_exact(h, ros, tmp_path):
         action = ActionClient(client_node, FindMaxForce, "/hand_grip/find_max_force")
         assert action.wait_for_server(timeout_sec=20)
         handle = h.wait_for(ros.run(action.send_goal_async,
-                                    h.reference_goal(max_evaluations=12, population_size=6)), 20)
+                                    h.reference_goal(max_evaluations=60, population_size=10)), 20)
         answer = h.wait_for(ros.run(handle.get_result_async), 120)
         assert answer.status == GoalStatus.STATUS_SUCCEEDED, answer.result.message
-        assert h.wait_until(lambda: len(wire["/hand_grip/evaluations"]) >= 15, 10)
+        assert h.wait_until(lambda: len(wire["/hand_grip/evaluations"]) >= 63, 10)
     finally:
         assert node.stop() == 0, node.log()[-3000:]
     bags = {p.name.split("_")[0]: p for p in (tmp_path / "bags").iterdir()}

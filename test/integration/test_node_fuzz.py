@@ -166,8 +166,9 @@ def test_fuzz_requests_and_goals(h, ros, tmp_path):
 
         assert node.alive()
         assert h.call(service, valid, 60).success
+        # a search large enough to find a grip that holds at the measurement's placements
         handle = h.wait_for(ros.run(action.send_goal_async,
-                                    h.reference_goal(max_evaluations=6, population_size=6)), 20)
+                                    h.reference_goal(max_evaluations=60, population_size=10)), 20)
         answer = h.wait_for(ros.run(handle.get_result_async), 120)
         assert answer.status == GoalStatus.STATUS_SUCCEEDED, answer.result.message
     finally:

@@ -54,9 +54,10 @@ def test_every_row_is_its_grip_simulated_again(answers, config):
         assert simcore.evaluate(request, config).max_force == force, where
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: 11 of 30 shipped rows hold more than the median of "
-                   "their jittered starts by over 3 % (down 30 deg twist 0: 123.0 N, its neighbourhood "
-                   "80.7 N); 20 of 30 did before the search verified its answers (docs/calibration.md)")
+@pytest.mark.xfail(strict=True, reason="the grips' own simulations (raw_force) sit on cliffs of stage 1: "
+                   "5 of 28 shipped rows' grips hold more than the median of their jittered starts by "
+                   "over 3 % (down 10 deg twist -15: 134.1 N, its neighbourhood 70.1 N); the rows' answer "
+                   "is their measured force, which the neighbourhood's median is (docs/calibration.md)")
 def test_no_row_holds_more_than_its_neighbourhood(answers, config):
     # the neighbourhood may hold more (the row is a lower bound of the case's maximum), not less
     settings = SearchSettings.from_config(ROOT / "config")

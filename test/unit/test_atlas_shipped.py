@@ -23,12 +23,6 @@ def rows():
     return atlas_store.read_rows(ATLAS)
 
 
-def run_spread(row) -> float:
-    """The row's stated uncertainty: (best - worst) / best over its independent CMA-ES runs."""
-    forces = [float(f) for f in row["restart_forces"]]
-    return (max(forces) - min(forces)) / max(forces) if max(forces) > 0 else 0.0
-
-
 def test_the_shipped_atlas_is_of_this_config(rows):
     assert {r["config_hash"] for r in rows} == {atlas_store.config_hash(ROOT / "config")}
 
@@ -44,13 +38,15 @@ def test_every_ok_row_is_a_certified_equilibrium(rows):
         assert r["fingertips_in_contact"] >= 1 and r["max_force"] > 0, where
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: the search's answer depends on the seed (docs/calibration.md, "
-                   "'Where the seed spread comes from'); shipped atlas: 1 rise (down twist -15: 10 deg 130.8 N "
-                   "over 0 deg 92.5 N)")
-def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_spread(rows):
-    # each row's F_max is the best of its runs, a lower bound of the true maximum that may fall short
-    # by about the spread of its runs; the true maximum falls with the pull angle (paper Fig. 4), so a
-    # larger angle may exceed a smaller one's answer by at most that stated uncertainty
+@pytest.mark.xfail(strict=True, reason="the search's answer depends on the seed (docs/calibration.md, "
+                   "'F_max as a measurement'): a row's interval covers its grip's placement noise, not a "
+                   "better grip the search missed; shipped atlas: 2 rises (down twist -15: 10 deg "
+                   "[114.6, 132.4] N over 0 deg [0, 110.2] N; up twist 0: 20 deg [146.2, 152.0] N over "
+                   "0 deg [86.1, 126.1] N)")
+def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_interval(rows):
+    # each row's F_max is its grip's measured force with its stated interval; the true maximum falls
+    # with the pull angle (paper Fig. 4), so a larger angle's interval may overlap a smaller one's
+    # but not lie wholly above it
     lines = defaultdict(list)
     for r in rows:
         if r["success"]:
@@ -60,10 +56,11 @@ def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_spread(rows):
     for key, line in lines.items():
         line.sort(key=lambda r: r["pull_angle_deg"])
         for a, b in zip(line, line[1:]):
-            if b["max_force"] > a["max_force"] / (1.0 - min(run_spread(a), 0.5)):
-                rises.append(f"{key}: {b['pull_angle_deg']:.0f} deg holds {b['max_force']:.1f} N, "
-                             f"{a['pull_angle_deg']:.0f} deg {a['max_force']:.1f} N with its runs' "
-                             f"spread {run_spread(a):.1%}")
+            assert a["measured_force_lower"] <= a["max_force"] <= a["measured_force_upper"]
+            if b["measured_force_lower"] > a["measured_force_upper"]:
+                rises.append(f"{key}: {b['pull_angle_deg']:.0f} deg holds [{b['measured_force_lower']:.1f}, "
+                             f"{b['measured_force_upper']:.1f}] N, {a['pull_angle_deg']:.0f} deg "
+                             f"[{a['measured_force_lower']:.1f}, {a['measured_force_upper']:.1f}] N")
     assert not rises, "; ".join(rises)
 
 

@@ -71,6 +71,17 @@ def _add_node_options(p) -> None:
     _add_json(p)
 
 
+def _bag_command(parent, name, func, help_text, description,
+                 bag_help="bag directory (or its .mcap file)", json=True):
+    """A ``hand-grip bag`` sub-command that takes one bag (and --json unless ``json`` is False)."""
+    q = parent.add_parser(name, help=help_text, description=description)
+    q.add_argument("bag", help=bag_help)
+    if json:
+        _add_json(q)
+    q.set_defaults(func=func)
+    return q
+
+
 def _add_json(p) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON instead of YAML")
 
@@ -293,30 +304,20 @@ def build_parser(studies=tuple(STUDIES)) -> argparse.ArgumentParser:
                        description="Bags are rosbag2 (Jazzy) directories with one MCAP file; "
                                    "both commands also read files left unfinished by a crash.")
     bag_sub = p.add_subparsers(dest="bag_command", metavar="BAG_COMMAND", required=True)
-    q = bag_sub.add_parser("info", help="topics, counts, duration, forces",
-                           description="Print topics (type, count, durability), duration, the "
-                                       "number of evaluations, the search's answer "
-                                       "(search_best_force: the best Eq. 2 objective) and the "
-                                       "largest F_max of any evaluation "
-                                       "(largest_evaluation_force) as YAML.")
-    q.add_argument("bag", help="bag directory (or its .mcap file)")
-    _add_json(q)
-    q.set_defaults(func=cmd_bag_info)
-    q = bag_sub.add_parser("recover", help="rewrite an unfinished (killed) bag as a complete one",
-                           description="Read an unfinished bag linearly (every complete record "
-                                       "up to a torn tail), write it again with MCAP summary "
-                                       "and footer, and metadata.yaml with the true counts, "
-                                       "so that seeking readers (rosbags, ros2 bag) open it. "
-                                       "Run it only once the writer is gone; a finished bag "
-                                       "is left as it is.")
-    q.add_argument("bag", help="bag directory")
-    _add_json(q)
-    q.set_defaults(func=cmd_bag_recover)
-    q = bag_sub.add_parser("play", help="republish the recorded topics with their timing",
-                           description="Republish every recorded message on its topic, with "
-                                       "its recorded type and QoS (transient local stays "
-                                       "transient local) and the recorded spacing in time.")
-    q.add_argument("bag", help="bag directory (or its .mcap file)")
+    _bag_command(bag_sub, "info", cmd_bag_info, "topics, counts, duration, forces",
+                 "Print topics (type, count, durability), duration, the number of evaluations, "
+                 "the search's answer (search_best_force: its grip's measured force, with "
+                 "answer.measured) and the largest F_max of any evaluation "
+                 "(largest_evaluation_force) as YAML.")
+    _bag_command(bag_sub, "recover", cmd_bag_recover, "rewrite an unfinished (killed) bag as a complete one",
+                 "Read an unfinished bag linearly (every complete record up to a torn tail), "
+                 "write it again with MCAP summary and footer, and metadata.yaml with the true "
+                 "counts, so that seeking readers (rosbags, ros2 bag) open it. Run it only once "
+                 "the writer is gone; a finished bag is left as it is.", bag_help="bag directory")
+    q = _bag_command(bag_sub, "play", cmd_bag_play, "republish the recorded topics with their timing",
+                     "Republish every recorded message on its topic, with its recorded type and "
+                     "QoS (transient local stays transient local) and the recorded spacing in "
+                     "time.", json=False)
     q.add_argument("--rate", type=float, default=1.0,
                    help="playback speed factor (2 = twice as fast; default 1)")
     q.add_argument("--loop", action="store_true", help="start again at the end until Ctrl-C")
@@ -324,7 +325,6 @@ def build_parser(studies=tuple(STUDIES)) -> argparse.ArgumentParser:
     q.add_argument("--delay", type=float, default=1.0,
                    help="seconds to wait after creating the publishers for subscribers to be "
                         "discovered; playing starts earlier once every topic has one (default 1)")
-    q.set_defaults(func=cmd_bag_play)
 
     p = sub.add_parser("report", help="PNG: force per evaluation, best so far, best grip",
                        description="Write a PNG with F_max of every recorded evaluation, the "

@@ -343,6 +343,8 @@ def grip_summary(result) -> dict:
             "palm_position_m": [round(v, 5) for v in (best.palm_position.x, best.palm_position.y,
                                                       best.palm_position.z)],
             "fingertips_in_contact": int(best.fingertips_in_contact),
+            # F_max of the grip's one simulation from its own start (the answer is its measurement)
+            "own_simulation_force_N": round(float(best.max_force), 3),
             "finger_angles_deg": {n: round(math.degrees(a), 1)
                                   for n, a in zip(JOINT_NAMES, best.finger_angles)},
         },

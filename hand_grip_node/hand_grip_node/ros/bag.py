@@ -49,8 +49,9 @@ def info(path) -> dict:
             "max_force_interval_N": [getattr(last, "max_force_lower", last.max_force),
                                      getattr(last, "max_force_upper", last.max_force)],
             "measured": measured_summary(getattr(last, "measurement", None)),
-            "is": "search_best_force: the search's verified answer; largest_evaluation_force is "
-                  "one raw evaluation, never verified"}
+            "is": "search_best_force: the search's answer, its grip's measured force (measured: "
+                  "its interval and draws); largest_evaluation_force is one raw evaluation, "
+                  "never measured"}
     elif ok:
         summary["answer"] = {"max_force_N": summary["largest_evaluation_force"],
                              "is": "largest_evaluation_force: no search outcome in this bag "
