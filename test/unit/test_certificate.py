@@ -292,10 +292,12 @@ def test_static_force_of_single_contacts(cfg, reference):
     assert cert.certify(sliding, cfg, static=True).static_ratio == math.inf
 
 
-#: A default search's answer (down, pull 10 deg from the palm, twist 15 deg; seed 1) whose ring
-#: fingertip reaches from the handle's top to the wall: without the normal-force cap the LP loads
-#: that pair with 38 kN of self-balanced squeeze and F_static is 641 N against F_max 110 N.
+#: A default search's answer (down, pull 10 deg from the palm, twist 15 deg; seed 1; the strength
+#: of its day, 1.92) whose ring fingertip reaches from the handle's top to the wall: without the
+#: normal-force cap the LP loads that pair with 38 kN of self-balanced squeeze and F_static is 641 N
+#: against F_max 110 N.
 WEDGED_RING_TIP = dict(
+    strength=1.92,
     hand_orientation=(-0.011376107230962199, -0.9876721143508956, 0.08641011328638346, 0.13002950065171948),
     force_direction=(0.0, -0.984807753012208, 0.17364817766693033),
     palm_position_init=(0.005613959898113232, -0.09202943977538847, 0.06014934526130554),
