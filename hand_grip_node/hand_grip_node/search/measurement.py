@@ -82,20 +82,29 @@ def quantile_interval(n: int, quantile: float, confidence: float) -> tuple[int, 
         lo, hi = max(0, lo - 1), min(n - 1, hi + 1)
 
 
+def jittered_start(palm, angles, rng, palm_m: float, angle_rad: float):
+    """(palm, finger targets) moved by N(0, palm_m) per palm coordinate, then N(0, angle_rad) per
+    finger target, drawn from ``rng`` in that order."""
+    palm = np.asarray(palm, dtype=float)
+    angles = np.asarray(angles, dtype=float)
+    return (palm + rng.normal(0.0, palm_m, palm.size),
+            angles + rng.normal(0.0, angle_rad, angles.size))
+
+
+def jittered_request(request, rng, palm_m: float, angle_rad: float, simulator):
+    """``request`` from a start moved by :func:`jittered_start`."""
+    palm, angles = jittered_start(request.palm_position_init, request.finger_angles_target, rng,
+                                  palm_m, angle_rad)
+    return simulator.EvaluationRequest(**dict(vars(request), palm_position_init=tuple(float(v) for v in palm),
+                                              finger_angles_target=[float(v) for v in angles]))
+
+
 def jittered_requests(request, settings: MeasurementSettings, simulator) -> list:
     """The ``draws`` requests of a measurement: ``request`` from starts moved by the placement
     noise, drawn from the measurement's own stream in a fixed order."""
     rng = np.random.default_rng([int(settings.seed), 0x3EA5])
-    palm = np.asarray(request.palm_position_init, dtype=float)
-    angles = np.asarray(request.finger_angles_target, dtype=float)
-    out = []
-    for _ in range(int(settings.draws)):
-        p = palm + rng.normal(0.0, settings.palm_m, palm.size)
-        a = angles + rng.normal(0.0, settings.angle_rad, angles.size)
-        fields_ = dict(vars(request), palm_position_init=tuple(float(v) for v in p),
-                       finger_angles_target=[float(v) for v in a])
-        out.append(simulator.EvaluationRequest(**fields_))
-    return out
+    return [jittered_request(request, rng, settings.palm_m, settings.angle_rad, simulator)
+            for _ in range(int(settings.draws))]
 
 
 def qualifying_force(request, result, settings: MeasurementSettings) -> float:

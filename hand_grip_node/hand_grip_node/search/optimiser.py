@@ -38,7 +38,7 @@ from ..core.config import load_simulator as _load_simulator
 from ..core.config import simulator_config
 from ..core.geometry import effective_force_direction, quaternion_matrix
 from ..core.handles import grip_point, handle_geometry, simcore_handle
-from .measurement import MeasurementSettings, measure
+from .measurement import MeasurementSettings, jittered_request, jittered_start, measure
 from .objective import STATUS_OK, Objective
 from .settings import SearchSettings
 from .synergies import PostureSynergies
@@ -151,15 +151,6 @@ def agreement(forces: Sequence[float], best: float, tolerance: float) -> tuple[i
     return len(near), (max(near) - min(near)) / max(near)
 
 
-def jittered_start(palm, angles, rng, palm_m: float, angle_rad: float):
-    """(palm, finger targets) moved by N(0, palm_m) per palm coordinate, then N(0, angle_rad) per
-    finger target, drawn from ``rng`` in that order."""
-    palm = np.asarray(palm, dtype=float)
-    angles = np.asarray(angles, dtype=float)
-    return (palm + rng.normal(0.0, palm_m, palm.size),
-            angles + rng.normal(0.0, angle_rad, angles.size))
-
-
 def reproduced_forces(request, count: int, settings: SearchSettings, seed: int,
                       simulator=None, config=None) -> list[float]:
     """F_max of ``count`` re-simulations of an answer's ``request`` from starts jittered by the
@@ -170,14 +161,8 @@ def reproduced_forces(request, count: int, settings: SearchSettings, seed: int,
     if config is None:
         config = simulator_config(None, sim)
     rng = np.random.default_rng([int(seed), 0xB0B])
-    forces = []
-    for _ in range(int(count)):
-        palm, angles = jittered_start(request.palm_position_init, request.finger_angles_target, rng,
-                                      *settings.verification.jitter)
-        fields = dict(vars(request), palm_position_init=tuple(float(v) for v in palm),
-                      finger_angles_target=[float(v) for v in angles])
-        forces.append(float(sim.evaluate(sim.EvaluationRequest(**fields), config).max_force))
-    return forces
+    return [float(sim.evaluate(jittered_request(request, rng, *settings.verification.jitter, sim),
+                               config).max_force) for _ in range(int(count))]
 
 
 @dataclass
