@@ -219,6 +219,7 @@ class _Search:
         self.raw_best_force = 0.0     # largest F_max of any single evaluation (progress only)
         self.finalists = []           # (value, order, x, request, result) of every recorded grip
         self.measurement_simulations = 0
+        self.reported_at = time.monotonic()   # when progress was last reported
         self.tick = None              # progress report while a batch runs (set per run)
         # candidates verified per run: verification.top, but at most half of a run's share of
         # the budget (a small test budget searches raw); the same for every run of the search
@@ -287,6 +288,7 @@ class _Search:
                               force, self.best_objective, float(sigma), restart=restart)
 
     def report(self, sigma: float, restart: int = 0, running: int = 0) -> None:
+        self.reported_at = time.monotonic()
         if self.on_generation is not None:
             self.on_generation(self.progress(sigma, restart, running))
 
@@ -596,12 +598,19 @@ class _Search:
         self.measurement_simulations = settings.draws * (1 + (len(finalists) if len(finalists) > 1 else 0))
         if len(finalists) > 1:
             selection = replace(settings, seed=settings.selection_seed)
-            measured = [measure(request, selection, self.sim, self.config).value
-                        for _, _, request, _ in finalists]
+            measured = []
+            for _, _, request, _ in finalists:
+                measured.append(measure(request, selection, self.sim, self.config).value)
+                self.tick_progress()     # feedback at least every progress_interval_s, as in a batch
             value, x, request, result = finalists[int(np.argmax(measured))]   # the first of ties
             self.best_objective, self.best_x = value, np.array(x, dtype=float)
             self.best_request, self.best_result = request, result
         return measure(self.best_request, settings, self.sim, self.config)
+
+    def tick_progress(self) -> None:
+        """Progress again (the last run's), if ``progress_interval_s`` has passed since the last."""
+        if self.tick is not None and time.monotonic() - self.reported_at >= self.settings.progress_interval_s:
+            self.tick()
 
     def result(self, runs: Sequence[RestartSummary], wall: float, measurement=None) -> SearchResult:
         s = self.settings
