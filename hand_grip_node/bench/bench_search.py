@@ -20,12 +20,13 @@ Prints one JSON line per figure:
                                      reproduces: the median F_max of ``REPRODUCE_REPLICAS``
                                      re-simulations from starts jittered by the search's replica
                                      jitter (``verification.jitter_palm_m`` / ``_angle_rad``, 10 um /
-                                     1e-4 rad) is within ``agreement_tolerance`` of the answer; an
-                                     answer that is not is a point the chaotic stage 1 reaches only
-                                     from that exact start (docs/calibration.md)
+                                     1e-4 rad) is within ``agreement_tolerance`` of the answer's
+                                     grip's own simulation (``raw_force``); one that is not is a
+                                     point the chaotic stage 1 reaches only from that exact start
+                                     (docs/calibration.md)
   search_answer_vs_ramp              share of those answers whose own grip, loaded along the
                                      paper-faithful ramp (stage2 "ramp", 0.1 N levels), holds
-                                     within ``agreement_tolerance`` of the answer: the fast search's
+                                     within ``agreement_tolerance`` of its own fast simulation: the fast search's
                                      coarse levels (and their predicted jumps) must not reach a
                                      force the ramp's path does not (simcore/README.md, Known
                                      limitations)
@@ -37,8 +38,8 @@ The answer as a measurement (docs/design.md "What F_max means"; issue 26's bars 
                                      holds b's measured force
   search_measured_reproduced         share of answers whose measured force, on 15 other fresh draws,
                                      is within ``agreement_tolerance`` of the quoted one
-  search_measured_vs_answer          median measured force / raw answer, and how many raw answers
-                                     lie inside their measured interval
+  search_measured_vs_raw             median answer (measured) / its grip's own simulation, and how
+                                     many of those lie inside the measured interval
   search_measured_budget_gain        |mean measured force at 2x budget - at 1x| / at 1x
   search_continuity_10um / _500um    median over the answers of |median F_max of 8 copies - answer| /
                                      answer, copies from starts moved by 10 um / 0.1 mrad and by the
@@ -139,8 +140,11 @@ def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
            "restart_forces": [run.max_force for run in res.restarts],
            "fingertips": int(res.best_result.fingertips_in_contact) if res.success else 0}
     m = res.measurement
+    best = res.best_result
     rec.update(measured_force=m.value if m else 0.0, measured_lower=m.lower if m else 0.0,
-               measured_upper=m.upper if m else 0.0)
+               measured_upper=m.upper if m else 0.0,
+               # the answer's grip's own simulation from its exact start
+               raw_force=float(best.max_force) if best is not None and int(best.status) == 0 else 0.0)
     if reproduce and res.success:
         rec["reproduced_forces"] = reproduced_forces(res.best_request, REPRODUCE_REPLICAS, settings, seed)
         rec["placement_forces"] = placement_forces(res.best_request, seed)
@@ -168,17 +172,17 @@ def run_variant(entries, seeds, overrides, records, reuse=None, reproduce=False)
 
 def reproduced_figure(results, tolerance, **extra):
     """search_answer_reproduced over the answers that carry their re-simulations."""
-    checked = [r for recs in results.values() for r in recs if r.get("reproduced_forces")]
+    checked = [r for recs in results.values() for r in recs if r.get("reproduced_forces") and r["raw_force"] > 0]
     if not checked:
         return
-    ratios = [float(np.median(r["reproduced_forces"])) / r["max_force"] for r in checked]
+    ratios = [float(np.median(r["reproduced_forces"])) / r["raw_force"] for r in checked]
     held = [abs(q - 1.0) <= tolerance for q in ratios]
     worst = min(range(len(checked)), key=lambda i: ratios[i])
     emit("search_answer_reproduced", float(np.mean(held)), "fraction", answers=len(checked),
          replicas=REPRODUCE_REPLICAS, tolerance=tolerance,
          median_ratio=round(float(np.median(ratios)), 4),
          worst=f"{checked[worst]['input']} seed {checked[worst]['seed']}",
-         worst_forces=[round(checked[worst]["max_force"], 1),
+         worst_forces=[round(checked[worst]["raw_force"], 1),
                        round(float(np.median(checked[worst]["reproduced_forces"])), 1)], **extra)
 
 
@@ -226,11 +230,11 @@ def measured_figures(results, tolerance, **extra):
         held = [abs(r["remeasured_force"] - r["measured_force"]) <= tolerance * r["measured_force"] for r in again]
         emit("search_measured_reproduced", float(np.mean(held)), "fraction", target=0.9,
              answers=len(again), tolerance=tolerance, **extra)
-    ok = [r for recs in results.values() for r in recs if r["max_force"] > 0]
-    if ok:
-        emit("search_measured_vs_answer", float(np.median([r["measured_force"] / r["max_force"] for r in ok])),
-             "ratio", answers_inside_interval=sum(r["measured_lower"] <= r["max_force"] <= r["measured_upper"]
-                                                  for r in ok), answers=len(ok), **extra)
+    ok = [r for recs in results.values() for r in recs if r["raw_force"] > 0]
+    if ok:   # the answer (measured) against its grip's own simulation from its exact start
+        emit("search_measured_vs_raw", float(np.median([r["measured_force"] / r["raw_force"] for r in ok])),
+             "ratio", raw_inside_interval=sum(r["measured_lower"] <= r["raw_force"] <= r["measured_upper"]
+                                              for r in ok), answers=len(ok), **extra)
 
 
 def ramp_force(request):
@@ -243,15 +247,15 @@ def ramp_force(request):
 
 def ramp_figure(results, tolerance, **extra):
     """search_answer_vs_ramp over the answers that carry their ramp's F_max."""
-    checked = [r for recs in results.values() for r in recs if "ramp_force" in r]
+    checked = [r for recs in results.values() for r in recs if "ramp_force" in r and r["raw_force"] > 0]
     if not checked:
         return
-    apart = [abs(r["ramp_force"] - r["max_force"]) / r["max_force"] for r in checked]
+    apart = [abs(r["ramp_force"] - r["raw_force"]) / r["raw_force"] for r in checked]
     worst = max(range(len(checked)), key=lambda i: apart[i])
     emit("search_answer_vs_ramp", float(np.mean([a <= tolerance for a in apart])), "fraction",
          answers=len(checked), tolerance=tolerance, apart=sum(a > tolerance for a in apart),
          worst=f"{checked[worst]['input']} seed {checked[worst]['seed']}",
-         worst_forces=[round(checked[worst]["max_force"], 1), round(checked[worst]["ramp_force"], 1)], **extra)
+         worst_forces=[round(checked[worst]["raw_force"], 1), round(checked[worst]["ramp_force"], 1)], **extra)
 
 
 def load_reuse(path):
