@@ -327,7 +327,8 @@ def grip_summary(result) -> dict:
         "max_force_interval_N": [round(float(result.max_force_lower), 3),
                                  round(float(result.max_force_upper), 3)],
         "measured": measured_summary(getattr(result, "measurement", None)),
-        "summary": force_label(best.max_force, best.static_force) if result.success else result.message,
+        "summary": (f"its grip from its own start: {force_label(best.max_force, best.static_force)}"
+                    if result.success else result.message),
         "evaluations": int(result.evaluations),
         "failed_evaluations": int(result.failed_evaluations),
         # the answer's own uncertainty: independent CMA-ES runs that reached it, and their spread

@@ -52,11 +52,11 @@ def write_report(bag, output=None, title: str | None = None) -> Path:
             markers[(stamp.sec, stamp.nanosec)] = array
 
     ok = [e for e in evaluations if e.status == 0]
-    # the search's answer (smallest Eq. 2 objective) when the bag has the goal's outcome, else
-    # the evaluation with the highest F_max (a service bag)
+    # the search's answer's grip (its own simulation; the answer is its measured force) when the
+    # bag has the goal's outcome, else the evaluation with the highest F_max (a service bag)
     outcomes = [o for o in contents.decoded_type(TYPE_OUTCOME) if o.best.id]
     best = outcomes[-1].best if outcomes else (max(ok, key=lambda e: e.max_force) if ok else None)
-    chosen = "search result" if outcomes else "highest F_max"
+    chosen = "the answer's grip from its own start" if outcomes else "highest F_max"
     index = list(range(1, len(evaluations) + 1))
     forces = [e.max_force if e.status == 0 else float("nan") for e in evaluations]
     answer = answer_of(outcomes[-1] if outcomes else None, best)
