@@ -31,16 +31,16 @@ Prints one JSON line per figure:
                                      force the ramp's path does not (simcore/README.md, Known
                                      limitations)
 
-The answer as a measurement (docs/design.md "What F_max means"; issue 26's bars in ``target``):
+The answer is its grip's measured force (docs/design.md "What F_max means"), so the seed spread
+and the budget gain above are the measured answer's; their lines carry issue 26's bars in ``bar``
+beside issue 11's ``target``. The measurement's own figures (issue 26's bars in ``target``):
 
-  search_measured_seed_spread_median / _max   the seed spread of the answer's measured force
   search_measured_coverage           share of (seed a, seed b) pairs of an input where a's interval
                                      holds b's measured force
   search_measured_reproduced         share of answers whose measured force, on 15 other fresh draws,
                                      is within ``agreement_tolerance`` of the quoted one
   search_measured_vs_raw             median answer (measured) / its grip's own simulation, and how
                                      many of those lie inside the measured interval
-  search_measured_budget_gain        |mean measured force at 2x budget - at 1x| / at 1x
   search_continuity_10um / _500um    median over the answers of |median F_max of 8 copies - answer| /
                                      answer, copies from starts moved by 10 um / 0.1 mrad and by the
                                      measurement's placement noise (0.5 mm / 5 mrad)
@@ -211,14 +211,10 @@ def continuity_figures(results, **extra):
 
 
 def measured_figures(results, tolerance, **extra):
-    """The answer as a measurement (search.measurement): its seed spread, how often one seed's
-    interval holds another seed's measured force (coverage), whether 15 other fresh draws give it
-    again (reproduced), and how it stands to the raw answer."""
-    spreads = [spread([r["measured_force"] for r in recs]) for recs in results.values()]
-    worst = max(results, key=lambda k: spread([r["measured_force"] for r in results[k]]))
-    emit("search_measured_seed_spread_median", float(np.median(spreads)), "fraction", target=0.05, **extra)
-    emit("search_measured_seed_spread_max", max(spreads), "fraction", target=0.12, worst_input=worst,
-         forces=[round(r["measured_force"], 1) for r in results[worst]], **extra)
+    """The answer as a measurement (search.measurement): how often one seed's interval holds
+    another seed's measured force (coverage), whether 15 other fresh draws give it again
+    (reproduced), and how it stands to its grip's own simulation. Its seed spread and budget gain
+    are search_seed_spread_* and search_budget_gain: the answer is the measured force."""
     pairs = [(a, b) for recs in results.values() for a in recs for b in recs if a is not b]
     covered = [a["measured_lower"] <= b["measured_force"] <= a["measured_upper"] for a, b in pairs]
     if covered:
@@ -276,9 +272,9 @@ def spread_figures(results, suffix, **extra):
     walls = [r["wall_s"] for recs in results.values() for r in recs]
     cpus = [r["cpu_s"] for recs in results.values() for r in recs]
     emit("search_seed_spread_median" + suffix, float(np.median(spreads)), "fraction",
-         target=0.03, inputs_without_grip=sum(1 for recs in results.values()
+         target=0.03, bar=0.05, inputs_without_grip=sum(1 for recs in results.values()
                                               if max(r["max_force"] for r in recs) <= 0), **extra)
-    emit("search_seed_spread_max" + suffix, max(spreads), "fraction", target=0.08,
+    emit("search_seed_spread_max" + suffix, max(spreads), "fraction", target=0.08, bar=0.12,
          worst_input=worst, forces=[round(r["max_force"], 1) for r in results[worst]], **extra)
     emit("search_wall_s_median" + suffix, float(np.median(walls)), "s", target=20.0,
          cpu_s_median=round(float(np.median(cpus)), 2), **extra)
@@ -338,11 +334,7 @@ def main(argv=None) -> int:
                              records, reuse)
         mean1 = float(np.mean([r["max_force"] for e in some for r in base[e[0]]]))
         mean2 = float(np.mean([r["max_force"] for recs in double.values() for r in recs]))
-        m1 = float(np.mean([r["measured_force"] for e in some for r in base[e[0]]]))
-        m2 = float(np.mean([r["measured_force"] for recs in double.values() for r in recs]))
-        emit("search_measured_budget_gain", abs(m2 - m1) / m1 if m1 > 0 else math.nan, "fraction",
-             target=0.03, mean_1x=round(m1, 2), mean_2x=round(m2, 2), **extra)
-        emit("search_budget_gain", abs(mean2 - mean1) / mean1, "fraction", target=0.02,
+        emit("search_budget_gain", abs(mean2 - mean1) / mean1, "fraction", target=0.02, bar=0.03,
              mean_1x=round(mean1, 2), mean_2x=round(mean2, 2),
              signed=round((mean2 - mean1) / mean1, 4),
              **dict(extra, inputs=len(some)))
