@@ -74,6 +74,10 @@ measurement:
   min_fingertips: 3         # a draw counts with >= 3 fingertips on the handle (Eq. 2 weights fewer by <= 0.25; measured: docs/calibration.md#measurement)
   max_palm_travel_m: 0.02   # m, and a palm travel <= 2 cm (estimate: Eq. 2 charges 20 N for it; answers travel 4-13 mm)
   seed: 2026                # the draws' own random stream (any fixed value; no search draws from it)
-  finalists: 3              # the best 3 distinct grips by Eq. 2 are measured, the best measured is the answer (estimate: 45 draws, ~20 % of a search)
-  selection_seed: 2027      # the stream of the draws that choose it (the answer is quoted on seed's draws, never seen by the choice)
+  finalists: 3              # the best 3 grips by Eq. 2 race for the answer (estimate: 45 draws, ~20 % of a search; 12 measured: docs/calibration.md#measurement)
+  finalist_separation: 0.0  # normalised search space: finalists more than this far apart (0: any distinct grips; 0.5 measured: docs/calibration.md#measurement)
+  screen_draws: 15          # the race's first round: each finalist on the first this many selection draws (15 = draws: one round; 5 measured: docs/calibration.md#measurement)
+  survivors: 3              # the best this many of the first round run all draws (estimate: every finalist)
+  race_by: lower            # the race's "best": lower (the interval's lower end, then the median) or value (the median); measured: docs/calibration.md#measurement
+  selection_seed: 2027      # the race's draws (the answer is quoted on seed's draws, which the race never sees)
   workers: 2                # threads (estimate: the machine's 2 cores)

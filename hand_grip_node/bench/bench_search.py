@@ -106,6 +106,9 @@ SINGLE = {"max_evaluations": 200, "restarts": {"count": 1},
 #: fresh draws that re-measure it (search_measured_reproduced: any stream the search never uses)
 MEASUREMENT = MeasurementSettings.from_config()
 REMEASURE_SEED_OFFSET = 1000
+#: the draws of that re-measurement: issue 26's check ("the statistic over 15 fresh draws"),
+#: whatever the quote's own draw count
+REMEASURE_DRAWS = 15
 #: re-simulations of each default answer from jittered starts (search_answer_reproduced).
 #: Estimate: 8, so that a median within the tolerance needs at least half of the copies to hold
 #: (5 of them, as many as the search's own verification, would let 3 lucky copies decide)
@@ -143,13 +146,16 @@ def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
     best = res.best_result
     rec.update(measured_force=m.value if m else 0.0, measured_lower=m.lower if m else 0.0,
                measured_upper=m.upper if m else 0.0,
+               # the answer's interval (SearchResult: the measurement's and the race's runner-up)
+               interval_lower=res.max_force_lower if m else 0.0,
+               interval_upper=res.max_force_upper if m else 0.0,
                # the answer's grip's own simulation from its exact start
                raw_force=float(best.max_force) if best is not None and int(best.status) == 0 else 0.0)
     if reproduce and res.success:
         rec["reproduced_forces"] = reproduced_forces(res.best_request, REPRODUCE_REPLICAS, settings, seed)
         rec["placement_forces"] = placement_forces(res.best_request, seed)
-        rec["remeasured_force"] = measure(res.best_request, replace(MEASUREMENT, 
-            seed=MEASUREMENT.seed + REMEASURE_SEED_OFFSET)).value
+        rec["remeasured_force"] = measure(res.best_request, replace(
+            MEASUREMENT, seed=MEASUREMENT.seed + REMEASURE_SEED_OFFSET, draws=REMEASURE_DRAWS)).value
         rec["ramp_force"] = ramp_force(res.best_request)
     if records is not None:
         records.write(json.dumps(rec) + "\n")
@@ -216,10 +222,12 @@ def measured_figures(results, tolerance, **extra):
     (reproduced), and how it stands to its grip's own simulation. Its seed spread and budget gain
     are search_seed_spread_* and search_budget_gain: the answer is the measured force."""
     pairs = [(a, b) for recs in results.values() for a in recs for b in recs if a is not b]
-    covered = [a["measured_lower"] <= b["measured_force"] <= a["measured_upper"] for a, b in pairs]
-    if covered:
+    covered = [a["interval_lower"] <= b["measured_force"] <= a["interval_upper"] for a, b in pairs]
+    if covered:     # the answer's interval; measurement_only: the placements' interval alone
         emit("search_measured_coverage", float(np.mean(covered)), "fraction", target=0.8,
-             pairs=len(covered), **extra)
+             pairs=len(covered), measurement_only=round(float(np.mean(
+                 [a["measured_lower"] <= b["measured_force"] <= a["measured_upper"] for a, b in pairs])), 4),
+             **extra)
     again = [r for recs in results.values() for r in recs if r.get("remeasured_force") is not None
              and r["measured_force"] > 0]
     if again:

@@ -18,8 +18,8 @@ import simcore
 from hand_grip_node.core.config import SettingsError
 from hand_grip_node.core.geometry import matrix_quaternion, quaternion_matrix
 from hand_grip_node.search.measurement import MeasurementSettings
-from hand_grip_node.search.optimiser import (SearchProgress, SearchSettings, find_max_force,
-                                             initial_palm_position)
+from hand_grip_node.search.optimiser import (SearchProgress, SearchSettings, finalist_grips,
+                                             find_max_force, initial_palm_position)
 from hand_grip_node.search.synergies import PostureSynergies
 
 HANDLE = {"width": 0.2, "height": 0.03, "depth": 0.03, "inclination": 0.0}
@@ -140,8 +140,10 @@ def test_search_improves_and_reports(fake):
     # search's evaluations, and carried by the result
     m = result.measurement
     assert m is not None and fake.calls == result.evaluations + result.measurement_simulations
-    # the best 3 grips by Eq. 2 measured on the selection draws, then the answer on its own
-    assert result.measurement_simulations == m.draws * (1 + MeasurementSettings.from_config().finalists)
+    # the best grips by Eq. 2, pairwise apart, race on the selection draws; then the answer on its own
+    ms = MeasurementSettings.from_config()
+    n = result.measurement_simulations - m.draws - min(ms.survivors, ms.finalists) * (m.draws - ms.screen_draws)
+    assert n > ms.screen_draws and n % ms.screen_draws == 0 and n // ms.screen_draws <= ms.finalists
     assert m.draws == MeasurementSettings.from_config().draws and m.qualifying == sum(f > 0 for f in m.forces)
     assert m.lower <= m.value <= m.upper and result.max_force == m.value
     assert result.message.startswith(f"F_max {m.value:.1f} N measured")
@@ -150,10 +152,9 @@ def test_search_improves_and_reports(fake):
     assert generations[0].evaluations == 0
     assert all(isinstance(p, SearchProgress) for p in generations)
     assert [p.evaluations for p in generations] == sorted(p.evaluations for p in generations)
-    # the answer is the best measured of the finalists, the best grips by Eq. 2; on the fake's
-    # smooth landscape its measured force is its own simulation's within the placement noise
-    finalists = sorted({f for _, res, f in evaluations if res.status == 0})[:MeasurementSettings.from_config().finalists]
-    assert result.best_objective in finalists
+    # the answer is one of the finalists: a grip by Eq. 2 among the best; on the fake's smooth
+    # landscape its measured force is its own simulation's within the placement noise
+    assert result.best_objective in {f for _, res, f in evaluations if res.status == 0}
     assert result.max_force == pytest.approx(result.best_result.max_force, rel=0.02)
     first_gen_best = max(res.max_force for _, res, _ in evaluations[:8])
     assert result.max_force > first_gen_best
@@ -422,3 +423,15 @@ def test_a_verifying_search_without_any_grip_reports_its_best_failure(synergies)
     assert result.best_objective == best_value and result.best_result is not None
     assert result.best_result.status_name == "TORQUE_LIMIT"
     assert "best failure: TORQUE_LIMIT" in result.message and "no evaluation ran" not in result.message
+
+
+def test_finalists_are_the_best_grips_one_per_basin():
+    x = [np.array(v, dtype=float) for v in ([0, 0], [0.1, 0], [1, 0], [1, 0.2], [3, 0], [0, 0])]
+    recorded = [(-100.0, 0, x[0], "a", None), (-99.0, 1, x[1], "a'", None), (-90.0, 2, x[2], "b", None),
+                (-95.0, 3, x[3], "b'", None), (-80.0, 4, x[4], "c", None), (-100.0, 5, x[5], "a again", None)]
+    # by Eq. 2: a (-100), its copy at 0.1 and its repeat are left out; b' (-95) is b's basin's best
+    assert [r for _, _, r, _ in finalist_grips(recorded, 3, 0.5)] == ["a", "b'", "c"]
+    assert [r for _, _, r, _ in finalist_grips(recorded, 2, 0.5)] == ["a", "b'"]
+    # separation 0: distinct grips, only the exact repeat left out
+    assert [r for _, _, r, _ in finalist_grips(recorded, 6, 0.0)] == ["a", "a'", "b'", "b", "c"]
+

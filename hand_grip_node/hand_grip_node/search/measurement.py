@@ -12,13 +12,17 @@ their own (``seed``), which no search uses, so a quote from them carries no winn
 interval is the distribution-free confidence interval of that quantile from the order statistics
 (the binomial law of how many draws fall below it) at ``confidence``.
 
+A search chooses its answer among its best grips with :func:`race` (the same draws for every
+grip, from a second stream, ``selection_seed``), so the quote stays on draws nothing selected on;
+:func:`answer_interval` widens the quote's interval by the race's runner-up.
+
 No ROS in here; ``config/optimiser.yaml`` ``measurement:`` holds every number.
 """
 from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, ClassVar, Sequence
 
 import numpy as np
@@ -47,8 +51,12 @@ class MeasurementSettings(Settings):
     min_fingertips: int = rule((int, lambda v: 0 <= v <= 5, "an integer in [0, 5]"))   # a qualifying draw has at least this many fingertips on the handle
     max_palm_travel_m: float = rule(POSITIVE)        # ... and its palm travelled at most this far
     seed: int = rule(INTEGER)                        # the draws' own random stream
-    finalists: int = rule(count_rule(1))             # a search's best grips measured to choose its answer ...
-    selection_seed: int = rule(INTEGER)              # ... on draws of this stream (never the quoted ones)
+    finalists: int = rule(count_rule(1))             # a search's best distinct grips raced to choose its answer ...
+    finalist_separation: float = rule(NON_NEGATIVE)  # ... more than this far apart in the normalised search space
+    screen_draws: int = rule(count_rule(1))          # the race's first round: every finalist on this many draws ...
+    survivors: int = rule(count_rule(1))             # ... then the best this many on all ``draws``
+    race_by: str = rule((str, lambda v: v in ("lower", "value"), "lower or value"))   # what "best" is in the race
+    selection_seed: int = rule(INTEGER)              # the race's draws come from this stream (never the quoted ones)
     workers: int = rule(count_rule(1))               # simulations in parallel (threads; simcore releases the GIL)
 
 
@@ -128,16 +136,76 @@ def summarise(forces: Sequence[float], settings: MeasurementSettings) -> Measure
 
 
 def measure(request, settings: MeasurementSettings | None = None, simulator=None,
-            config=None) -> Measurement:
-    """The measured force of the grip ``request`` (see the module docstring)."""
+            config=None, tick=None) -> Measurement:
+    """The measured force of the grip ``request`` (see the module docstring); ``tick()`` is
+    called after each simulation (progress while it runs)."""
     settings = settings or MeasurementSettings.from_config()
     sim = load_simulator(simulator)
     if config is None:
         config = simulator_config(None, sim)
     requests = jittered_requests(request, settings, sim)
     with ThreadPoolExecutor(max_workers=int(settings.workers), thread_name_prefix="measure") as pool:
-        results = list(pool.map(lambda r: sim.evaluate(r, config), requests))   # assigned by index
-    return summarise([qualifying_force(rq, rs, settings) for rq, rs in zip(requests, results)], settings)
+        return summarise(_qualifying_forces(pool, sim, config, requests, settings, tick), settings)
+
+
+def _qualifying_forces(pool, sim, config, requests, settings: MeasurementSettings, tick) -> list[float]:
+    """:func:`qualifying_force` of each of ``requests`` simulated on ``pool``, collected in their
+    order (deterministic whatever finishes first), ``tick()`` after each."""
+    futures = [pool.submit(sim.evaluate, r, config) for r in requests]
+    forces = []
+    for request, future in zip(requests, futures):
+        forces.append(qualifying_force(request, future.result(), settings))
+        if tick is not None:
+            tick()
+    return forces
+
+
+def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, config=None,
+         tick=None) -> tuple[int, list[Measurement], int]:
+    """(index of the winning grip of ``grips``, each grip's measurement on the draws it ran,
+    simulations run): successive halving on the selection draws (``selection_seed``). Every grip
+    runs the first ``screen_draws`` draws, the best ``survivors`` run the rest of ``draws``, and
+    the best of those wins (the first of ties). "Best" is the larger lower end of the interval,
+    then the larger statistic (``race_by: lower``), or the statistic alone (``race_by: value``):
+    the lower end keeps a grip that holds in about half of the placements (a median on the cliff
+    of stage 1) from winning on lucky draws. All grips see the same draws, so the race compares
+    grips, not luck; none of it is the quoted measurement. ``tick()`` is called after each
+    simulation (progress while the race runs)."""
+    sim = load_simulator(simulator)
+    if config is None:
+        config = simulator_config(None, sim)
+    selection = replace(settings, seed=settings.selection_seed)
+    draws = [jittered_requests(grip, selection, sim) for grip in grips]   # the same noise for each
+    forces: list[list[float]] = [[] for _ in grips]
+    measured: list[Measurement] = [summarise([0.0], selection)] * len(grips)
+    rank = ((lambda m: (m.lower, m.value)) if settings.race_by == "lower" else (lambda m: (m.value,)))
+    alive, done, simulations = list(range(len(grips))), 0, 0
+    rounds = sorted({min(int(settings.screen_draws), int(settings.draws)), int(settings.draws)})
+    with ThreadPoolExecutor(max_workers=int(settings.workers), thread_name_prefix="race") as pool:
+        for n in rounds:
+            jobs = [(i, k) for i in alive for k in range(done, n)]
+            got = _qualifying_forces(pool, sim, config, [draws[i][k] for i, k in jobs], selection, tick)
+            for (i, _), force in zip(jobs, got):
+                forces[i].append(force)
+            simulations += len(jobs)
+            done = n
+            for i in alive:
+                measured[i] = summarise(forces[i], selection)
+            keep = len(alive) if n == rounds[-1] else int(settings.survivors)
+            alive = sorted(sorted(alive, key=lambda i: tuple(-v for v in rank(measured[i])) + (i,))[:keep])
+    return max(alive, key=lambda i: rank(measured[i]) + (-i,)), measured, simulations
+
+
+def answer_interval(measurement: Measurement | None, runner_up: float = math.nan) -> tuple[float, float]:
+    """(lower, upper) of a search's answer: the hull of its measurement's interval (placement
+    noise) and the race's runner-up force (the best other grip found: the basin uncertainty);
+    NaN for no measurement, the measurement's own where there was no race (``runner_up`` NaN)."""
+    if measurement is None:
+        return math.nan, math.nan
+    lower, upper = float(measurement.lower), float(measurement.upper)
+    if math.isfinite(runner_up):
+        lower, upper = min(lower, float(runner_up)), max(upper, float(runner_up))
+    return lower, upper
 
 
 def contains(measurement: Measurement, force: Any) -> bool:

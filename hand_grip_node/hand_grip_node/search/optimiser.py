@@ -38,7 +38,8 @@ from ..core.config import load_simulator as _load_simulator
 from ..core.config import simulator_config
 from ..core.geometry import effective_force_direction, quaternion_matrix
 from ..core.handles import grip_point, handle_geometry, simcore_handle
-from .measurement import MeasurementSettings, jittered_request, jittered_start, measure
+from .measurement import (MeasurementSettings, answer_interval, jittered_request, jittered_start,
+                          measure, race)
 from .objective import STATUS_OK, Objective
 from .settings import SearchSettings
 from .synergies import PostureSynergies
@@ -88,6 +89,11 @@ class SearchResult:
     # (search.measurement.Measurement; None: canceled, or no grip): docs/design.md "What F_max means"
     measurement: Any = None
     measurement_simulations: int = 0      # simulations of the measurement (choice and quote), not in evaluations
+    # the answer's interval: the hull of the measurement's and the race's runner-up (the best
+    # other basin the search found: what it answers when it misses its best one); NaN: none
+    max_force_lower: float = math.nan
+    max_force_upper: float = math.nan
+    runner_up_force: float = math.nan     # N, that runner-up's force on the selection draws (NaN: no race)
 
 
 # ----------------------------------------------------------------------------- placement
@@ -219,6 +225,7 @@ class _Search:
         self.raw_best_force = 0.0     # largest F_max of any single evaluation (progress only)
         self.finalists = []           # (value, order, x, request, result) of every recorded grip
         self.measurement_simulations = 0
+        self.runner_up_force = math.nan   # the race's second-best grip (its selection-draw statistic)
         self.reported_at = time.monotonic()   # when progress was last reported
         self.tick = None              # progress report while a batch runs (set per run)
         # candidates verified per run: verification.top, but at most half of a run's share of
@@ -581,31 +588,24 @@ class _Search:
 
     def measure_answer(self):
         """The answer as a measurement (docs/design.md "What F_max means"): the ``finalists``
-        best distinct grips by Eq. 2 are measured on the selection draws, the one that measures
-        most becomes the answer, and its measurement on fresh draws (``seed``) is what the search
+        best grips by Eq. 2 that lie ``finalist_separation`` apart (distinct basins, not one
+        basin's copies) race on the selection draws (:func:`measurement.race`), the winner
+        becomes the answer, and its measurement on fresh draws (``seed``) is what the search
         quotes. None where there is nothing to measure (canceled, no grip)."""
         if self.canceled or self.stop() or not self.best_force > 0.0:
             return None
         settings = MeasurementSettings.from_config(self.config.directory)
-        finalists, seen = [], set()
-        for value, _, x, request, result in sorted(self.finalists, key=lambda t: (t[0], t[1])):
-            key = (tuple(request.palm_position_init), tuple(request.finger_angles_target))
-            if key not in seen:
-                seen.add(key)
-                finalists.append((value, x, request, result))
-            if len(finalists) == settings.finalists:
-                break
-        self.measurement_simulations = settings.draws * (1 + (len(finalists) if len(finalists) > 1 else 0))
+        finalists = finalist_grips(self.finalists, settings.finalists, settings.finalist_separation)
+        self.measurement_simulations = settings.draws
         if len(finalists) > 1:
-            selection = replace(settings, seed=settings.selection_seed)
-            measured = []
-            for _, _, request, _ in finalists:
-                measured.append(measure(request, selection, self.sim, self.config).value)
-                self.tick_progress()     # feedback at least every progress_interval_s, as in a batch
-            value, x, request, result = finalists[int(np.argmax(measured))]   # the first of ties
+            winner, values, raced = race([request for _, _, request, _ in finalists], settings,
+                                         self.sim, self.config, tick=self.tick_progress)
+            self.measurement_simulations += raced
+            self.runner_up_force = max(m.value for i, m in enumerate(values) if i != winner)
+            value, x, request, result = finalists[winner]
             self.best_objective, self.best_x = value, np.array(x, dtype=float)
             self.best_request, self.best_result = request, result
-        return measure(self.best_request, settings, self.sim, self.config)
+        return measure(self.best_request, settings, self.sim, self.config, tick=self.tick_progress)
 
     def tick_progress(self) -> None:
         """Progress again (the last run's), if ``progress_interval_s`` has passed since the last."""
@@ -621,6 +621,7 @@ class _Search:
         raw = float(best.max_force) if success else 0.0     # the grip's one simulation from its start
         agreeing, spread = agreement([run.max_force for run in runs], raw, s.restarts.agreement_tolerance)
         force = raw if measurement is None else float(measurement.value)   # the answer: measured
+        lower, upper = answer_interval(measurement, self.runner_up_force)
         if success and measurement is not None and force > 0.0:
             message = (f"F_max {force:.1f} N measured [{measurement.lower:.1f}, "
                        f"{measurement.upper:.1f}] over {measurement.draws} placements "
@@ -660,7 +661,22 @@ class _Search:
             palm_position_start=tuple(float(v) for v in self.palm0), stop_reason=stop_reason,
             restarts=tuple(runs), restarts_agreeing=agreeing, restart_spread=spread,
             agreement_tolerance=s.restarts.agreement_tolerance, measurement=measurement,
-            measurement_simulations=self.measurement_simulations)
+            measurement_simulations=self.measurement_simulations,
+            max_force_lower=float(lower), max_force_upper=float(upper),
+            runner_up_force=float(self.runner_up_force))
+
+
+def finalist_grips(recorded, count: int, separation: float) -> list:
+    """[(value, x, request, result)] of the ``count`` best of ``recorded`` (value, order, x,
+    request, result) by Eq. 2 (then order), each more than ``separation`` from every better one
+    in the normalised search space: one grip per basin, not one basin's copies."""
+    chosen = []
+    for value, _, x, request, result in sorted(recorded, key=lambda t: (t[0], t[1])):
+        if len(chosen) == count:
+            break
+        if all(np.linalg.norm(x - other) > separation for _, other, _, _ in chosen):
+            chosen.append((value, x, request, result))
+    return chosen
 
 
 def run_posture(postures: Sequence[str], r: int) -> str:

@@ -122,6 +122,9 @@ def run_case(case: Case, search: Mapping, simulator: str = "simcore", config_dir
         "status": int(best.status) if best is not None else -1,
         "status_name": str(getattr(best, "status_name", "")) if best is not None else "NONE",
         "max_force": float(res.max_force),          # the answer: its grip's measured force
+        "max_force_lower": float(res.max_force_lower),   # its interval (search.measurement.answer_interval)
+        "max_force_upper": float(res.max_force_upper),
+        "runner_up_force": float(res.runner_up_force),   # the race's runner-up, which widens it
         # the grip's one simulation from its own start (what a re-simulation gives to the bit)
         "raw_force": float(best.max_force) if best is not None and int(best.status) == 0 else 0.0,
         "objective": float(res.best_objective) if math.isfinite(res.best_objective) else math.nan,

@@ -76,7 +76,8 @@ def schema():
     cols += [(k, f64) for k in CONTINUOUS_AXES[:-1]]
     cols += [("hand_orientation", lst), ("force_direction", lst), ("success", pa.bool_()),
              ("message", pa.string()), ("status", pa.int64()), ("status_name", pa.string()),
-             ("max_force", f64), ("raw_force", f64), ("objective", f64), ("palm_position_init", lst),
+             ("max_force", f64), ("max_force_lower", f64), ("max_force_upper", f64),
+             ("runner_up_force", f64), ("raw_force", f64), ("objective", f64), ("palm_position_init", lst),
              ("finger_angles_target", lst), ("palm_position", lst), ("finger_angles", lst),
              ("synergy_coefficients", lst), ("fingertips_in_contact", pa.int64()),
              ("contacts", pa.list_(contact)), ("steps", pa.int64()), ("palm_travel", f64),

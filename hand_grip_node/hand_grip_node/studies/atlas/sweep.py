@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -212,7 +213,7 @@ def restamp(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLik
     hash it was computed with stays in the metadata, ``restamped_from``). Returns the rows that
     differ; where there is one, nothing is written."""
     from ...core.handles import simcore_handle  # noqa: PLC0415
-    from ...search.measurement import MeasurementSettings, measure  # noqa: PLC0415
+    from ...search.measurement import MeasurementSettings, answer_interval, measure  # noqa: PLC0415
 
     if not isinstance(spec, AtlasSpec):
         spec = load_spec(spec, config_dir)
@@ -241,8 +242,9 @@ def restamp(spec: AtlasSpec | str | os.PathLike | Mapping, out: str | os.PathLik
         # what is derived from the grip follows today's config (the certificate's bounds, the measurement)
         measurement = (measure(request, MeasurementSettings.from_config(spec.config_dir), sim, config)
                        if held else None)
+        lower, upper = answer_interval(measurement, row.get("runner_up_force", math.nan))
         row.update(certificate_columns(sim, result if held else None, config),
-                   **measurement_columns(measurement))
+                   **measurement_columns(measurement), max_force_lower=lower, max_force_upper=upper)
         row.update(case_id=case.case_id, config_hash=config_hash(spec.config_dir))
     if not differ:
         write_atlas(rows, out, dict(metadata, config_hash=config_hash(spec.config_dir),
