@@ -22,6 +22,9 @@ def test_lookup_evaluate_and_find_max_force(node, ros, h):
         assert answer.max_force_lower <= answer.max_force <= answer.max_force_upper
         grip = hand.evaluate()                       # every input from reference_request()
         assert grip.success and grip.evaluation.max_force > 0, grip.message
+        assert grip.measurement.draws == 0                  # measured only when asked
+        measured = hand.evaluate(measure=True)
+        assert measured.measurement.draws > 0 and measured.measurement.force > 0, measured.message
         refused = hand.evaluate(hand_orientation=(0, 0, 0, 0))
         assert not refused.success and refused.message.startswith("hand_orientation")
         seen = []

@@ -183,3 +183,58 @@ def test_cli_evaluate_prints_yaml(node):
                          timeout=90)
     assert bad.returncode == 2   # invalid input (1 is a grip that did not hold)
     assert yaml.safe_load(bad.stdout)["message"].startswith("hand_orientation")
+
+
+def _in_process_request(evaluation):
+    """The simcore request the node simulated, from the values its answer echoes (float64 on the
+    wire, so exactly the node's)."""
+    import simcore
+    handle = evaluation.handle.preset or {k: getattr(evaluation.handle, k)
+                                          for k in ("width", "height", "depth", "inclination")}
+    q, e, p = evaluation.hand_orientation, evaluation.force_direction, evaluation.palm_position_init
+    return simcore.EvaluationRequest(
+        hand_orientation=(q.x, q.y, q.z, q.w), force_direction=(e.x, e.y, e.z),
+        palm_position_init=(p.x, p.y, p.z),
+        finger_angles_target=[float(a) for a in evaluation.finger_angles_target],
+        gravity=bool(evaluation.gravity), handle=handle)
+
+
+def test_measure_gives_the_in_process_measurement_of_the_grip(h, client, node):
+    """EvaluateGrip with measure: the grip's measured force by the search's definition (the same
+    function and config), bit for bit what search.measurement.measure gives in this process."""
+    from hand_grip_node.search.measurement import MeasurementSettings, measure
+    settings = MeasurementSettings.from_config()
+    plain = call(h, client, h.reference_service_request())
+    assert plain.success and plain.measurement.draws == 0 and plain.measurement.force == 0.0
+    req = h.reference_service_request()
+    req.measure = True
+    response = call(h, client, req)
+    got = response.measurement
+    assert response.success, response.message
+    assert got.draws == settings.draws and 0 < got.qualifying <= got.draws
+    assert 0.0 < got.force_lower <= got.force <= got.force_upper
+    assert "measured" in response.message
+    expected = measure(_in_process_request(response.evaluation), settings)
+    assert (got.force, got.force_lower, got.force_upper, got.qualifying) == \
+        (expected.value, expected.lower, expected.upper, expected.qualifying)
+    assert (got.quantile, got.confidence, got.palm_noise, got.angle_noise) == \
+        (settings.quantile, settings.confidence, settings.palm_m, settings.angle_rad)
+    assert response.evaluation.max_force == plain.evaluation.max_force   # its own start: unchanged
+    refused = _bad(h, BAD_INPUTS["zero quaternion"][0])
+    refused.measure = True
+    response = call(h, client, refused)
+    assert not response.success and response.measurement.draws == 0
+    assert node.alive()
+
+
+def test_cli_evaluate_measure_prints_the_measurement(node):
+    import json
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "evaluate", "--measure",
+                          "--json", "--timeout", "60"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    measured = json.loads(run.stdout)["measured"]
+    lo, hi = measured["measured_force_interval_N"]
+    assert 0 < lo <= measured["measured_force_N"] <= hi
+    assert 0 < measured["qualifying"] <= measured["draws"]

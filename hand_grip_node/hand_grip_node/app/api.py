@@ -49,8 +49,11 @@ class Client:
 
     def evaluate(self, hand_orientation=None, force_direction=None, palm_position_init=None,
                  finger_angles_target=None, synergy_coefficients=None, gravity: bool = False,
-                 handle: str = "", handle_size=None, timeout: float = 60.0):
-        """One Algorithm-1 evaluation (``success``, ``message``, ``evaluation``)."""
+                 handle: str = "", handle_size=None, measure: bool = False,
+                 timeout: float = 60.0):
+        """One Algorithm-1 evaluation (``success``, ``message``, ``evaluation``); ``measure``:
+        also the grip's measured force at a hand's placement noise (``measurement``, the
+        definition of the search's answer; all zero when not asked)."""
         from hand_grip_msgs.srv import EvaluateGrip
 
         from ..ros.names import SERVICE
@@ -63,6 +66,7 @@ class Client:
         else:
             req.finger_angles_target = [float(a) for a in
                                         (finger_angles_target or ref.finger_angles_target)]
+        req.measure = bool(measure)
         return call(self._ros, self._client(EvaluateGrip, SERVICE), req, timeout)
 
     def find_max_force(self, hand_orientation=None, force_direction=None, gravity: bool = False,

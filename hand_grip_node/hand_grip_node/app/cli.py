@@ -131,6 +131,7 @@ def _evaluate_request(args):
     else:
         angles = args.angles or ref.finger_angles_target
         req.finger_angles_target = [math.radians(a) if args.degrees else float(a) for a in angles]
+    req.measure = bool(args.measure)
     return req
 
 
@@ -283,6 +284,10 @@ def build_parser(studies=tuple(STUDIES)) -> argparse.ArgumentParser:
                        description="Call the node's evaluate_grip service once and print the "
                                    "answer (angles in degrees). " + EXIT_CODES + ".")
     _add_grip_inputs(p, posture=True)
+    p.add_argument("--measure", action="store_true",
+                   help="also measure the grip at a hand's placement noise, as the search "
+                        "measures its answer: the median F_max over jittered starts with its "
+                        "interval (measured:); exit 1 also when it measures 0 N")
     p.set_defaults(func=cmd_evaluate)
 
     p = sub.add_parser("optimise", aliases=["optimize"],

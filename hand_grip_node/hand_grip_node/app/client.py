@@ -200,8 +200,11 @@ def call_service(ros, build_request, timeout: float, namespace: str = "",
             "evaluation": evaluation_summary(response.evaluation)}
     if response.evaluation.status == 0:
         data["summary"] = force_label(response.evaluation.max_force, response.evaluation.static_force)
+    if req.measure:
+        from ..ros.interval import measured_summary
+        data["measured"] = measured_summary(response.measurement, "this grip")
     print_result(data, as_json)
-    if response.success:
+    if response.success and (not req.measure or response.measurement.force > 0.0):
         return EXIT_OK
     return (EXIT_INVALID if response.evaluation.status == GripEvaluation.STATUS_INVALID_INPUT
             else EXIT_NO_GRIP)

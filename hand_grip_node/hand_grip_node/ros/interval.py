@@ -15,9 +15,13 @@ def force_interval(forces, answer: float) -> dict:
             "max_force_upper": max(held + [answer]) if held else answer}
 
 
-def measured_summary(measurement) -> dict | None:
-    """A ForceMeasurement (FindMaxForce result, SearchOutcome) as plain data for people, or None
-    where the answer was not measured (a canceled search, no grip, a bag from before it existed)."""
+ANSWER = "the answer's grip"   # what a search's measurement measured
+
+
+def measured_summary(measurement, grip: str = ANSWER) -> dict | None:
+    """A ForceMeasurement (FindMaxForce result, SearchOutcome, EvaluateGrip response) as plain
+    data for people, or None where nothing was measured (a canceled search, no grip, a bag from
+    before it existed, an evaluation not asked to); ``grip`` names what was measured."""
     if measurement is None or not int(getattr(measurement, "draws", 0)):
         return None
     return {"measured_force_N": round(float(measurement.force), 3),
@@ -27,6 +31,6 @@ def measured_summary(measurement) -> dict | None:
             "draws": int(measurement.draws), "qualifying": int(measurement.qualifying),
             "palm_noise_mm": round(1e3 * float(measurement.palm_noise), 4),
             "finger_noise_deg": round(math.degrees(float(measurement.angle_noise)), 4),
-            "is": "the answer's grip placed with a hand's placement noise, on draws the search "
-                  "never saw: the quantile of their F_max (0 N where a draw fails or breaks a "
+            "is": f"{grip} placed with a hand's placement noise, on draws no search selected "
+                  "on: the quantile of their F_max (0 N where a draw fails or breaks a "
                   "grip rule) and its interval"}

@@ -371,6 +371,14 @@ def measurement_msg(measurement) -> ForceMeasurement:
     return msg
 
 
+def measured_text(msg: ForceMeasurement) -> str:
+    """The measurement of a ForceMeasurement in words, for a reply's ``message`` ('' if none)."""
+    if not msg.draws:
+        return ""
+    return (f"; measured {msg.force:.1f} N [{msg.force_lower:.1f}, {msg.force_upper:.1f}] over "
+            f"{msg.draws} placements ({msg.qualifying} qualify)")
+
+
 #: FindMaxForce.Result / SearchOutcome fields in which a search states its own uncertainty.
 UNCERTAINTY_FIELDS = ("restarts", "restarts_agreeing", "restart_spread", "agreement_tolerance",
                       "restart_forces")

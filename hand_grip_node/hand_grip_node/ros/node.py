@@ -56,6 +56,7 @@ from ..core.config import SettingsError, exact_keys, resolve_config_dir, simulat
 from ..core.handles import handle_presets
 from ..core.text import echo, printable
 from ..core.urdf import generate_urdf, kinematic_tree
+from ..search.measurement import MeasurementSettings, measure
 from ..search.objective import Objective
 from ..search.optimiser import SearchSettings, find_max_force
 from ..search.synergies import PostureSynergies
@@ -439,7 +440,19 @@ class HandGripNode(Node):
         response.message = (f"F_max {result.max_force:.2f} N, {result.fingertips_in_contact} "
                             "fingertips" if response.success
                             else f"{result.status_name}: {result.status_message}")
+        if request.measure:
+            with self._service_slots:   # one call's measurement is one service slot
+                response.measurement = m.measurement_msg(self.measure(sim_request))
+            response.message += m.measured_text(response.measurement)
         return response
+
+    def measure(self, sim_request):
+        """The grip's measured force, by the search's own definition and settings (config
+        ``measurement:``, read afresh as each goal does); the draws run in the measurement's own
+        thread pool, so this callback's executor thread only waits and the other callbacks keep
+        being served. Its simulations are neither published nor recorded (as a goal's)."""
+        settings = MeasurementSettings.from_config(self._sim_config.directory)
+        return measure(sim_request, settings, self._sim, self._sim_config)
 
     def refuse(self, response, why: str):
         self.get_logger().warning(f"evaluate_grip refused: {printable(why)}")
