@@ -17,9 +17,12 @@ figure (``figure``, ``value``, ``unit``, extra fields; ``target`` where an issue
   cli_help_wall_ms_<command>           wall time of `hand-grip [COMMAND] --help` (target 300 ms)
   cli_lookup_wall_ms                   wall time of `hand-grip lookup` (cached atlas; target 300 ms)
   cli_evaluate_overhead_ms             `hand-grip evaluate` wall minus the evaluation's own CPU
-                                       time: rclpy start, discovery and the call (target 1500 ms)
+                                       time: rclpy start, discovery and the call (target 1500 ms;
+                                       value: the median, with min and max)
+  cli_evaluate_wall_ms                 wall time of `hand-grip evaluate` (median, min, max)
 
     python hand_grip_node/bench/bench_node.py [--calls 10] [--cancels 3] [--lookups 200]
+    python hand_grip_node/bench/bench_node.py --only cli-evaluate --cli-repeats 12
 """
 
 import argparse
@@ -243,15 +246,25 @@ def bench_cli_start(repeats: int):
          median_ms=round(1e3 * float(np.median(walls)), 1), target_ms=300)
 
 
+def _spread(values) -> dict:
+    ms = 1e3 * np.asarray(values, dtype=float)
+    return {"min_ms": round(float(ms.min()), 1), "max_ms": round(float(ms.max()), 1),
+            "runs_ms": [round(float(v)) for v in ms]}
+
+
 def bench_cli_evaluate(repeats: int):
-    """`hand-grip evaluate` against the running node: wall time beyond the simulation's."""
-    overheads = []
+    """`hand-grip evaluate` against the running node: its wall time, and the part of it beyond
+    the simulation's (rclpy start, discovery, the call), as medians over ``repeats`` runs (Fast
+    DDS discovery makes single runs bimodal)."""
+    walls, overheads = [], []
     for _ in range(repeats):
         wall, stdout = _wall("evaluate", "--json")
-        cpu = json.loads(stdout)["evaluation"]["cpu_time_s"]
-        overheads.append(wall - cpu)
-    emit("cli_evaluate_overhead_ms", 1e3 * min(overheads), "ms", repeats=repeats,
-         median_ms=round(1e3 * float(np.median(overheads)), 1), target_ms=1500)
+        walls.append(wall)
+        overheads.append(wall - json.loads(stdout)["evaluation"]["cpu_time_s"])
+    emit("cli_evaluate_overhead_ms", 1e3 * float(np.median(overheads)), "ms", repeats=repeats,
+         target_ms=1500, **_spread(overheads))
+    emit("cli_evaluate_wall_ms", 1e3 * float(np.median(walls)), "ms", repeats=repeats,
+         **_spread(walls))
 
 
 def main(argv=None) -> int:
@@ -260,10 +273,14 @@ def main(argv=None) -> int:
     p.add_argument("--cancels", type=int, default=3)
     p.add_argument("--lookups", type=int, default=200)
     p.add_argument("--random-evaluations", type=int, default=120)
-    p.add_argument("--cli-repeats", type=int, default=5)
+    p.add_argument("--cli-repeats", type=int, default=10)
+    p.add_argument("--only", choices=("all", "cli-evaluate"), default="all",
+                   help="cli-evaluate: start the node and time only `hand-grip evaluate`")
     args = p.parse_args(argv)
-    bench_cli_start(args.cli_repeats)
-    bench_simcore_random(args.random_evaluations)
+    everything = args.only == "all"
+    if everything:
+        bench_cli_start(args.cli_repeats)
+        bench_simcore_random(args.random_evaluations)
     with tempfile.TemporaryDirectory() as tmp:
         log_path = Path(tmp) / "node.log"
         with open(log_path, "w") as log:
@@ -276,11 +293,12 @@ def main(argv=None) -> int:
                 if node.poll() is not None or time.monotonic() > deadline:
                     raise RuntimeError(f"node did not start:\n{log_path.read_text()[-2000:]}")
                 time.sleep(0.1)
-            ros = RosSession("hand_grip_bench")
-            bench_service(ros, args.calls)
-            bench_lookup(ros, args.lookups)
-            bench_cancel(ros, args.cancels)
-            bench_bag_play(ros, Path(tmp))
+            if everything:
+                ros = RosSession("hand_grip_bench")
+                bench_service(ros, args.calls)
+                bench_lookup(ros, args.lookups)
+                bench_cancel(ros, args.cancels)
+                bench_bag_play(ros, Path(tmp))
             bench_cli_evaluate(args.cli_repeats)
         finally:
             if ros is not None:

@@ -148,3 +148,36 @@ def test_lookup_answers_from_the_atlas_with_its_interval(tmp_path):
     assert list(tmp_path.glob("hand_grip/atlas-*.pickle"))
     bad = _cli("lookup", "--orientation", "0", "0", "0", "0", env=env)
     assert bad.returncode == 2 and "hand_orientation" in bad.stderr
+
+
+def test_the_discovery_profile_is_applied_only_where_the_user_chose_nothing(tmp_path, monkeypatch):
+    """config/fastdds_profile.xml goes to Fast DDS only without a user profile (either variable,
+    or the working directory's file) and only for rmw_fastrtps; it sets the announcement period
+    and nothing that decides the domain or the discovery range."""
+    import xml.etree.ElementTree as ET
+
+    from hand_grip_node.core.config import resolve_config_dir
+    from hand_grip_node.ros.discovery import PROFILE_FILE, apply_profile
+    monkeypatch.chdir(tmp_path)
+    env = {}
+    assert apply_profile(env) == resolve_config_dir() / PROFILE_FILE
+    assert env == {"FASTRTPS_DEFAULT_PROFILES_FILE": str(resolve_config_dir() / PROFILE_FILE)}
+    for own in ({"FASTRTPS_DEFAULT_PROFILES_FILE": "/mine.xml"},
+                {"FASTDDS_DEFAULT_PROFILES_FILE": "/mine.xml"},
+                {"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"}):
+        env = dict(own)
+        assert apply_profile(env) is None and env == own
+    (tmp_path / "DEFAULT_FASTRTPS_PROFILES.xml").write_text("<profiles/>")
+    env = {}
+    assert apply_profile(env) is None and env == {}
+
+    ns = {"p": "http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"}
+    root = ET.parse(resolve_config_dir() / PROFILE_FILE).getroot()
+    participant = root.find("p:participant", ns)
+    assert participant.get("is_default_profile") == "true"
+    lease = participant.find("p:rtps/p:builtin/p:discovery_config/p:leaseAnnouncement", ns)
+    period = int(lease.find("p:sec", ns).text) + 1e-9 * int(lease.find("p:nanosec", ns).text)
+    assert 0.0 < period <= 0.5            # Fast DDS' default, 3 s, was what clients waited for
+    names = {el.tag.split("}")[1] for el in participant.iter()}
+    assert not names & {"domainId", "metatrafficUnicastLocatorList", "initialPeersList",
+                        "metatrafficMulticastLocatorList", "userTransports"}

@@ -28,6 +28,9 @@ RESEND_AFTER = 10.0   # s; an evaluation takes 15-40 ms (simcore), so 10 s means
 # running node (even of a minimal rclpy server) took 25 ms or 0.5-2.5 s over 18 tries, once more
 # than 5 s with the cores loaded; 10 s is four times the slowest ordinary case.
 DISCOVERY_TIMEOUT = 10.0
+# s between checks whether the node has been discovered. Estimate: 10 ms is small against the
+# ~1 s a CLI call takes and costs nothing measurable (a graph-cache look-up per check).
+DISCOVERY_POLL = 0.01
 
 
 class Unreachable(TimeoutError):
@@ -68,6 +71,8 @@ class RosSession:
         self.rclpy = rclpy
         self.own_context = not rclpy.ok()     # a program that runs rclpy already keeps its own
         if self.own_context:
+            from ..ros.discovery import apply_profile
+            apply_profile()   # before the participant exists (NODE.md "Discovery")
             rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name)
 
@@ -163,6 +168,17 @@ def call(ros, client, request, timeout: float):
                 raise
 
 
+def wait_ready(is_ready, timeout: float) -> bool:
+    """Whether ``is_ready()`` became true within ``timeout`` s, checked every DISCOVERY_POLL s
+    (rclpy's wait_for_service sleeps 0.25 s between checks, adding up to that much to a call)."""
+    deadline = time.monotonic() + timeout
+    while not is_ready():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(DISCOVERY_POLL)
+    return True
+
+
 def _unreachable(kind: str, name: str, waited: float) -> Unreachable:
     return Unreachable(f"{kind} {name} not found within {waited:g} s: is hand-grip-node running "
                        "on this ROS_DOMAIN_ID (and in this --namespace)?")
@@ -174,7 +190,7 @@ def service_client(ros, srv_type, name: str, discovery: float, meanwhile=None):
     client = ros.node.create_client(srv_type, name)
     if meanwhile is not None:
         meanwhile()
-    if not client.wait_for_service(timeout_sec=discovery):
+    if not wait_ready(client.service_is_ready, discovery):
         raise _unreachable("service", name, discovery)
     time.sleep(DISCOVERY_SETTLE)
     return client
@@ -259,7 +275,7 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None, namespa
     deadline = time.monotonic() + timeout
     name = resolve(ACTION, namespace)
     client = ActionClient(ros.node, FindMaxForce, name)
-    if not client.wait_for_server(timeout_sec=min(discovery, timeout)):
+    if not wait_ready(client.server_is_ready, min(discovery, timeout)):
         raise _unreachable("action", name, min(discovery, timeout))
     time.sleep(DISCOVERY_SETTLE)
     bar = ProgressBar(goal.max_evaluations or 1) if progress else None

@@ -670,6 +670,9 @@ def main(args=None):
     rclpy's own signal handler would shut the context down at once, under the running goal
     (InvalidHandle, "Failed to send result response"), so the node installs its own."""
     from rclpy.signals import SignalHandlerOptions
+
+    from .discovery import apply_profile
+    apply_profile()   # before the participant exists (NODE.md "Discovery")
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     received = []
     for sig in (signal.SIGINT, signal.SIGTERM):
