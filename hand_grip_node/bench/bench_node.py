@@ -75,7 +75,7 @@ def _evaluate_request():
     req = EvaluateGrip.Request()
     fill_common(req, _Reference())
     ref = simcore.reference_request()
-    p = req.palm_position_init
+    p = req.hand_pose_init.position
     p.x, p.y, p.z = (float(v) for v in ref.palm_position_init)
     req.finger_angles_target = [float(a) for a in ref.finger_angles_target]
     return req

@@ -143,10 +143,11 @@ def node(tmp_path_factory):
 
 
 def _pose_from_reference(msg):
-    """Fill hand_orientation and force_direction of msg from simcore.reference_request()."""
+    """Fill theta_hand (a goal's hand_orientation, a request's hand_pose_init.orientation) and
+    force_direction of msg from simcore.reference_request()."""
     import simcore
     ref = simcore.reference_request()
-    q = msg.hand_orientation
+    q = msg.hand_pose_init.orientation if hasattr(msg, "hand_pose_init") else msg.hand_orientation
     q.x, q.y, q.z, q.w = (float(v) for v in ref.hand_orientation)
     e = msg.force_direction
     e.x, e.y, e.z = (float(v) for v in ref.force_direction)
@@ -158,7 +159,7 @@ def reference_service_request():
     from hand_grip_msgs.srv import EvaluateGrip
     req = EvaluateGrip.Request()
     ref = _pose_from_reference(req)
-    p = req.palm_position_init
+    p = req.hand_pose_init.position
     p.x, p.y, p.z = (float(v) for v in ref.palm_position_init)
     req.finger_angles_target = [float(a) for a in ref.finger_angles_target]
     req.gravity = bool(ref.gravity)

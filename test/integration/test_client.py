@@ -26,7 +26,7 @@ def test_lookup_evaluate_and_find_max_force(node, ros, h):
         measured = hand.evaluate(measure=True)
         assert measured.measurement.draws > 0 and measured.measurement.force > 0, measured.message
         refused = hand.evaluate(hand_orientation=(0, 0, 0, 0))
-        assert not refused.success and refused.message.startswith("hand_orientation")
+        assert not refused.success and refused.message.startswith("hand_pose_init.orientation")
         seen = []
         # 60 evaluations: a search of two or three generations often finds only grips that hold
         # in fewer than half of the answer's measurement placements (no answer)

@@ -54,7 +54,7 @@ SERVER = BUILD + textwrap.dedent("""
                                 QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     def serve(request, response):
         response.success, response.message, response.evaluation = True, "ok", build()
-        response.evaluation.hand_orientation = request.hand_orientation  # echo an input back
+        response.evaluation.hand_orientation = request.hand_pose_init.orientation  # echo an input
         pub.publish(build())
         return response
     node.create_service(EvaluateGrip, "/msgs_test/evaluate_grip", serve)
@@ -83,7 +83,7 @@ def test_grip_evaluation_across_processes(h, ros):
         assert client.wait_for_service(timeout_sec=20)
         assert h.wait_until(lambda: node.count_publishers("/msgs_test/evaluation") == 1, 20)
         request = EvaluateGrip.Request()
-        request.hand_orientation.w = 1.0
+        request.hand_pose_init.orientation.w = 1.0
         request.finger_angles_target = [math.pi / 8] * 16
         response = h.call(client, request, 20)
         assert response.success and response.message == "ok"

@@ -33,15 +33,17 @@ def _hostile_text(rng: random.Random) -> str:
 
 
 def _break_pose(msg, rng: random.Random) -> str:
-    """Break hand_orientation or force_direction of msg; returns the field."""
+    """Break theta_hand (a request's hand_pose_init.orientation, a goal's hand_orientation) or
+    force_direction of msg; returns the field."""
     if rng.random() < 0.5:
-        q = msg.hand_orientation
+        pose = hasattr(msg, "hand_pose_init")
+        q = msg.hand_pose_init.orientation if pose else msg.hand_orientation
         if rng.random() < 0.3:
             setattr(q, rng.choice("xyzw"), rng.choice(NON_FINITE))
         else:   # all components scaled away from unit length (0 = the zero quaternion)
             scale = rng.choice([0.0, 1e-300, 1e-170, 1e-3, 0.5, 1.5, 1e200, 1e308])
             q.x, q.y, q.z, q.w = (scale * v for v in (0.5, -0.5, 0.5, 0.5))
-        return "hand_orientation"
+        return "hand_pose_init.orientation" if pose else "hand_orientation"
     e = msg.force_direction
     if rng.random() < 0.3:
         setattr(e, rng.choice("xyz"), rng.choice(NON_FINITE))
@@ -82,9 +84,9 @@ def malformed_request(base, rng: random.Random):
     if kind == 0:
         return req, _break_pose(req, rng)
     if kind == 1:
-        p = req.palm_position_init
+        p = req.hand_pose_init.position
         setattr(p, rng.choice("xyz"), rng.choice(NON_FINITE + [1.5, -3.0, 1e300]))
-        return req, "palm_position_init"
+        return req, "hand_pose_init.position"
     if kind == 2:
         choice = rng.randrange(3)
         if choice == 0:

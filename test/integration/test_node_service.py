@@ -56,13 +56,17 @@ def _bad(h, mutate):
 
 
 BAD_INPUTS = {
-    "nan orientation": (lambda r: setattr(r.hand_orientation, "x", math.nan), "hand_orientation"),
+    "nan orientation": (lambda r: setattr(r.hand_pose_init.orientation, "x", math.nan),
+                        "hand_pose_init.orientation"),
     "inf force direction": (lambda r: setattr(r.force_direction, "y", -math.inf), "force_direction"),
-    "zero quaternion": (lambda r: [setattr(r.hand_orientation, k, 0.0) for k in "xyzw"],
-                        "hand_orientation"),
-    "far-from-unit quaternion": (lambda r: setattr(r.hand_orientation, "w", 3.0), "hand_orientation"),
-    "nan palm position": (lambda r: setattr(r.palm_position_init, "z", math.nan), "palm_position_init"),
-    "palm far away": (lambda r: setattr(r.palm_position_init, "x", 25.0), "palm_position_init"),
+    "zero quaternion": (lambda r: [setattr(r.hand_pose_init.orientation, k, 0.0) for k in "xyzw"],
+                        "hand_pose_init.orientation"),
+    "far-from-unit quaternion": (lambda r: setattr(r.hand_pose_init.orientation, "w", 3.0),
+                                 "hand_pose_init.orientation"),
+    "nan palm position": (lambda r: setattr(r.hand_pose_init.position, "z", math.nan),
+                          "hand_pose_init.position"),
+    "palm far away": (lambda r: setattr(r.hand_pose_init.position, "x", 25.0),
+                      "hand_pose_init.position"),
     "negative handle width": (lambda r: (setattr(r.handle, "preset", ""), setattr(r.handle, "width", -0.1),
                                          setattr(r.handle, "height", 0.03), setattr(r.handle, "depth", 0.03)),
                               "handle.width"),
@@ -182,7 +186,7 @@ def test_cli_evaluate_prints_yaml(node):
                           "0", "0", "0", "0", "--timeout", "30"], capture_output=True, text=True,
                          timeout=90)
     assert bad.returncode == 2   # invalid input (1 is a grip that did not hold)
-    assert yaml.safe_load(bad.stdout)["message"].startswith("hand_orientation")
+    assert yaml.safe_load(bad.stdout)["message"].startswith("hand_pose_init.orientation")
 
 
 def _in_process_request(evaluation):

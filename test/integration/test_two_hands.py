@@ -33,7 +33,7 @@ def two(tmp_path_factory, h):
 def _mirrored(req):
     """The request mirrored through the wall's x = 0 plane (a left hand's view of a right hand's
     grip; test_simcore_model: the left hand is the right one's mirror image)."""
-    q, p, e = req.hand_orientation, req.palm_position_init, req.force_direction
+    q, p, e = req.hand_pose_init.orientation, req.hand_pose_init.position, req.force_direction
     q.y, q.z = -q.y, -q.z
     p.x, e.x = -p.x, -e.x
     return req
@@ -135,7 +135,8 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
         assert client.wait_for_service(timeout_sec=20)
         req = LookupMaxForce.Request()
         source = right_req if name == "right" else _mirrored(h.reference_service_request())
-        req.hand_orientation, req.force_direction = source.hand_orientation, source.force_direction
+        req.hand_orientation, req.force_direction = (source.hand_pose_init.orientation,
+                                                     source.force_direction)
         answers[name] = h.call(client, req, 20)
         assert answers[name].success, (name, answers[name].message)
     assert answers["left"].max_force == answers["right"].max_force

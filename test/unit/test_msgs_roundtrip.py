@@ -105,3 +105,17 @@ def test_grip_evaluation_nan_and_constants_survive():
     msg = GripEvaluation(objective=math.nan, status=GripEvaluation.STATUS_CANCELED)
     back = deserialize_message(serialize_message(msg), GripEvaluation)
     assert math.isnan(back.objective) and back.status == 7
+
+
+def test_poses_are_geometry_msgs_types():
+    """Interface 0.3.0: EvaluateGrip's start is one geometry_msgs/Pose (theta_hand, r_hand^init);
+    a goal and a lookup carry the orientation alone (the position is what a search finds)."""
+    from hand_grip_msgs.action import FindMaxForce
+    from hand_grip_msgs.srv import EvaluateGrip, LookupMaxForce
+    fields = EvaluateGrip.Request.get_fields_and_field_types()
+    assert fields["hand_pose_init"] == "geometry_msgs/Pose"
+    assert not {"hand_orientation", "palm_position_init"} & set(fields)
+    for request in (FindMaxForce.Goal, LookupMaxForce.Request):
+        fields = request.get_fields_and_field_types()
+        assert fields["hand_orientation"] == "geometry_msgs/Quaternion"
+        assert "hand_pose_init" not in fields and "palm_position_init" not in fields

@@ -239,3 +239,29 @@ def test_recorded_bytes_are_what_rosbags_serialises():
         again = bytes(store.serialize_cdr(store.deserialize_cdr(data, name), name))
         assert len(data) - 3 <= len(again) <= len(data) and data[:len(again)] == again, name
         assert not any(data[len(again):]), name               # the tail padding is zero
+
+
+BAG_0_2_0 = Path(__file__).parent / "data" / "bag_0_2_0"   # written by interface version 0.2.0
+
+
+def test_a_bag_of_interface_0_2_0_decodes_with_todays_types():
+    """0.3.0 changed only requests (EvaluateGrip's pose), none of the recorded types, so a 0.2.0
+    bag (the reference grip and a search outcome with its measurement, written by 0.2.0's
+    recorder) carries today's schemas: it decodes into today's generated classes, not through
+    rosbags, and `bag info` names its measured answer."""
+    from hand_grip_msgs.msg import GripEvaluation, SearchOutcome
+
+    from hand_grip_node.ros.bag import info
+    from hand_grip_node.ros.recorder import message_definition
+    contents = read_bag(BAG_0_2_0)
+    recorded = {m.type: m.schema for m in contents.messages}
+    assert recorded == {name: message_definition(name) for name in recorded}
+    evaluation = contents.decoded("/hand_grip/evaluations")[0]
+    outcome = contents.decoded("/hand_grip/find_max_force/outcome")[0]
+    assert isinstance(evaluation, GripEvaluation) and isinstance(outcome, SearchOutcome)
+    assert evaluation.header.stamp.sec == 1_700_000_000 and evaluation.status == 0
+    assert outcome.measurement.draws == 15
+    assert outcome.max_force == outcome.measurement.force > 0
+    summary = info(BAG_0_2_0)
+    assert summary["finished"] and summary["evaluations"] == 1
+    assert summary["answer"]["measured"]["measured_force_N"] == round(outcome.measurement.force, 3)

@@ -60,7 +60,7 @@ class Client:
         req = EvaluateGrip.Request()
         fill_common(req, _inputs(hand_orientation, force_direction, gravity, handle, handle_size))
         ref = reference()
-        _vector(req.palm_position_init, palm_position_init or ref.palm_position_init)
+        _vector(req.hand_pose_init.position, palm_position_init or ref.palm_position_init)
         if synergy_coefficients is not None:
             req.synergy_coefficients = [float(c) for c in synergy_coefficients]
         else:

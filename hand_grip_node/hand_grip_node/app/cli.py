@@ -124,8 +124,8 @@ def _evaluate_request(args):
     req = EvaluateGrip.Request()
     fill_common(req, args)
     ref = reference()
-    req.palm_position_init.x, req.palm_position_init.y, req.palm_position_init.z = \
-        (float(v) for v in (args.palm_position or ref.palm_position_init))
+    p = req.hand_pose_init.position
+    p.x, p.y, p.z = (float(v) for v in (args.palm_position or ref.palm_position_init))
     if args.synergy:
         req.synergy_coefficients = [float(c) for c in args.synergy]
     else:

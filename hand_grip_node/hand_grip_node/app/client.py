@@ -43,11 +43,16 @@ def reference():
     return simcore.reference_request()
 
 
+def orientation_of(msg):
+    """The Quaternion theta_hand of a request: EvaluateGrip's ``hand_pose_init.orientation``, a
+    goal's or a lookup's ``hand_orientation``."""
+    return msg.hand_pose_init.orientation if hasattr(msg, "hand_pose_init") else msg.hand_orientation
+
+
 def fill_common(msg, args) -> None:
     ref = reference()
-    q = args.orientation or ref.hand_orientation
-    msg.hand_orientation.x, msg.hand_orientation.y, msg.hand_orientation.z, msg.hand_orientation.w = \
-        (float(v) for v in q)
+    q = orientation_of(msg)
+    q.x, q.y, q.z, q.w = (float(v) for v in (args.orientation or ref.hand_orientation))
     e = args.force_direction if args.force_direction is not None else ref.force_direction
     msg.force_direction.x, msg.force_direction.y, msg.force_direction.z = (float(v) for v in e)
     msg.gravity = bool(args.gravity)

@@ -12,7 +12,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point, Quaternion, Vector3
+from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from hand_grip_msgs.msg import (Contact, ForceMeasurement, GripEvaluation, HandleGeometry, SearchOutcome,
                                 SearchProgress)
 from sensor_msgs.msg import JointState
@@ -114,6 +114,13 @@ def position(p: Point, limits: Limits, field: str = "palm_position_init") -> tup
         raise InvalidInput(field, f"is {arr.tolist()} m; each coordinate must be within "
                                   f"±{limits.position_limit:g} m of the handle")
     return tuple(float(c) for c in arr)
+
+
+def hand_pose(pose: Pose, limits: Limits, field: str = "hand_pose_init") -> tuple:
+    """(theta_hand, r_hand^init) of a request's Pose, each checked as :func:`quaternion` and
+    :func:`position` check it, naming ``<field>.orientation`` / ``<field>.position``."""
+    return (quaternion(pose.orientation, limits, f"{field}.orientation"),
+            position(pose.position, limits, f"{field}.position"))
 
 
 def finger_angles(values: Sequence[float], field: str = "finger_angles_target") -> list:

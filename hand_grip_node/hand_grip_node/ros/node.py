@@ -464,7 +464,7 @@ class HandGripNode(Node):
 
     def evaluation_request(self, req):
         limits = self.limits()
-        orientation = m.quaternion(req.hand_orientation, limits)
+        orientation, palm = m.hand_pose(req.hand_pose_init, limits)
         if len(req.finger_angles_target):
             angles = m.finger_angles(req.finger_angles_target)
             if len(req.synergy_coefficients):
@@ -476,7 +476,7 @@ class HandGripNode(Node):
         return simcore.EvaluationRequest(
             hand_orientation=orientation,
             force_direction=m.force_direction(req.force_direction, limits),
-            palm_position_init=m.position(req.palm_position_init, limits),
+            palm_position_init=palm,
             finger_angles_target=angles, gravity=bool(req.gravity or self.p("gravity")),
             handle=self.request_handle(req.handle))
 
