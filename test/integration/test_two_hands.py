@@ -47,6 +47,28 @@ def _services(node, namespace) -> dict:
         return {}
 
 
+def test_launch_file_parses_and_names_what_is_installed():
+    """Without the launch packages (no wheel here) the launch file is still parsed: valid Python
+    whose ROS imports are launch and launch_ros only, that defines generate_launch_description
+    and starts the installed executable from the shared hands module."""
+    import ast
+    from importlib.metadata import entry_points
+    tree = ast.parse(LAUNCH.read_text(), str(LAUNCH))
+    imported = {node.module.split(".")[0] for node in ast.walk(tree)
+                if isinstance(node, ast.ImportFrom)}
+    imported |= {alias.name.split(".")[0] for node in ast.walk(tree)
+                 if isinstance(node, ast.Import) for alias in node.names}
+    assert imported == {"launch", "launch_ros", "hand_grip_node"}
+    functions = {node.name for node in tree.body if isinstance(node, ast.FunctionDef)}
+    assert "generate_launch_description" in functions
+    executables = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
+                   for kw in node.keywords if kw.arg == "executable"}
+    assert executables == {"hand-grip-node"}
+    assert "hand-grip-node" in {ep.name for ep in entry_points(group="console_scripts")}
+    assert any(isinstance(node, ast.Call) and getattr(node.func, "id", "") == "hands"
+               for node in ast.walk(tree))
+
+
 def test_launch_file_starts_the_hands_of_the_shared_module():
     if importlib.util.find_spec("launch") is None or importlib.util.find_spec("launch_ros") is None:
         pytest.skip("ROS 2 launch is not installed here (no wheel); a Jazzy install has it")

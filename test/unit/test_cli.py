@@ -181,3 +181,23 @@ def test_the_discovery_profile_is_applied_only_where_the_user_chose_nothing(tmp_
     names = {el.tag.split("}")[1] for el in participant.iter()}
     assert not names & {"domainId", "metatrafficUnicastLocatorList", "initialPeersList",
                         "metatrafficMulticastLocatorList", "userTransports"}
+
+
+def test_readme_install_line_matches_the_package_manifests():
+    """README's install for an existing Jazzy machine: the keys rosdep skips are exec_depends of
+    hand_grip_node/package.xml, every package of its pip line is pinned in
+    requirements/constraints.txt, and the skipped keys' packages are in that pip line."""
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    readme = (root / "README.md").read_text()
+    skipped = re.search(r'--skip-keys "([^"]+)"', readme).group(1).split()
+    depends = {e.text for e in ET.parse(root / "hand_grip_node" / "package.xml").getroot()
+               if e.tag == "exec_depend"}
+    assert set(skipped) <= depends
+    pip_line = next(line for line in readme.splitlines() if line.startswith("pip install -c "))
+    packages = {re.sub(r"\[.*", "", word.strip('"')) for word in pip_line.split()[4:]}
+    pins = {line.split("==")[0].lower() for line in
+            (root / "requirements" / "constraints.txt").read_text().splitlines() if "==" in line}
+    assert packages <= pins, packages - pins
+    assert {"mcap-ros2-support", "rosbags"} <= packages     # the packages of the two pip keys
