@@ -33,14 +33,15 @@ def params_file() -> Path:
 class NodeProcess:
     """``hand-grip-node`` in its own process; ``bag_dir`` is a fresh folder."""
 
-    def __init__(self, bag_dir: Path, extra=(), log_path: Path | None = None):
+    def __init__(self, bag_dir: Path, extra=(), log_path: Path | None = None, env=None):
         self.bag_dir = Path(bag_dir)
         self.log_path = log_path or self.bag_dir.parent / f"node_{time.time_ns()}.log"
         cmd = [sys.executable, "-m", "hand_grip_node.ros.node", "--ros-args",
                "--params-file", str(params_file()),
                "-p", f"recording.bag_dir:={self.bag_dir}", *SMALL, *extra]
         self._log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT)
+        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
+                                     env=None if env is None else {**os.environ, **env})
         deadline = time.monotonic() + 60
         while "ready:" not in self.log():
             if self.proc.poll() is not None or time.monotonic() > deadline:

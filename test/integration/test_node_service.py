@@ -242,3 +242,52 @@ def test_cli_evaluate_measure_prints_the_measurement(node):
     lo, hi = measured["measured_force_interval_N"]
     assert 0 < lo <= measured["measured_force_N"] <= hi
     assert 0 < measured["qualifying"] <= measured["draws"]
+
+
+def test_a_measurement_in_flight_leaves_the_node_serving(h, ros, tmp_path):
+    """While one call's measurement runs (its draws in the measurement's own pool), a second
+    call is answered first: the node keeps serving. A config copy with 300 draws makes the
+    measurement long; the grip's own evaluation is published before its measurement starts,
+    which is when the second call is sent. (With service.workers 1 the second call waits for
+    the measurement and this fails.)"""
+    import shutil
+
+    import yaml
+    from hand_grip_node.core.config import resolve_config_dir
+    config = tmp_path / "config"
+    shutil.copytree(resolve_config_dir(), config)
+    optimiser = yaml.safe_load((config / "optimiser.yaml").read_text())
+    optimiser["measurement"]["draws"] = 300
+    (config / "optimiser.yaml").write_text(yaml.safe_dump(optimiser))
+    # in a namespace of its own: the module's node serves /hand_grip/... on this domain too
+    node = h.NodeProcess(tmp_path / "bags", extra=["-r", "__ns:=/busy"],
+                         env={"HAND_GRIP_CONFIG_DIR": str(config)})
+    try:
+        client_node = ros.node("measure_busy")
+        published = []
+        client_node.create_subscription(GripEvaluation, "/busy/hand_grip/evaluations",
+                                        published.append, 10)
+        clients = [client_node.create_client(EvaluateGrip, "/busy" + SERVICE) for _ in range(2)]
+        for c in clients:
+            assert c.wait_for_service(timeout_sec=20)
+        assert h.wait_until(lambda: client_node.count_publishers("/busy/hand_grip/evaluations") == 1)
+        for c in clients:   # both sides of both clients matched (h.call resends a dropped reply)
+            assert call(h, c, h.reference_service_request()).success
+        for _ in range(10):  # and the evaluations reach the subscription (a message published
+            if h.wait_until(lambda: published, 2):  # before the node's writer matched it is lost)
+                break
+            call(h, clients[0], h.reference_service_request())
+        assert published
+        seen = len(published)
+        req = h.reference_service_request()
+        req.measure = True
+        measuring = clients[0].call_async(req)
+        assert h.wait_until(lambda: len(published) > seen, 30)   # its own start done: measuring
+        plain = h.wait_for(clients[1].call_async(h.reference_service_request()), 30)
+        assert plain.success and plain.measurement.draws == 0
+        assert not measuring.done()                           # answered while the draws ran
+        measured = h.wait_for(measuring, 300)
+        assert measured.success and measured.measurement.draws == 300
+        assert 0 < measured.measurement.force_lower <= measured.measurement.force
+    finally:
+        assert node.stop() == 0, node.log()[-3000:]
