@@ -33,14 +33,15 @@ def params_file() -> Path:
 class NodeProcess:
     """``hand-grip-node`` in its own process; ``bag_dir`` is a fresh folder."""
 
-    def __init__(self, bag_dir: Path, extra=(), log_path: Path | None = None):
+    def __init__(self, bag_dir: Path, extra=(), log_path: Path | None = None, env=None):
         self.bag_dir = Path(bag_dir)
         self.log_path = log_path or self.bag_dir.parent / f"node_{time.time_ns()}.log"
         cmd = [sys.executable, "-m", "hand_grip_node.ros.node", "--ros-args",
                "--params-file", str(params_file()),
                "-p", f"recording.bag_dir:={self.bag_dir}", *SMALL, *extra]
         self._log = open(self.log_path, "w")
-        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT)
+        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
+                                     env=None if env is None else {**os.environ, **env})
         deadline = time.monotonic() + 60
         while "ready:" not in self.log():
             if self.proc.poll() is not None or time.monotonic() > deadline:
@@ -143,10 +144,11 @@ def node(tmp_path_factory):
 
 
 def _pose_from_reference(msg):
-    """Fill hand_orientation and force_direction of msg from simcore.reference_request()."""
+    """Fill theta_hand (a goal's hand_orientation, a request's hand_pose_init.orientation) and
+    force_direction of msg from simcore.reference_request()."""
     import simcore
     ref = simcore.reference_request()
-    q = msg.hand_orientation
+    q = msg.hand_pose_init.orientation if hasattr(msg, "hand_pose_init") else msg.hand_orientation
     q.x, q.y, q.z, q.w = (float(v) for v in ref.hand_orientation)
     e = msg.force_direction
     e.x, e.y, e.z = (float(v) for v in ref.force_direction)
@@ -158,7 +160,7 @@ def reference_service_request():
     from hand_grip_msgs.srv import EvaluateGrip
     req = EvaluateGrip.Request()
     ref = _pose_from_reference(req)
-    p = req.palm_position_init
+    p = req.hand_pose_init.position
     p.x, p.y, p.z = (float(v) for v in ref.palm_position_init)
     req.finger_angles_target = [float(a) for a in ref.finger_angles_target]
     req.gravity = bool(ref.gravity)

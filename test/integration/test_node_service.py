@@ -56,13 +56,17 @@ def _bad(h, mutate):
 
 
 BAD_INPUTS = {
-    "nan orientation": (lambda r: setattr(r.hand_orientation, "x", math.nan), "hand_orientation"),
+    "nan orientation": (lambda r: setattr(r.hand_pose_init.orientation, "x", math.nan),
+                        "hand_pose_init.orientation"),
     "inf force direction": (lambda r: setattr(r.force_direction, "y", -math.inf), "force_direction"),
-    "zero quaternion": (lambda r: [setattr(r.hand_orientation, k, 0.0) for k in "xyzw"],
-                        "hand_orientation"),
-    "far-from-unit quaternion": (lambda r: setattr(r.hand_orientation, "w", 3.0), "hand_orientation"),
-    "nan palm position": (lambda r: setattr(r.palm_position_init, "z", math.nan), "palm_position_init"),
-    "palm far away": (lambda r: setattr(r.palm_position_init, "x", 25.0), "palm_position_init"),
+    "zero quaternion": (lambda r: [setattr(r.hand_pose_init.orientation, k, 0.0) for k in "xyzw"],
+                        "hand_pose_init.orientation"),
+    "far-from-unit quaternion": (lambda r: setattr(r.hand_pose_init.orientation, "w", 3.0),
+                                 "hand_pose_init.orientation"),
+    "nan palm position": (lambda r: setattr(r.hand_pose_init.position, "z", math.nan),
+                          "hand_pose_init.position"),
+    "palm far away": (lambda r: setattr(r.hand_pose_init.position, "x", 25.0),
+                      "hand_pose_init.position"),
     "negative handle width": (lambda r: (setattr(r.handle, "preset", ""), setattr(r.handle, "width", -0.1),
                                          setattr(r.handle, "height", 0.03), setattr(r.handle, "depth", 0.03)),
                               "handle.width"),
@@ -182,4 +186,108 @@ def test_cli_evaluate_prints_yaml(node):
                           "0", "0", "0", "0", "--timeout", "30"], capture_output=True, text=True,
                          timeout=90)
     assert bad.returncode == 2   # invalid input (1 is a grip that did not hold)
-    assert yaml.safe_load(bad.stdout)["message"].startswith("hand_orientation")
+    assert yaml.safe_load(bad.stdout)["message"].startswith("hand_pose_init.orientation")
+
+
+def _in_process_request(evaluation):
+    """The simcore request the node simulated, from the values its answer echoes (float64 on the
+    wire, so exactly the node's)."""
+    import simcore
+    handle = evaluation.handle.preset or {k: getattr(evaluation.handle, k)
+                                          for k in ("width", "height", "depth", "inclination")}
+    q, e, p = evaluation.hand_orientation, evaluation.force_direction, evaluation.palm_position_init
+    return simcore.EvaluationRequest(
+        hand_orientation=(q.x, q.y, q.z, q.w), force_direction=(e.x, e.y, e.z),
+        palm_position_init=(p.x, p.y, p.z),
+        finger_angles_target=[float(a) for a in evaluation.finger_angles_target],
+        gravity=bool(evaluation.gravity), handle=handle)
+
+
+def test_measure_gives_the_in_process_measurement_of_the_grip(h, client, node):
+    """EvaluateGrip with measure: the grip's measured force by the search's definition (the same
+    function and config), bit for bit what search.measurement.measure gives in this process."""
+    from hand_grip_node.search.measurement import MeasurementSettings, measure
+    settings = MeasurementSettings.from_config()
+    plain = call(h, client, h.reference_service_request())
+    assert plain.success and plain.measurement.draws == 0 and plain.measurement.force == 0.0
+    req = h.reference_service_request()
+    req.measure = True
+    response = call(h, client, req)
+    got = response.measurement
+    assert response.success, response.message
+    assert got.draws == settings.draws and 0 < got.qualifying <= got.draws
+    assert 0.0 < got.force_lower <= got.force <= got.force_upper
+    assert "measured" in response.message
+    expected = measure(_in_process_request(response.evaluation), settings)
+    assert (got.force, got.force_lower, got.force_upper, got.qualifying) == \
+        (expected.value, expected.lower, expected.upper, expected.qualifying)
+    assert (got.quantile, got.confidence, got.palm_noise, got.angle_noise) == \
+        (settings.quantile, settings.confidence, settings.palm_m, settings.angle_rad)
+    assert response.evaluation.max_force == plain.evaluation.max_force   # its own start: unchanged
+    refused = _bad(h, BAD_INPUTS["zero quaternion"][0])
+    refused.measure = True
+    response = call(h, client, refused)
+    assert not response.success and response.measurement.draws == 0
+    assert node.alive()
+
+
+def test_cli_evaluate_measure_prints_the_measurement(node):
+    import json
+    import subprocess
+    import sys
+    run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "evaluate", "--measure",
+                          "--json", "--timeout", "60"], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr[-2000:]
+    measured = json.loads(run.stdout)["measured"]
+    lo, hi = measured["measured_force_interval_N"]
+    assert 0 < lo <= measured["measured_force_N"] <= hi
+    assert 0 < measured["qualifying"] <= measured["draws"]
+
+
+def test_a_measurement_in_flight_leaves_the_node_serving(h, ros, tmp_path):
+    """While one call's measurement runs (its draws in the measurement's own pool), a second
+    call is answered first: the node keeps serving. A config copy with 300 draws makes the
+    measurement long; the grip's own evaluation is published before its measurement starts,
+    which is when the second call is sent. (With service.workers 1 the second call waits for
+    the measurement and this fails.)"""
+    import shutil
+
+    import yaml
+    from hand_grip_node.core.config import resolve_config_dir
+    config = tmp_path / "config"
+    shutil.copytree(resolve_config_dir(), config)
+    optimiser = yaml.safe_load((config / "optimiser.yaml").read_text())
+    optimiser["measurement"]["draws"] = 300
+    (config / "optimiser.yaml").write_text(yaml.safe_dump(optimiser))
+    # in a namespace of its own: the module's node serves /hand_grip/... on this domain too
+    node = h.NodeProcess(tmp_path / "bags", extra=["-r", "__ns:=/busy"],
+                         env={"HAND_GRIP_CONFIG_DIR": str(config)})
+    try:
+        client_node = ros.node("measure_busy")
+        published = []
+        client_node.create_subscription(GripEvaluation, "/busy/hand_grip/evaluations",
+                                        published.append, 10)
+        clients = [client_node.create_client(EvaluateGrip, "/busy" + SERVICE) for _ in range(2)]
+        for c in clients:
+            assert c.wait_for_service(timeout_sec=20)
+        assert h.wait_until(lambda: client_node.count_publishers("/busy/hand_grip/evaluations") == 1)
+        for c in clients:   # both sides of both clients matched (h.call resends a dropped reply)
+            assert call(h, c, h.reference_service_request()).success
+        for _ in range(10):  # and the evaluations reach the subscription (a message published
+            if h.wait_until(lambda: published, 2):  # before the node's writer matched it is lost)
+                break
+            call(h, clients[0], h.reference_service_request())
+        assert published
+        seen = len(published)
+        req = h.reference_service_request()
+        req.measure = True
+        measuring = clients[0].call_async(req)
+        assert h.wait_until(lambda: len(published) > seen, 30)   # its own start done: measuring
+        plain = h.wait_for(clients[1].call_async(h.reference_service_request()), 30)
+        assert plain.success and plain.measurement.draws == 0
+        assert not measuring.done()                           # answered while the draws ran
+        measured = h.wait_for(measuring, 300)
+        assert measured.success and measured.measurement.draws == 300
+        assert 0 < measured.measurement.force_lower <= measured.measurement.force
+    finally:
+        assert node.stop() == 0, node.log()[-3000:]

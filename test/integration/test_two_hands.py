@@ -33,7 +33,7 @@ def two(tmp_path_factory, h):
 def _mirrored(req):
     """The request mirrored through the wall's x = 0 plane (a left hand's view of a right hand's
     grip; test_simcore_model: the left hand is the right one's mirror image)."""
-    q, p, e = req.hand_orientation, req.palm_position_init, req.force_direction
+    q, p, e = req.hand_pose_init.orientation, req.hand_pose_init.position, req.force_direction
     q.y, q.z = -q.y, -q.z
     p.x, e.x = -p.x, -e.x
     return req
@@ -45,6 +45,28 @@ def _services(node, namespace) -> dict:
         return dict(node.get_service_names_and_types_by_node("hand_grip", namespace))
     except Exception:   # rclpy's NodeNameNonExistentError before discovery
         return {}
+
+
+def test_launch_file_parses_and_names_what_is_installed():
+    """Without the launch packages (no wheel here) the launch file is still parsed: valid Python
+    whose ROS imports are launch and launch_ros only, that defines generate_launch_description
+    and starts the installed executable from the shared hands module."""
+    import ast
+    from importlib.metadata import entry_points
+    tree = ast.parse(LAUNCH.read_text(), str(LAUNCH))
+    imported = {node.module.split(".")[0] for node in ast.walk(tree)
+                if isinstance(node, ast.ImportFrom)}
+    imported |= {alias.name.split(".")[0] for node in ast.walk(tree)
+                 if isinstance(node, ast.Import) for alias in node.names}
+    assert imported == {"launch", "launch_ros", "hand_grip_node"}
+    functions = {node.name for node in tree.body if isinstance(node, ast.FunctionDef)}
+    assert "generate_launch_description" in functions
+    executables = {kw.value.value for node in ast.walk(tree) if isinstance(node, ast.Call)
+                   for kw in node.keywords if kw.arg == "executable"}
+    assert executables == {"hand-grip-node"}
+    assert "hand-grip-node" in {ep.name for ep in entry_points(group="console_scripts")}
+    assert any(isinstance(node, ast.Call) and getattr(node.func, "id", "") == "hands"
+               for node in ast.walk(tree))
 
 
 def test_launch_file_starts_the_hands_of_the_shared_module():
@@ -135,7 +157,8 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
         assert client.wait_for_service(timeout_sec=20)
         req = LookupMaxForce.Request()
         source = right_req if name == "right" else _mirrored(h.reference_service_request())
-        req.hand_orientation, req.force_direction = source.hand_orientation, source.force_direction
+        req.hand_orientation, req.force_direction = (source.hand_pose_init.orientation,
+                                                     source.force_direction)
         answers[name] = h.call(client, req, 20)
         assert answers[name].success, (name, answers[name].message)
     assert answers["left"].max_force == answers["right"].max_force

@@ -28,6 +28,9 @@ RESEND_AFTER = 10.0   # s; an evaluation takes 15-40 ms (simcore), so 10 s means
 # running node (even of a minimal rclpy server) took 25 ms or 0.5-2.5 s over 18 tries, once more
 # than 5 s with the cores loaded; 10 s is four times the slowest ordinary case.
 DISCOVERY_TIMEOUT = 10.0
+# s between checks whether the node has been discovered. Estimate: 10 ms is small against the
+# ~1 s a CLI call takes and costs nothing measurable (a graph-cache look-up per check).
+DISCOVERY_POLL = 0.01
 
 
 class Unreachable(TimeoutError):
@@ -40,11 +43,16 @@ def reference():
     return simcore.reference_request()
 
 
+def orientation_of(msg):
+    """The Quaternion theta_hand of a request: EvaluateGrip's ``hand_pose_init.orientation``, a
+    goal's or a lookup's ``hand_orientation``."""
+    return msg.hand_pose_init.orientation if hasattr(msg, "hand_pose_init") else msg.hand_orientation
+
+
 def fill_common(msg, args) -> None:
     ref = reference()
-    q = args.orientation or ref.hand_orientation
-    msg.hand_orientation.x, msg.hand_orientation.y, msg.hand_orientation.z, msg.hand_orientation.w = \
-        (float(v) for v in q)
+    q = orientation_of(msg)
+    q.x, q.y, q.z, q.w = (float(v) for v in (args.orientation or ref.hand_orientation))
     e = args.force_direction if args.force_direction is not None else ref.force_direction
     msg.force_direction.x, msg.force_direction.y, msg.force_direction.z = (float(v) for v in e)
     msg.gravity = bool(args.gravity)
@@ -68,6 +76,8 @@ class RosSession:
         self.rclpy = rclpy
         self.own_context = not rclpy.ok()     # a program that runs rclpy already keeps its own
         if self.own_context:
+            from ..ros.discovery import apply_profile
+            apply_profile()   # before the participant exists (NODE.md "Discovery")
             rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(name)
 
@@ -163,6 +173,17 @@ def call(ros, client, request, timeout: float):
                 raise
 
 
+def wait_ready(is_ready, timeout: float) -> bool:
+    """Whether ``is_ready()`` became true within ``timeout`` s, checked every DISCOVERY_POLL s
+    (rclpy's wait_for_service sleeps 0.25 s between checks, adding up to that much to a call)."""
+    deadline = time.monotonic() + timeout
+    while not is_ready():
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(DISCOVERY_POLL)
+    return True
+
+
 def _unreachable(kind: str, name: str, waited: float) -> Unreachable:
     return Unreachable(f"{kind} {name} not found within {waited:g} s: is hand-grip-node running "
                        "on this ROS_DOMAIN_ID (and in this --namespace)?")
@@ -174,7 +195,7 @@ def service_client(ros, srv_type, name: str, discovery: float, meanwhile=None):
     client = ros.node.create_client(srv_type, name)
     if meanwhile is not None:
         meanwhile()
-    if not client.wait_for_service(timeout_sec=discovery):
+    if not wait_ready(client.service_is_ready, discovery):
         raise _unreachable("service", name, discovery)
     time.sleep(DISCOVERY_SETTLE)
     return client
@@ -200,8 +221,11 @@ def call_service(ros, build_request, timeout: float, namespace: str = "",
             "evaluation": evaluation_summary(response.evaluation)}
     if response.evaluation.status == 0:
         data["summary"] = force_label(response.evaluation.max_force, response.evaluation.static_force)
+    if req.measure:
+        from ..ros.interval import measured_summary
+        data["measured"] = measured_summary(response.measurement, "this grip")
     print_result(data, as_json)
-    if response.success:
+    if response.success and (not req.measure or response.measurement.force > 0.0):
         return EXIT_OK
     return (EXIT_INVALID if response.evaluation.status == GripEvaluation.STATUS_INVALID_INPUT
             else EXIT_NO_GRIP)
@@ -256,7 +280,7 @@ def run_goal(ros, goal, timeout: float, progress: bool = True, log=None, namespa
     deadline = time.monotonic() + timeout
     name = resolve(ACTION, namespace)
     client = ActionClient(ros.node, FindMaxForce, name)
-    if not client.wait_for_server(timeout_sec=min(discovery, timeout)):
+    if not wait_ready(client.server_is_ready, min(discovery, timeout)):
         raise _unreachable("action", name, min(discovery, timeout))
     time.sleep(DISCOVERY_SETTLE)
     bar = ProgressBar(goal.max_evaluations or 1) if progress else None

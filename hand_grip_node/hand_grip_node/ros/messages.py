@@ -12,7 +12,7 @@ from typing import Iterable, Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point, Quaternion, Vector3
+from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from hand_grip_msgs.msg import (Contact, ForceMeasurement, GripEvaluation, HandleGeometry, SearchOutcome,
                                 SearchProgress)
 from sensor_msgs.msg import JointState
@@ -114,6 +114,13 @@ def position(p: Point, limits: Limits, field: str = "palm_position_init") -> tup
         raise InvalidInput(field, f"is {arr.tolist()} m; each coordinate must be within "
                                   f"±{limits.position_limit:g} m of the handle")
     return tuple(float(c) for c in arr)
+
+
+def hand_pose(pose: Pose, limits: Limits, field: str = "hand_pose_init") -> tuple:
+    """(theta_hand, r_hand^init) of a request's Pose, each checked as :func:`quaternion` and
+    :func:`position` check it, naming ``<field>.orientation`` / ``<field>.position``."""
+    return (quaternion(pose.orientation, limits, f"{field}.orientation"),
+            position(pose.position, limits, f"{field}.position"))
 
 
 def finger_angles(values: Sequence[float], field: str = "finger_angles_target") -> list:
@@ -369,6 +376,14 @@ def measurement_msg(measurement) -> ForceMeasurement:
     msg.palm_noise, msg.angle_noise = float(s.palm_m), float(s.angle_rad)
     msg.min_fingertips, msg.max_palm_travel = int(s.min_fingertips), float(s.max_palm_travel_m)
     return msg
+
+
+def measured_text(msg: ForceMeasurement) -> str:
+    """The measurement of a ForceMeasurement in words, for a reply's ``message`` ('' if none)."""
+    if not msg.draws:
+        return ""
+    return (f"; measured {msg.force:.1f} N [{msg.force_lower:.1f}, {msg.force_upper:.1f}] over "
+            f"{msg.draws} placements ({msg.qualifying} qualify)")
 
 
 #: FindMaxForce.Result / SearchOutcome fields in which a search states its own uncertainty.

@@ -56,6 +56,7 @@ from ..core.config import SettingsError, exact_keys, resolve_config_dir, simulat
 from ..core.handles import handle_presets
 from ..core.text import echo, printable
 from ..core.urdf import generate_urdf, kinematic_tree
+from ..search.measurement import MeasurementSettings, measure
 from ..search.objective import Objective
 from ..search.optimiser import SearchSettings, find_max_force
 from ..search.synergies import PostureSynergies
@@ -439,7 +440,19 @@ class HandGripNode(Node):
         response.message = (f"F_max {result.max_force:.2f} N, {result.fingertips_in_contact} "
                             "fingertips" if response.success
                             else f"{result.status_name}: {result.status_message}")
+        if request.measure:
+            with self._service_slots:   # one call's measurement is one service slot
+                response.measurement = m.measurement_msg(self.measure(sim_request))
+            response.message += m.measured_text(response.measurement)
         return response
+
+    def measure(self, sim_request):
+        """The grip's measured force, by the search's own definition and settings (config
+        ``measurement:``, read afresh as each goal does); the draws run in the measurement's own
+        thread pool, so this callback's executor thread only waits and the other callbacks keep
+        being served. Its simulations are neither published nor recorded (as a goal's)."""
+        settings = MeasurementSettings.from_config(self._sim_config.directory)
+        return measure(sim_request, settings, self._sim, self._sim_config)
 
     def refuse(self, response, why: str):
         self.get_logger().warning(f"evaluate_grip refused: {printable(why)}")
@@ -451,7 +464,7 @@ class HandGripNode(Node):
 
     def evaluation_request(self, req):
         limits = self.limits()
-        orientation = m.quaternion(req.hand_orientation, limits)
+        orientation, palm = m.hand_pose(req.hand_pose_init, limits)
         if len(req.finger_angles_target):
             angles = m.finger_angles(req.finger_angles_target)
             if len(req.synergy_coefficients):
@@ -463,7 +476,7 @@ class HandGripNode(Node):
         return simcore.EvaluationRequest(
             hand_orientation=orientation,
             force_direction=m.force_direction(req.force_direction, limits),
-            palm_position_init=m.position(req.palm_position_init, limits),
+            palm_position_init=palm,
             finger_angles_target=angles, gravity=bool(req.gravity or self.p("gravity")),
             handle=self.request_handle(req.handle))
 
@@ -657,6 +670,9 @@ def main(args=None):
     rclpy's own signal handler would shut the context down at once, under the running goal
     (InvalidHandle, "Failed to send result response"), so the node installs its own."""
     from rclpy.signals import SignalHandlerOptions
+
+    from .discovery import apply_profile
+    apply_profile()   # before the participant exists (NODE.md "Discovery")
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     received = []
     for sig in (signal.SIGINT, signal.SIGTERM):
