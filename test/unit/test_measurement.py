@@ -101,8 +101,8 @@ def grip(x):
 def test_the_race_picks_the_grip_that_holds_at_placement_noise_not_the_spike(cfg, settings):
     sim = PlateauAndSpike()
     grips = [grip(PlateauAndSpike.START[k]) for k in ("spike", "low", "plateau")]
-    winner, values, simulations = race(grips, settings, sim, cfg)
-    assert winner == 2                                   # the plateau: 120 N at any placement
+    ranking, values, simulations = race(grips, settings, sim, cfg)
+    assert ranking == [2, 1, 0]                          # the plateau (120 N at any placement) wins
     assert [m.value for m in values] == [0.0, 60.0, 120.0]   # each grip's median on the draws it ran
     # every grip runs the screen; the best `survivors` of it run the rest of the draws
     survivors = min(settings.survivors, len(grips))
@@ -113,8 +113,8 @@ def test_the_race_picks_the_grip_that_holds_at_placement_noise_not_the_spike(cfg
     assert sim.offsets["spike"][:settings.screen_draws] == pytest.approx(
         sim.offsets["plateau"][:settings.screen_draws], abs=1e-15)
     one = MeasurementSettings(**{**vars(settings), "survivors": 1})
-    winner, values, simulations = race(grips, one, PlateauAndSpike(), cfg)
-    assert (winner, simulations) == (2, 3 * one.screen_draws + one.draws - one.screen_draws)
+    ranking, values, simulations = race(grips, one, PlateauAndSpike(), cfg)
+    assert (ranking, simulations) == ([2, 1, 0], 3 * one.screen_draws + one.draws - one.screen_draws)
 
 
 def test_a_grip_that_screens_last_runs_no_more_draws(cfg, settings):
@@ -131,12 +131,12 @@ def test_racing_by_the_lower_end_keeps_a_grip_that_often_fails_from_winning(cfg,
     grips = [grip(PlateauAndSpike.START[k]) for k in ("coin", "plateau")]
     one_round = {**vars(settings), "screen_draws": settings.draws}
     sim = PlateauAndSpike()
-    winner, values, _ = race(grips, MeasurementSettings(**{**one_round, "race_by": "value"}), sim, cfg)
+    ranking, values, _ = race(grips, MeasurementSettings(**{**one_round, "race_by": "value"}), sim, cfg)
     held = sum(o > PlateauAndSpike.COIN_EDGE for o in sim.offsets["coin"])
     assert settings.draws // 2 < held < settings.draws         # the premise: holds in most, not all
-    assert winner == 0 and values[0].value == 200.0 and values[0].lower == 0.0
-    winner, values, _ = race(grips, MeasurementSettings(**{**one_round, "race_by": "lower"}), PlateauAndSpike(), cfg)
-    assert winner == 1 and values[1].value == values[1].lower == 120.0
+    assert ranking == [0, 1] and values[0].value == 200.0 and values[0].lower == 0.0
+    ranking, values, _ = race(grips, MeasurementSettings(**{**one_round, "race_by": "lower"}), PlateauAndSpike(), cfg)
+    assert ranking == [1, 0] and values[1].value == values[1].lower == 120.0
 
 
 def test_the_answer_interval_is_the_hull_of_the_placements_and_the_runner_up(settings):

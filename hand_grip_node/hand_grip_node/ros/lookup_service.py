@@ -37,14 +37,17 @@ def _number(value) -> float:
 
 def lookup_interval(atlas: GripAtlas, result) -> dict:
     """The interval of a lookup's interpolated F_max: each weighted atlas case's own interval
-    (its runs' forces, :func:`interval.force_interval`) interpolated with the same weights."""
+    (the row's ``max_force_lower/upper``, the search's answer interval; an atlas from before it:
+    its runs' forces, :func:`interval.force_interval`) interpolated with the same weights."""
     if not result.success or not result.weights:
         return {"max_force_lower": float(result.max_force),
                 "max_force_upper": float(result.max_force)}
     lower = upper = 0.0
     for index, weight in result.weights:
         row = atlas.rows[int(index)]
-        case = force_interval(list(row.get("restart_forces") or ()), float(row["max_force"]))
+        case = {k: _number(row.get(k)) for k in ("max_force_lower", "max_force_upper")}
+        if not all(math.isfinite(v) for v in case.values()):
+            case = force_interval(list(row.get("restart_forces") or ()), float(row["max_force"]))
         lower += weight * case["max_force_lower"]
         upper += weight * case["max_force_upper"]
     total = sum(weight for _, weight in result.weights)

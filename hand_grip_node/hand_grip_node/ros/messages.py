@@ -354,12 +354,13 @@ def outcome_msg(result, stamp_ns: int, frame_id: str = WALL_FRAME) -> SearchOutc
 
 def answer_interval(outcome) -> dict:
     """The interval fields of a FindMaxForce.Result from an optimiser ``SearchResult``: the
-    measured force's interval (its placements' order statistics); an answer that was not measured
-    (canceled) :func:`interval.force_interval` of its restarts' best forces. The one place that
-    decides what a search's interval is."""
-    m = outcome.measurement
-    if m is not None:
-        return {"max_force_lower": float(m.lower), "max_force_upper": float(m.upper)}
+    answer's interval (``SearchResult.max_force_lower/upper``: the measurement's and the race's
+    runner-up, search.measurement.answer_interval); an answer that was not measured (canceled)
+    :func:`interval.force_interval` of its restarts' best forces. The one place that decides
+    what a search's interval is."""
+    if outcome.measurement is not None:
+        return {"max_force_lower": float(outcome.max_force_lower),
+                "max_force_upper": float(outcome.max_force_upper)}
     return force_interval([run.max_force for run in outcome.restarts], outcome.max_force)
 
 

@@ -161,11 +161,12 @@ def _qualifying_forces(pool, sim, config, requests, settings: MeasurementSetting
 
 
 def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, config=None,
-         tick=None) -> tuple[int, list[Measurement], int]:
-    """(index of the winning grip of ``grips``, each grip's measurement on the draws it ran,
+         tick=None) -> tuple[list[int], list[Measurement], int]:
+    """(the grips' indices from the winner down, each grip's measurement on the draws it ran,
     simulations run): successive halving on the selection draws (``selection_seed``). Every grip
     runs the first ``screen_draws`` draws, the best ``survivors`` run the rest of ``draws``, and
-    the best of those wins (the first of ties). "Best" is the larger lower end of the interval,
+    the best of those wins (the first of ties); the order ranks the survivors on all draws, then
+    the others on the screen. "Best" is the larger lower end of the interval,
     then the larger statistic (``race_by: lower``), or the statistic alone (``race_by: value``):
     the lower end keeps a grip that holds in about half of the placements (a median on the cliff
     of stage 1) from winning on lucky draws. All grips see the same draws, so the race compares
@@ -180,6 +181,7 @@ def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, co
     measured: list[Measurement] = [summarise([0.0], selection)] * len(grips)
     rank = ((lambda m: (m.lower, m.value)) if settings.race_by == "lower" else (lambda m: (m.value,)))
     alive, done, simulations = list(range(len(grips))), 0, 0
+    order: list[int] = []          # the grips out of the race, those of the later rounds first
     rounds = sorted({min(int(settings.screen_draws), int(settings.draws)), int(settings.draws)})
     with ThreadPoolExecutor(max_workers=int(settings.workers), thread_name_prefix="race") as pool:
         for n in rounds:
@@ -191,9 +193,11 @@ def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, co
             done = n
             for i in alive:
                 measured[i] = summarise(forces[i], selection)
+            ranked = sorted(alive, key=lambda i: tuple(-v for v in rank(measured[i])) + (i,))
             keep = len(alive) if n == rounds[-1] else int(settings.survivors)
-            alive = sorted(sorted(alive, key=lambda i: tuple(-v for v in rank(measured[i])) + (i,))[:keep])
-    return max(alive, key=lambda i: rank(measured[i]) + (-i,)), measured, simulations
+            order = ranked[keep:] + order
+            alive = sorted(ranked[:keep])
+    return ranked + order, measured, simulations
 
 
 def answer_interval(measurement: Measurement | None, runner_up: float = math.nan) -> tuple[float, float]:

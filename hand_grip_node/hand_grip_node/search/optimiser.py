@@ -62,7 +62,8 @@ class SearchProgress:
 
 @dataclass
 class SearchResult:
-    """Outcome of Algorithm 2: the evaluation with the smallest objective, with all its outputs."""
+    """Outcome of Algorithm 2: the answer's grip (the race's winner; without a race the evaluation
+    with the smallest objective), with all its outputs."""
 
     success: bool
     message: str
@@ -225,7 +226,7 @@ class _Search:
         self.raw_best_force = 0.0     # largest F_max of any single evaluation (progress only)
         self.finalists = []           # (value, order, x, request, result) of every recorded grip
         self.measurement_simulations = 0
-        self.runner_up_force = math.nan   # the race's second-best grip (its selection-draw statistic)
+        self.runner_up_force = math.nan   # the race's second grip (its median on the selection draws)
         self.reported_at = time.monotonic()   # when progress was last reported
         self.tick = None              # progress report while a batch runs (set per run)
         # candidates verified per run: verification.top, but at most half of a run's share of
@@ -598,11 +599,11 @@ class _Search:
         finalists = finalist_grips(self.finalists, settings.finalists, settings.finalist_separation)
         self.measurement_simulations = settings.draws
         if len(finalists) > 1:
-            winner, values, raced = race([request for _, _, request, _ in finalists], settings,
-                                         self.sim, self.config, tick=self.tick_progress)
+            ranking, measured, raced = race([request for _, _, request, _ in finalists], settings,
+                                            self.sim, self.config, tick=self.tick_progress)
             self.measurement_simulations += raced
-            self.runner_up_force = max(m.value for i, m in enumerate(values) if i != winner)
-            value, x, request, result = finalists[winner]
+            self.runner_up_force = measured[ranking[1]].value   # the race's second
+            value, x, request, result = finalists[ranking[0]]
             self.best_objective, self.best_x = value, np.array(x, dtype=float)
             self.best_request, self.best_result = request, result
         return measure(self.best_request, settings, self.sim, self.config, tick=self.tick_progress)
@@ -713,9 +714,11 @@ def find_max_force(hand_orientation, force_direction=(0.0, 0.0, 0.0), gravity: b
     (:meth:`_Search.scan_start`) moves it where one holds; then ``restarts.count`` independent
     CMA-ES runs (:meth:`_Search.run_restarts`, each ask -> evaluate -> tell) share what is left
     of ``max_evaluations``: run r starts with the posture ``restarts.postures[r - 1]`` (cycled),
-    population ``population_size * population_growth**r`` and its own random stream. The
-    answer is the best evaluation of all runs; ``SearchResult.restarts_agreeing`` says how many
-    runs reached it within ``restarts.agreement_tolerance``.
+    population ``population_size * population_growth**r`` and its own random stream. Then the
+    best grips of all runs race for the answer (:meth:`_Search.measure_answer`): the winner's
+    measured force is ``max_force``, with its interval ``max_force_lower/upper``;
+    ``SearchResult.restarts_agreeing`` says how many runs reached its grip's own F_max within
+    ``restarts.agreement_tolerance``.
     """
     t_start = time.monotonic()
     settings = settings or SearchSettings.from_config()
