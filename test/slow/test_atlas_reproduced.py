@@ -55,8 +55,8 @@ def test_every_row_is_its_grip_simulated_again(answers, config):
 
 
 @pytest.mark.xfail(strict=True, reason="the grips' own simulations (raw_force) sit on cliffs of stage 1: "
-                   "5 of 28 shipped rows' grips hold more than the median of their jittered starts by "
-                   "over 3 % (down 10 deg twist -15: 134.1 N, its neighbourhood 70.1 N); the rows' answer "
+                   "6 of 29 shipped rows' grips hold more than the median of their jittered starts by "
+                   "over 3 % (up 20 deg twist -15: 124.1 N, its neighbourhood 95.3 N); the rows' answer "
                    "is their measured force, which the neighbourhood's median is (docs/calibration.md)")
 def test_no_row_holds_more_than_its_neighbourhood(answers, config):
     # the neighbourhood may hold more (the row is a lower bound of the case's maximum), not less

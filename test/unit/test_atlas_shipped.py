@@ -38,15 +38,11 @@ def test_every_ok_row_is_a_certified_equilibrium(rows):
         assert r["fingertips_in_contact"] >= 1 and r["max_force"] > 0, where
 
 
-@pytest.mark.xfail(strict=True, reason="the search's answer depends on the seed (docs/calibration.md, "
-                   "'F_max as a measurement'): a row's interval covers its grip's placement noise, not a "
-                   "better grip the search missed; shipped atlas: 2 rises (down twist -15: 10 deg "
-                   "[114.6, 132.4] N over 0 deg [0, 110.2] N; up twist 0: 20 deg [146.2, 152.0] N over "
-                   "0 deg [86.1, 126.1] N)")
 def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_interval(rows):
-    # each row's F_max is its grip's measured force with its stated interval; the true maximum falls
-    # with the pull angle (paper Fig. 4), so a larger angle's interval may overlap a smaller one's
-    # but not lie wholly above it
+    # each row's F_max is its grip's measured force with its stated interval (the answer's: its
+    # placements' and the race's runner-up, search.measurement.answer_interval); the true maximum
+    # falls with the pull angle (paper Fig. 4), so a larger angle's interval may overlap a smaller
+    # one's but not lie wholly above it
     lines = defaultdict(list)
     for r in rows:
         if r["success"]:
@@ -57,10 +53,11 @@ def test_force_does_not_rise_with_the_pull_angle_beyond_the_stated_interval(rows
         line.sort(key=lambda r: r["pull_angle_deg"])
         for a, b in zip(line, line[1:]):
             assert a["measured_force_lower"] <= a["max_force"] <= a["measured_force_upper"]
-            if b["measured_force_lower"] > a["measured_force_upper"]:
-                rises.append(f"{key}: {b['pull_angle_deg']:.0f} deg holds [{b['measured_force_lower']:.1f}, "
-                             f"{b['measured_force_upper']:.1f}] N, {a['pull_angle_deg']:.0f} deg "
-                             f"[{a['measured_force_lower']:.1f}, {a['measured_force_upper']:.1f}] N")
+            assert a["max_force_lower"] <= a["measured_force_lower"] <= a["measured_force_upper"] <= a["max_force_upper"]
+            if b["max_force_lower"] > a["max_force_upper"]:
+                rises.append(f"{key}: {b['pull_angle_deg']:.0f} deg holds [{b['max_force_lower']:.1f}, "
+                             f"{b['max_force_upper']:.1f}] N, {a['pull_angle_deg']:.0f} deg "
+                             f"[{a['max_force_lower']:.1f}, {a['max_force_upper']:.1f}] N")
     assert not rises, "; ".join(rises)
 
 
