@@ -11,6 +11,7 @@ from rclpy.action import ActionClient
 from hand_grip_msgs.action import FindMaxForce
 from hand_grip_msgs.msg import GripEvaluation, SearchOutcome, SearchProgress
 from hand_grip_node.ros.recorder import read_bag
+from hand_grip_node.search.measurement import MeasurementSettings
 
 pytestmark = pytest.mark.integration
 ACTION = "/hand_grip/find_max_force"
@@ -65,8 +66,10 @@ def test_goal_gives_feedback_and_result(finished_goal, node):
     # the answer is its grip's measured force, inside the measurement's interval; the grip's own
     # simulation is the published best
     m = result.measurement
-    assert m.draws == 15 and m.force == result.max_force and m.force_lower <= m.force <= m.force_upper
-    assert m.qualifying >= 8 and m.palm_noise > 0 and m.min_fingertips >= 3
+    assert m.draws == MeasurementSettings.from_config().draws
+    assert m.force == result.max_force and m.force_lower <= m.force <= m.force_upper
+    assert result.max_force_lower <= m.force_lower and m.force_upper <= result.max_force_upper
+    assert m.qualifying > m.draws // 2 and m.palm_noise > 0 and m.min_fingertips >= 3
     assert result.best.max_force > 0 and abs(result.best.max_force - result.max_force) <= 0.5 * result.max_force
     assert len(result.best.finger_angles) == 16
     # the goal's best is a published grip: its certificate has F_static
@@ -191,7 +194,9 @@ def test_cli_optimise_and_bag_info(node):
     answer = yaml.safe_load(run.stdout)
     assert answer["status"] == "succeeded" and answer["evaluations"] == 60
     assert answer["measured"]["measured_force_N"] == answer["max_force_N"]
-    assert answer["max_force_interval_N"] == answer["measured"]["measured_force_interval_N"]
+    lower, upper = answer["max_force_interval_N"]     # holds the measurement's (and the runner-up)
+    assert lower <= answer["measured"]["measured_force_interval_N"][0] <= answer["max_force_N"]
+    assert answer["max_force_N"] <= answer["measured"]["measured_force_interval_N"][1] <= upper
     assert len(answer["grip"]["finger_angles_deg"]) == 16
     assert "evaluations" in run.stderr   # the progress bar
     run = subprocess.run([sys.executable, "-m", "hand_grip_node.app.cli", "bag", "info", answer["bag"]],

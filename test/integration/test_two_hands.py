@@ -127,7 +127,7 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
     # joint states and evaluations: each namespace carries only its own node's messages
     assert h.wait_until(lambda: all(g["joints"] and g["evaluations"] for g in got.values()), 10)
     for name, g in got.items():
-        assert [e.id for e in g["evaluations"]] == [responses[name].evaluation.id]
+        assert responses[name].evaluation.id in [e.id for e in g["evaluations"]]   # (a resent call: twice)
         assert g["evaluations"][0].header.frame_id == f"{name}/wall"
         np.testing.assert_allclose(g["joints"][-1].position,
                                    list(responses[name].evaluation.finger_angles))
@@ -174,5 +174,8 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
         assert all(t.startswith(f"/{hand.namespace}/") or t in ("/tf", "/tf_static")
                    for t in contents.topics), list(contents.topics)
         recorded = contents.decoded(f"/{hand.namespace}/hand_grip/evaluations")
-        assert [e.id for e in recorded] == [responses[name].evaluation.id]
-        assert recorded[0].max_force == responses[name].evaluation.max_force
+        # h.call resends a request whose reply DDS dropped before the reply reader matched, so a
+        # node may have evaluated (and recorded) the same request twice: all of them its own
+        assert responses[name].evaluation.id in [e.id for e in recorded]
+        assert all(e.header.frame_id == f"{name}/wall" and e.max_force == responses[name].evaluation.max_force
+                   for e in recorded)
