@@ -202,7 +202,7 @@ def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, co
 
 def answer_interval(measurement: Measurement | None, runner_up: float = math.nan) -> tuple[float, float]:
     """(lower, upper) of a search's answer: the hull of its measurement's interval (placement
-    noise) and the race's runner-up force (the best other grip found: the basin uncertainty);
+    noise) and the race's runner-up force (the race's second grip: the basin uncertainty);
     NaN for no measurement, the measurement's own where there was no race (``runner_up`` NaN)."""
     if measurement is None:
         return math.nan, math.nan

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import time
 from concurrent.futures import ThreadPoolExecutor, wait
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Callable, Sequence
 
 # cma with the module, not on a search's first generation: pycma's import takes ~2 s, which left
@@ -90,8 +90,8 @@ class SearchResult:
     # (search.measurement.Measurement; None: canceled, or no grip): docs/design.md "What F_max means"
     measurement: Any = None
     measurement_simulations: int = 0      # simulations of the measurement (choice and quote), not in evaluations
-    # the answer's interval: the hull of the measurement's and the race's runner-up (the best
-    # other basin the search found: what it answers when it misses its best one); NaN: none
+    # the answer's interval: the hull of the measurement's and the race's runner-up (its second
+    # grip: roughly what the search answers when it misses its best basin); NaN: none
     max_force_lower: float = math.nan
     max_force_upper: float = math.nan
     runner_up_force: float = math.nan     # N, that runner-up's force on the selection draws (NaN: no race)
