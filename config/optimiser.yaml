@@ -38,7 +38,7 @@ search:
     population_growth: 1.0  # run r has population_size * growth**r (IPOP: 2); estimate: ~270 evaluations per run leave too few generations doubled
     agreement_tolerance: 0.03   # relative; a run "reached the answer" within it; issue 11's bar for the seed spread
   verification:
-    replicas: 1             # simulations per verified candidate, median counts (1: off; the measurement's race replaced it); measured: docs/calibration.md#measurement
+    replicas: 1             # simulations per verified candidate, median counts (1: off; the measurement's race replaced it); measured: docs/calibration.md#race
     top: 6                  # best candidates of each run verified; estimate
     jitter_palm_m: 1.0e-5   # m, standard deviation of a replica's palm start; measured: F_max is chaotic at this scale (docs/calibration.md#verification)
     jitter_angle_rad: 1.0e-4   # rad, standard deviation of a replica's finger targets; estimate: far below what a hand controls
@@ -66,7 +66,7 @@ sampler:
 # grip's force is the quantile of F_max over starts jittered at a hand's placement noise, from draws
 # no search selects on, with a distribution-free interval.
 measurement:
-  draws: 31                 # jittered starts per measurement; measured: docs/calibration.md#measurement (issue 26 checks the statistic on 15 fresh draws)
+  draws: 31                 # jittered starts per measurement; measured: docs/calibration.md#race (issue 26 checks the statistic on 15 fresh draws)
   palm_m: 5.0e-4            # m, palm placement noise per coordinate (issue 26: ~0.5 mm, what a hand can control)
   angle_rad: 5.0e-3         # rad, finger-target noise (issue 26: 5 mrad, ~0.3 deg)
   quantile: 0.5             # the median: a hand placed with that noise holds at least this half of the time
@@ -74,10 +74,10 @@ measurement:
   min_fingertips: 3         # a draw counts with >= 3 fingertips on the handle (Eq. 2 weights fewer by <= 0.25; measured: docs/calibration.md#measurement)
   max_palm_travel_m: 0.02   # m, and a palm travel <= 2 cm (estimate: Eq. 2 charges 20 N for it; answers travel 4-13 mm)
   seed: 2026                # the draws' own random stream (any fixed value; no search draws from it)
-  finalists: 12             # the best 12 grips by Eq. 2, one per basin, race for the answer; measured: docs/calibration.md#measurement
+  finalists: 12             # the best 12 grips by Eq. 2, one per basin, race for the answer; measured: docs/calibration.md#race
   finalist_separation: 0.5  # normalised search space: finalists more than this far apart (0: any distinct grips); estimate: 5 mm of palm or half a synergy SD, 10x the placement noise
-  screen_draws: 5           # the race's first round: each finalist on the first 5 selection draws (= draws: one round); measured: docs/calibration.md#measurement
+  screen_draws: 5           # the race's first round: each finalist on the first 5 selection draws (= draws: one round); measured: docs/calibration.md#race
   survivors: 3              # the best 3 of the first round run all draws; estimate: the 3 finalists measured in full before the race
-  race_by: lower            # the race's "best": lower (the interval's lower end, then the median) or value (the median); measured: docs/calibration.md#measurement
+  race_by: lower            # the race's "best": lower (the interval's lower end, then the median) or value (the median); measured: docs/calibration.md#race
   selection_seed: 2027      # the race's draws (the answer is quoted on seed's draws, which the race never sees)
   workers: 2                # threads (estimate: the machine's 2 cores)
