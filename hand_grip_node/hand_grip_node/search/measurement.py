@@ -178,9 +178,9 @@ def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, co
     selection = replace(settings, seed=settings.selection_seed)
     draws = [jittered_requests(grip, selection, sim) for grip in grips]   # the same noise for each
     forces: list[list[float]] = [[] for _ in grips]
-    measured: list[Measurement] = [summarise([0.0], selection)] * len(grips)
+    measured: list[Measurement | None] = [None] * len(grips)   # every grip runs the first round
     rank = ((lambda m: (m.lower, m.value)) if settings.race_by == "lower" else (lambda m: (m.value,)))
-    alive, done, simulations = list(range(len(grips))), 0, 0
+    alive, done = list(range(len(grips))), 0
     order: list[int] = []          # the grips out of the race, those of the later rounds first
     rounds = sorted({min(int(settings.screen_draws), int(settings.draws)), int(settings.draws)})
     with ThreadPoolExecutor(max_workers=int(settings.workers), thread_name_prefix="race") as pool:
@@ -189,7 +189,6 @@ def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, co
             got = _qualifying_forces(pool, sim, config, [draws[i][k] for i, k in jobs], selection, tick)
             for (i, _), force in zip(jobs, got):
                 forces[i].append(force)
-            simulations += len(jobs)
             done = n
             for i in alive:
                 measured[i] = summarise(forces[i], selection)
@@ -197,7 +196,7 @@ def race(grips: Sequence[Any], settings: MeasurementSettings, simulator=None, co
             keep = len(alive) if n == rounds[-1] else int(settings.survivors)
             order = ranked[keep:] + order
             alive = sorted(ranked[:keep])
-    return ranked + order, measured, simulations
+    return ranked + order, measured, sum(len(f) for f in forces)
 
 
 def answer_interval(measurement: Measurement | None, runner_up: float = math.nan) -> tuple[float, float]:
