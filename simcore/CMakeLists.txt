@@ -52,10 +52,11 @@ install(TARGETS _simcore LIBRARY DESTINATION ${SIMCORE_PY_DEST})
 install(DIRECTORY python/simcore/ DESTINATION ${SIMCORE_PY_DEST}
         FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 install(FILES "${CMAKE_CURRENT_BINARY_DIR}/_build_info.py" DESTINATION ${SIMCORE_PY_DEST})
-# A copy of config/*.yaml packaged at build time (fallback when no checkout is around).
+# A copy of config/ packaged at build time (fallback when no checkout is around): the YAML files
+# and the Fast DDS profile (*.xml) every process applies before rclpy starts.
 if(EXISTS "${SIMCORE_SOURCE_CONFIG_DIR}")
   install(DIRECTORY "${SIMCORE_SOURCE_CONFIG_DIR}/" DESTINATION ${SIMCORE_PY_DEST}/config
-          FILES_MATCHING PATTERN "*.yaml")
+          FILES_MATCHING PATTERN "*.yaml" PATTERN "*.xml")
 endif()
 
 if(NOT SKBUILD)

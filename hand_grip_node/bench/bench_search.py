@@ -150,7 +150,11 @@ def one_search(entry, seed, overrides, records, reuse=None, reproduce=False):
                interval_lower=res.max_force_lower if m else 0.0,
                interval_upper=res.max_force_upper if m else 0.0,
                # the answer's grip's own simulation from its exact start
-               raw_force=float(best.max_force) if best is not None and int(best.status) == 0 else 0.0)
+               raw_force=float(best.max_force) if best is not None and int(best.status) == 0 else 0.0,
+               # the answer's grip (its start), so a record can be re-measured later
+               grip=None if res.best_request is None else {
+                   "palm_position_init": list(res.best_request.palm_position_init),
+                   "finger_angles_target": list(res.best_request.finger_angles_target)})
     if reproduce and res.success:
         rec["reproduced_forces"] = reproduced_forces(res.best_request, REPRODUCE_REPLICAS, settings, seed)
         rec["placement_forces"] = placement_forces(res.best_request, seed)

@@ -7,6 +7,7 @@ import argparse
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -201,3 +202,20 @@ def test_readme_install_line_matches_the_package_manifests():
             (root / "requirements" / "constraints.txt").read_text().splitlines() if "==" in line}
     assert packages <= pins, packages - pins
     assert {"mcap-ros2-support", "rosbags"} <= packages     # the packages of the two pip keys
+
+
+def test_the_packaged_config_copy_carries_the_discovery_profile(monkeypatch, tmp_path):
+    """An installed node without the checkout reads simcore's packaged config copy: the profile
+    is there, the same file as the checkout's, and apply_profile takes it from that folder."""
+    import simcore
+
+    from hand_grip_node.core.config import resolve_config_dir
+    from hand_grip_node.ros.discovery import PROFILE_FILE, apply_profile
+    packaged = Path(simcore.__file__).resolve().parent / "config"
+    assert sorted(p.name for p in packaged.glob("*.yaml")) == sorted(
+        p.name for p in resolve_config_dir().glob("*.yaml"))
+    assert (packaged / PROFILE_FILE).read_bytes() == (resolve_config_dir() / PROFILE_FILE).read_bytes()
+    monkeypatch.chdir(tmp_path)
+    env = {}
+    assert apply_profile(env, config_dir=packaged) == packaged / PROFILE_FILE
+    assert env["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(packaged / PROFILE_FILE)

@@ -26,7 +26,7 @@ def apply_profile(environ=os.environ, config_dir=None) -> Path | None:
         path = resolve_config_dir(config_dir) / PROFILE_FILE
     except FileNotFoundError:
         return None
-    if not path.is_file():      # e.g. the packaged config copy, which holds only the YAML files
+    if not path.is_file():      # a config folder of the user's own without the profile
         return None
     environ[PROFILE_VARIABLES[0]] = str(path)
     return path
