@@ -46,6 +46,12 @@ search:
     replicas: 1             # simulations per CMA-ES candidate, median counts (1: one); measured: docs/calibration.md#candidate-replicas
     jitter_palm_m: 1.0e-3   # m, their palm start jitter (standard deviation); estimate: what a hand cannot control
     jitter_angle_rad: 1.745e-2   # rad (1 deg), their finger target jitter; estimate: what a hand cannot control
+  noise_handling:
+    enabled: false          # pycma's noise handling (UH-CMA-ES) instead of one exact simulation per candidate; measured, not adopted: docs/calibration.md#search-routes
+    replicas: 30            # simulations per candidate at most (their median counts; starts at 1); estimate: the measured runs rose to 2-5 (pycma's fmin keeps 1)
+    jitter_palm_m: 5.0e-4   # m, every simulation's palm start jitter (standard deviation): the measurement's placement noise (issue 26)
+    jitter_angle_rad: 5.0e-3   # rad, and its finger targets' (the measurement's)
+    reevaluations: 3        # candidates simulated again per generation to measure the noise; pycma's 2 + popsize / 20 rounded up (an integer draws no global random number)
   placement_probe:
     step_m: 0.005           # m out of the wall per step while the start penetrates; measured: docs/calibration.md#placement-probe
     max_steps: 8            # steps at most (4 cm); measured: docs/calibration.md#placement-probe

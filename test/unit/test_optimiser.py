@@ -5,6 +5,7 @@ threads finish out of order); one test repeats the determinism check on the real
 is importable.
 """
 
+import math
 import random
 import threading
 import time
@@ -362,6 +363,56 @@ def test_candidates_count_with_the_median_of_their_neighbourhood(fake):
     assert again.best_objective == result.best_objective
     with pytest.raises(SettingsError, match="candidates.replicas"):
         SearchSettings.from_config(candidates={"replicas": 0})
+
+
+class NoisyFake(FakeSimulator):
+    """F_max with +-40 N of noise that changes at the micrometre scale of the start: jittered
+    starts of one candidate hold differently, as the chaotic stage 1 does."""
+
+    def evaluate(self, request, config):
+        result = super().evaluate(request, config)
+        if result.status == 0:
+            phase = 1e6 * float(np.sum(request.palm_position_init)) + 1e3 * float(request.finger_angles_target[1])
+            result.max_force += 40.0 * math.sin(phase)
+        return result
+
+
+def test_noise_handling_raises_the_simulations_per_candidate_and_counts_each(synergies):
+    # pycma's NoiseHandler (search.noise_handling): every simulation from a start jittered at the
+    # placement noise; on a noisy F_max the handler gives candidates more simulations (a generation
+    # then costs more than one simulation per candidate plus the re-evaluations), every simulation
+    # is counted within the budget, and the search depends only on its seed
+    start = initial_palm_position(FACING_WALL, (0, 0, 0), HANDLE)
+    noise = {"enabled": True, "reevaluations": 3}
+    seen = {}
+    for workers in (1, 3):
+        fake = NoisyFake(synergies, start + [0.004, -0.006, 0.003])
+        order, reports = [], []
+        result = run(fake, workers, max_evaluations=400, noise_handling=noise,
+                     on_evaluation=lambda req, res, f: order.append((req.palm_position_init, f)),
+                     on_generation=lambda p: reports.append(p.evaluations))
+        assert result.evaluations == len(order) <= 400
+        assert fake.calls == result.evaluations + result.measurement_simulations
+        seen[workers] = (order, result.max_force, result.best_objective)
+        steps = np.diff(reports)[1:]        # the first generation's step holds the placement probe too
+        assert steps.max() > 8 + 3          # population 8, 3 re-evaluated: more than one simulation each
+    assert seen[1] == seen[3]
+    # no simulation starts at a candidate's exact x: each is jittered (0.5 mm per coordinate)
+    firsts = [np.asarray(p) for p, _ in seen[1][0][1:20]]
+    assert all(np.linalg.norm(a - b) > 1e-5 for a, b in zip(firsts, firsts[1:]))
+
+
+def test_noise_handling_refuses_what_it_replaces_naming_the_field():
+    with pytest.raises(SettingsError, match="noise_handling.enabled") as error:
+        SearchSettings.from_config(noise_handling={"enabled": True}, candidates={"replicas": 3})
+    assert error.value.field == "search.noise_handling.enabled"
+    with pytest.raises(SettingsError, match="noise_handling.enabled"):
+        SearchSettings.from_config(noise_handling={"enabled": True}, verification={"replicas": 5})
+    with pytest.raises(SettingsError, match="true or false"):
+        SearchSettings.from_config(noise_handling={"enabled": 1})     # YAML 1 is not a switch
+    with pytest.raises(SettingsError, match="noise_handling.reevaluations"):
+        SearchSettings.from_config(noise_handling={"reevaluations": 0})
+    assert SearchSettings.from_config().noise_handling.enabled is False   # measured, not adopted
 
 
 def test_restarts_are_independent_of_the_worker_count(fake):

@@ -166,6 +166,16 @@ NAMES: Rule = list_rule(str, "a list of names")
 NAME_OR_NONE: Rule = (lambda v: None if v is None else str(v), lambda v: True, "a name or null")
 
 
+def _strict_bool(value) -> bool:
+    """``value`` if it is a bool (YAML true/false), else ValueError: 0, 1 and "yes" are refused."""
+    if not isinstance(value, bool):
+        raise ValueError(value)
+    return value
+
+
+BOOL: Rule = (_strict_bool, lambda v: True, "true or false")
+
+
 def one_of(*choices: str) -> Rule:
     return str, lambda v: v in choices, " or ".join(repr(c) for c in choices)
 

@@ -12,7 +12,9 @@ after the other, each a visible ask -> evaluate -> tell loop from its own start 
 own random stream, sharing the budget. F_max is chaotic in the start at the 10 um scale, so the
 ``verification.top`` best candidates of each run are re-simulated ``verification.replicas - 1``
 times from jittered starts and count with their median objective (``candidates.replicas`` > 1
-does the same for every CMA-ES candidate); only verified grips can become the answer,
+does the same for every CMA-ES candidate; ``noise_handling.enabled`` starts every simulation
+jittered at the placement noise and lets pycma's NoiseHandler choose how many a candidate gets
+and widen the step where the noise reorders the ranks); only verified grips can become the answer,
 which is the median replica's evaluation with all its outputs (where no grip is found, the best
 failure is the answer: it ranks below every grip and says why). The result states its own
 uncertainty: how many runs reached the answer within ``restarts.agreement_tolerance``, their
@@ -187,6 +189,7 @@ class _Run:
     seen: list = field(default_factory=list)   # (fitness, order, x, request, result) to verify
     best: tuple = (math.inf, None, None)       # (fitness, request, result) of the run
     stop_reason: str = "max_evaluations"
+    noise: Any = None          # its cma.NoiseHandler (search.noise_handling), or None
 
     def take(self, value, request, result):
         if value < self.best[0]:
@@ -349,16 +352,17 @@ class _Search:
         scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
         return scored[(len(scored) - 1) // 2]
 
-    def evaluate_candidates(self, xs):
+    def evaluate_candidates(self, xs, k: int, noisy: bool = False):
         """[(fitness, request, result) or None (stopped)] of each CMA-ES candidate in ``xs``:
-        ``candidates.replicas`` simulations, the first from x itself, the others from starts
-        jittered by ``candidates.jitter``; the fitness is their median objective and the
-        evaluation the median one (the lower middle for an even count). Every simulation is
-        counted."""
-        k, jitter = self.settings.candidates.replicas, self.settings.candidates.jitter
+        ``k`` simulations, the first from x itself, the others from starts jittered by
+        ``candidates.jitter`` (``noisy``: every one from a start jittered by
+        ``noise_handling.jitter``); the fitness is their median objective and the evaluation
+        the median one (the lower middle for an even count). Every simulation is counted."""
+        s = self.settings
+        jitter = s.noise_handling.jitter if noisy else s.candidates.jitter
         requests = []
         for x in xs:
-            requests.append(self.request_of(x))
+            requests.append(self.request_of(x, jitter if noisy else None))
             requests += [self.request_of(x, jitter) for _ in range(k - 1)]
         outcomes = self.evaluate_batch(requests)
         groups = [outcomes[i * k:(i + 1) * k] for i in range(len(xs))]
@@ -462,13 +466,17 @@ class _Search:
         reserve = self.n_verify * (s.verification.replicas - 1)    # kept for verification
         run = _Run(index, posture, population, self.start_of(posture), room=budget - reserve)
         run.es = self.strategy(run)
+        if s.noise_handling.enabled:
+            run.noise = cma.NoiseHandler(run.es.N, maxevals=[1, 1, s.noise_handling.replicas],
+                                         reevals=s.noise_handling.reevaluations, parallel=True)
         self.tick = lambda running=0: self.report(run.es.sigma, index, running)
         while self.may_ask(run):
             xs = self.ask(run)
-            batch = xs[:(run.room - run.used) // s.candidates.replicas]
-            values = self.evaluate_generation(run, batch)
+            values = self.evaluate_generation(run, xs[:(run.room - run.used) // self.replicas(run)])
             if not self.canceled and len(values) == len(xs):     # a whole generation ran
                 run.es.tell(xs, values)
+                if run.noise is not None:
+                    self.measure_noise(run, xs, values)
             self.tick()
             if self.canceled:
                 run.stop_reason = "canceled"
@@ -496,10 +504,32 @@ class _Search:
         }
         return cma.CMAEvolutionStrategy(run.x0, c.sigma0, options)
 
+    def replicas(self, run: _Run) -> int:
+        """Simulations per candidate: ``candidates.replicas``, or what the noise handler asks."""
+        return self.settings.candidates.replicas if run.noise is None else int(run.noise.evaluations)
+
+    def measure_noise(self, run: _Run, xs, values) -> None:
+        """pycma's noise measurement after a told generation: some candidates simulated again
+        (each from a jittered start, counted, not candidates of the answer); where their ranks
+        change the handler widens the step and raises the simulations per candidate. Skipped
+        when the budget has no room for it."""
+        noise, jitter = run.noise, self.settings.noise_handling.jitter
+        if run.room - run.used < self.settings.noise_handling.reevaluations * self.replicas(run):
+            return
+
+        def simulate(points):
+            outcomes = self.evaluate_batch([self.request_of(np.asarray(p), jitter) for p in points])
+            if any(o is None for o in outcomes):
+                self.canceled = True
+                return [math.inf] * len(points)
+            run.used += len(points)
+            return [value for value, _, _ in self.score(outcomes)]
+        run.es.sigma *= noise(xs, values, simulate, run.es.ask)
+
     def may_ask(self, run: _Run) -> bool:
         """Whether the run asks for another generation: budget left, pycma not stopped, no stop
         requested (which cancels the search)."""
-        if run.room - run.used < self.settings.candidates.replicas:
+        if run.room - run.used < self.replicas(run):
             return False
         if run.es.stop():
             run.stop_reason = ",".join(sorted(run.es.stop()))
@@ -520,8 +550,8 @@ class _Search:
         """The fitness of each candidate of ``batch`` that ran (a stop leaves the rest out and
         cancels the search). Without verification every candidate may become the answer; with
         it they wait in ``run.seen`` for :meth:`settle`."""
-        values = []
-        for x, group in zip(batch, self.evaluate_candidates(batch)):
+        values, k = [], self.replicas(run)
+        for x, group in zip(batch, self.evaluate_candidates(batch, k, noisy=run.noise is not None)):
             if group is None:
                 self.canceled = True
                 continue
@@ -534,7 +564,7 @@ class _Search:
             else:
                 self.record(x, request, result, value)
                 run.take(value, request, result)
-        run.used += len(values) * self.settings.candidates.replicas
+        run.used += len(values) * k
         run.generation += 1
         self.generations += 1
         return values

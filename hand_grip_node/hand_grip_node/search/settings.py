@@ -13,7 +13,7 @@ import os
 from dataclasses import dataclass
 from typing import ClassVar
 
-from ..core.config import (INTEGER, NAME_OR_NONE, NAMES, NON_NEGATIVE, POSITIVE, Settings,
+from ..core.config import (BOOL, INTEGER, NAME_OR_NONE, NAMES, NON_NEGATIVE, POSITIVE, Settings,
                            SettingsError, count_rule, finite, list_rule, one_of, rule)
 
 _OFFSETS = list_rule(float, "a list of at least one offset (m)", nonempty=True, item=math.isfinite)
@@ -73,6 +73,17 @@ class Verification(Replicas):
 
 
 @dataclass(frozen=True)
+class NoiseHandling(Replicas):
+    """pycma's noise handling (UH-CMA-ES, ``cma.NoiseHandler``): every simulation of a candidate
+    starts jittered (``jitter_*``), so Eq. 2 is noisy; each generation ``reevaluations``
+    candidates are simulated again, and where their ranks change the handler widens the step and
+    gives each candidate more simulations (``replicas`` at most; their median counts)."""
+
+    enabled: bool = rule(BOOL)
+    reevaluations: int = rule(count_rule(1))
+
+
+@dataclass(frozen=True)
 class PlacementProbe(Settings):
     """A start that penetrates the handle or wall steps ``step_m`` out of the wall (+z), at most
     ``max_steps`` times."""
@@ -110,6 +121,7 @@ class SearchSettings(Settings):
     restarts: Restarts = rule()
     verification: Verification = rule()
     candidates: Replicas = rule()
+    noise_handling: NoiseHandling = rule()
     placement_probe: PlacementProbe = rule()
     start_scan: StartScan = rule()
 
@@ -120,6 +132,10 @@ class SearchSettings(Settings):
             if not all(abs(v) <= bound for v in getattr(self.start_scan, name)):
                 raise SettingsError(f"start_scan.{name}", "must list offsets within "
                                     f"+-space.palm_bound_m ({bound} m)")
+        if self.noise_handling.enabled and (self.candidates.replicas > 1 or self.verification.replicas > 1):
+            # the handler decides the simulations per candidate itself, and verifies nothing
+            raise SettingsError("noise_handling.enabled", "needs candidates.replicas and "
+                                "verification.replicas 1 (it sets the simulations per candidate)")
 
     @property
     def worker_count(self) -> int:
