@@ -352,17 +352,16 @@ class _Search:
         scored.sort(key=lambda t: t[0])          # stable: ties keep the replica order
         return scored[(len(scored) - 1) // 2]
 
-    def evaluate_candidates(self, xs, k: int, noisy: bool = False):
+    def evaluate_candidates(self, xs):
         """[(fitness, request, result) or None (stopped)] of each CMA-ES candidate in ``xs``:
-        ``k`` simulations, the first from x itself, the others from starts jittered by
-        ``candidates.jitter`` (``noisy``: every one from a start jittered by
-        ``noise_handling.jitter``); the fitness is their median objective and the evaluation
-        the median one (the lower middle for an even count). Every simulation is counted."""
-        s = self.settings
-        jitter = s.noise_handling.jitter if noisy else s.candidates.jitter
+        ``candidates.replicas`` simulations, the first from x itself, the others from starts
+        jittered by ``candidates.jitter``; the fitness is their median objective and the
+        evaluation the median one (the lower middle for an even count). Every simulation is
+        counted."""
+        k, jitter = self.settings.candidates.replicas, self.settings.candidates.jitter
         requests = []
         for x in xs:
-            requests.append(self.request_of(x, jitter if noisy else None))
+            requests.append(self.request_of(x))
             requests += [self.request_of(x, jitter) for _ in range(k - 1)]
         outcomes = self.evaluate_batch(requests)
         groups = [outcomes[i * k:(i + 1) * k] for i in range(len(xs))]
@@ -510,21 +509,16 @@ class _Search:
 
     def measure_noise(self, run: _Run, xs, values) -> None:
         """pycma's noise measurement after a told generation: some candidates simulated again
-        (each from a jittered start, counted, not candidates of the answer); where their ranks
+        (each from a jittered start, counted, grips the race may take); where their ranks
         change the handler widens the step and raises the simulations per candidate. Skipped
         when the budget has no room for it."""
-        noise, jitter = run.noise, self.settings.noise_handling.jitter
         if run.room - run.used < self.settings.noise_handling.reevaluations * self.replicas(run):
             return
 
-        def simulate(points):
-            outcomes = self.evaluate_batch([self.request_of(np.asarray(p), jitter) for p in points])
-            if any(o is None for o in outcomes):
-                self.canceled = True
-                return [math.inf] * len(points)
-            run.used += len(points)
-            return [value for value, _, _ in self.score(outcomes)]
-        run.es.sigma *= noise(xs, values, simulate, run.es.ask)
+        def simulate(points):       # the handler's re-evaluations: one simulation each
+            values = self.evaluate_noisy(run, points, count_as_candidates=False)
+            return values if len(values) == len(points) else [math.inf] * len(points)
+        run.es.sigma *= run.noise(xs, values, simulate, run.es.ask)
 
     def may_ask(self, run: _Run) -> bool:
         """Whether the run asks for another generation: budget left, pycma not stopped, no stop
@@ -549,24 +543,54 @@ class _Search:
     def evaluate_generation(self, run: _Run, batch) -> list:
         """The fitness of each candidate of ``batch`` that ran (a stop leaves the rest out and
         cancels the search). Without verification every candidate may become the answer; with
-        it they wait in ``run.seen`` for :meth:`settle`."""
-        values, k = [], self.replicas(run)
-        for x, group in zip(batch, self.evaluate_candidates(batch, k, noisy=run.noise is not None)):
-            if group is None:
-                self.canceled = True
-                continue
-            value, request, result = group
-            values.append(value)
-            if int(result.status) == STATUS_OK:
-                self.raw_best_force = max(self.raw_best_force, float(result.max_force))
-            if self.n_verify > 0:
-                run.seen.append((value, len(run.seen), np.array(x, dtype=float), request, result))
-            else:
-                self.record(x, request, result, value)
-                run.take(value, request, result)
-        run.used += len(values) * k
+        it they wait in ``run.seen`` for :meth:`settle`. With noise handling: see
+        :meth:`evaluate_noisy`."""
+        if run.noise is not None:
+            values = self.evaluate_noisy(run, batch)
+        else:
+            values = []
+            for x, group in zip(batch, self.evaluate_candidates(batch)):
+                if group is None:
+                    self.canceled = True
+                    continue
+                values.append(group[0])
+                self.see(run, x, *group)
+            run.used += len(values) * self.settings.candidates.replicas
         run.generation += 1
         self.generations += 1
+        return values
+
+    def see(self, run: _Run, x, value, request, result) -> None:
+        """One simulation the search has seen with its fitness: a grip of the answer's race
+        (without verification), or waiting in ``run.seen`` for :meth:`settle`."""
+        if int(result.status) == STATUS_OK:
+            self.raw_best_force = max(self.raw_best_force, float(result.max_force))
+        if self.n_verify > 0:
+            run.seen.append((value, len(run.seen), np.array(x, dtype=float), request, result))
+        else:
+            self.record(x, request, result, value)
+            run.take(value, request, result)
+
+    def evaluate_noisy(self, run: _Run, xs, count_as_candidates: bool = True) -> list:
+        """The fitness of each of ``xs`` that ran, under noise handling: the handler's number of
+        simulations each, every one from a start jittered at ``noise_handling.jitter``; a
+        candidate counts with their median objective, and each simulation is a grip the search
+        has seen (the race may take any of them). ``count_as_candidates`` False: one simulation
+        each, its own value (the handler's re-evaluations)."""
+        k = self.replicas(run) if count_as_candidates else 1
+        jitter = self.settings.noise_handling.jitter
+        outcomes = self.evaluate_batch([self.request_of(np.asarray(x), jitter) for x in xs for _ in range(k)])
+        values = []
+        for i, x in enumerate(xs):
+            group = outcomes[i * k:(i + 1) * k]
+            if any(o is None for o in group):
+                self.canceled = True
+                continue
+            scored = self.score(group)
+            for value, request, result in scored:
+                self.see(run, x, value, request, result)
+            values.append(float(np.median([value for value, _, _ in scored])))
+        run.used += len(values) * k
         return values
 
     def settle(self, run: _Run) -> None:
