@@ -358,15 +358,19 @@ class _Search:
         jittered by ``candidates.jitter``; the fitness is their median objective and the
         evaluation the median one (the lower middle for an even count). Every simulation is
         counted."""
-        k, jitter = self.settings.candidates.replicas, self.settings.candidates.jitter
-        requests = []
-        for x in xs:
-            requests.append(self.request_of(x))
-            requests += [self.request_of(x, jitter) for _ in range(k - 1)]
+        groups = self.simulate_candidates(xs, self.settings.candidates.replicas,
+                                          self.settings.candidates.jitter, exact_first=True)
+        return [None if group is None else self.median_replica([], group) for group in groups]
+
+    def simulate_candidates(self, xs, k: int, jitter, exact_first: bool) -> list:
+        """[the (request, result) pairs of each of ``xs``, or None (stopped)]: ``k`` simulations
+        each, in one batch, from starts jittered by ``jitter`` (``exact_first``: the first from x
+        itself); the jitter is drawn in candidate order, in the calling thread."""
+        requests = [self.request_of(x, None if exact_first and j == 0 else jitter)
+                    for x in xs for j in range(k)]
         outcomes = self.evaluate_batch(requests)
         groups = [outcomes[i * k:(i + 1) * k] for i in range(len(xs))]
-        return [None if any(o is None for o in group) else self.median_replica([], group)
-                for group in groups]
+        return [None if any(o is None for o in group) else group for group in groups]
 
     def verify(self, candidates, progress):
         """[(fitness, request, result)] of each (value, x, request, result) in ``candidates``:
@@ -578,12 +582,10 @@ class _Search:
         has seen (the race may take any of them). ``count_as_candidates`` False: one simulation
         each, its own value (the handler's re-evaluations)."""
         k = self.replicas(run) if count_as_candidates else 1
-        jitter = self.settings.noise_handling.jitter
-        outcomes = self.evaluate_batch([self.request_of(np.asarray(x), jitter) for x in xs for _ in range(k)])
+        groups = self.simulate_candidates(xs, k, self.settings.noise_handling.jitter, exact_first=False)
         values = []
-        for i, x in enumerate(xs):
-            group = outcomes[i * k:(i + 1) * k]
-            if any(o is None for o in group):
+        for x, group in zip(xs, groups):
+            if group is None:
                 self.canceled = True
                 continue
             scored = self.score(group)
