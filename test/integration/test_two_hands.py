@@ -113,11 +113,21 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
                                                                     "/parameter_events"}, topics
 
     right_req = h.reference_service_request()
-    responses = {"right": h.call(clients["right"], right_req, 60),
-                 "left": h.call(clients["left"], _mirrored(h.reference_service_request()), 60)}
-    for name, response in responses.items():
-        assert response.success, (name, response.message)
-        assert response.evaluation.header.frame_id == f"{name}/wall"
+    requests = {"right": right_req, "left": _mirrored(h.reference_service_request())}
+    subscriptions = [s for s in node.subscriptions if s.topic_name != TOPIC_TF_STATIC]
+    assert h.wait_until(lambda: all(s.get_publisher_count() >= 1 for s in subscriptions), 20)
+    # our readers have matched the nodes' writers, but a writer may not have matched its reader
+    # yet (DDS matches both ends apart) and drop a first grip: call again until all arrived
+    def arrived():
+        return all(g["joints"] and g["evaluations"] for g in got.values()) and len(
+            {t.header.frame_id.split("/")[0] for m in tf for t in m.transforms}) >= 2
+    for _ in range(5):
+        responses = {name: h.call(clients[name], req, 60) for name, req in requests.items()}
+        for name, response in responses.items():
+            assert response.success, (name, response.message)
+            assert response.evaluation.header.frame_id == f"{name}/wall"
+        if h.wait_until(arrived, 4):
+            break
     # the left node simulates a left hand: the mirrored request holds what the right hand holds
     right, left = (responses[n].evaluation for n in ("right", "left"))
     assert abs(right.max_force - left.max_force) <= 0.02 * right.max_force, \
@@ -125,15 +135,14 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
     assert left.palm_position.x == pytest.approx(-right.palm_position.x, abs=2e-3)
 
     # joint states and evaluations: each namespace carries only its own node's messages
-    assert h.wait_until(lambda: all(g["joints"] and g["evaluations"] for g in got.values()), 10)
+    assert arrived(), {name: {k: len(v) for k, v in g.items()} for name, g in got.items()}
+    assert h.wait_until(lambda: all(responses[name].evaluation.id in [e.id for e in g["evaluations"]]
+                                    for name, g in got.items()), 5)   # (a resent call: twice)
     for name, g in got.items():
-        assert responses[name].evaluation.id in [e.id for e in g["evaluations"]]   # (a resent call: twice)
         assert g["evaluations"][0].header.frame_id == f"{name}/wall"
         np.testing.assert_allclose(g["joints"][-1].position,
                                    list(responses[name].evaluation.finger_angles))
     # TF: every frame of a hand carries its prefix; the two walls hang in the one z-up world
-    assert h.wait_until(lambda: len({t.header.frame_id.split("/")[0]
-                                     for m in tf for t in m.transforms}) >= 2, 10)
     for name in two:
         mine = [t for m in tf for t in m.transforms if t.header.frame_id.startswith(f"{name}/")]
         assert mine and all(t.child_frame_id.startswith(f"{name}/") for t in mine)
