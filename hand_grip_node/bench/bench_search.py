@@ -51,15 +51,19 @@ Every search is one line in ``--records`` (JSONL) as well. CPU-heavy (the full s
 16 x 3 x (1 + 2 + 1) default budgets; ``make bench-full``): ``--quick`` is the subset of
 ``make bench`` (every figure, in minutes), ``--inputs``/``--seeds`` take another, ``--no-budget`` /
 ``--no-single`` skip parts. Every line says which subset (``subset``, ``inputs``, ``seeds``).
+It runs on a copy of the config folder taken at its start (edit ``config/`` meanwhile freely).
 
     python hand_grip_node/bench/bench_search.py [--quick] [--inputs 16] [--seeds 3] [--records FILE]
 """
 
 import argparse
+import contextlib
 import json
 import math
 import os
+import shutil
 import sys
+import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -68,7 +72,7 @@ import numpy as np
 
 from hand_grip_node.studies.atlas.spec import case_pose
 from hand_grip_node.studies.atlas.store import config_hash
-from hand_grip_node.core.config import simulator_config
+from hand_grip_node.core.config import ENV_VAR, resolve_config_dir, simulator_config
 from hand_grip_node.search.measurement import MeasurementSettings, jittered_requests, measure
 from hand_grip_node.search.optimiser import SearchSettings, find_max_force, reproduced_forces
 
@@ -297,6 +301,23 @@ def spread_figures(results, suffix, **extra):
              worst=round(max(gaps), 3), **extra)
 
 
+@contextlib.contextmanager
+def frozen_config():
+    """Run on a copy of the config folder: every search reads its settings again, so an edit to
+    config/ during a half-hour bench would change the rest of it (an unknown key stops it)."""
+    before = os.environ.get(ENV_VAR)
+    with tempfile.TemporaryDirectory(prefix="hand-grip-bench-") as tmp:
+        shutil.copytree(resolve_config_dir(), Path(tmp) / "config")
+        os.environ[ENV_VAR] = str(Path(tmp) / "config")
+        try:
+            yield
+        finally:
+            if before is None:
+                os.environ.pop(ENV_VAR)
+            else:
+                os.environ[ENV_VAR] = before
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--inputs", type=int, default=len(BENCH_SET),
@@ -317,6 +338,11 @@ def main(argv=None) -> int:
                         f"the doubled budget and the single run on {QUICK_PART_INPUTS} of them "
                         "(every figure)")
     args = p.parse_args(argv)
+    with frozen_config():
+        return bench(args)
+
+
+def bench(args) -> int:
     if args.quick:
         args.only, args.seeds = ",".join(QUICK_INPUTS), QUICK_SEEDS
         args.budget_inputs = args.single_inputs = QUICK_PART_INPUTS
