@@ -133,6 +133,20 @@ def wait_until(predicate, timeout: float = 20.0, period: float = 0.02) -> bool:
     return predicate()
 
 
+def send_until_arrived(send, arrived, tries: int = 5, wait: float = 4.0):
+    """send() again (up to ``tries`` times) until arrived() holds within ``wait`` s; the last
+    send()'s result.
+
+    Our readers matching the node's writers (count_publishers) is only half of the match: DDS
+    matches both ends apart, and a writer that has not matched our reader yet drops what it
+    publishes, so a first grip can be lost; evaluations are idempotent, so sending again is safe."""
+    for _ in range(tries):
+        result = send()
+        if wait_until(arrived, wait):
+            break
+    return result
+
+
 @pytest.fixture(scope="module")
 def node(tmp_path_factory):
     """One node process shared by a test module."""
@@ -195,5 +209,6 @@ def h():
     """The helpers above, for test modules (pytest's importlib mode cannot import conftest)."""
     from types import SimpleNamespace
     return SimpleNamespace(NodeProcess=NodeProcess, wait_for=wait_for, wait_until=wait_until, call=call,
+                           send_until_arrived=send_until_arrived,
                            reference_service_request=reference_service_request,
                            reference_goal=reference_goal, rosbags_counts=rosbags_counts)

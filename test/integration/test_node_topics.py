@@ -29,13 +29,12 @@ def test_published_grip_topics(h, ros, node):
     # wait until the node's publishers have matched our subscriptions
     assert h.wait_until(lambda: all(sub.count_publishers(t) >= 1 for t in (
         "/hand_grip/markers", "/joint_states", "/hand_grip/evaluations", "/tf")), 20)
-    # count_publishers sees discovery, not that the node's writers matched our readers yet: a
-    # first grip may be published before they did, so evaluate again until all three arrived
-    for _ in range(5):
+
+    def evaluate():
         response = h.call(client, h.reference_service_request(), 60)
         assert response.success, response.message
-        if h.wait_until(lambda: all(got.values()), 4):
-            break
+        return response
+    response = h.send_until_arrived(evaluate, lambda: all(got.values()))
     assert all(got.values()), {k: len(v) for k, v in got.items()}
     assert h.wait_until(lambda: got["evaluations"][-1].id == response.evaluation.id, 5)
     stamp = response.evaluation.header.stamp

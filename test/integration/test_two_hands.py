@@ -112,22 +112,22 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
         assert {t for t in topics if not t.startswith(f"{ns}/")} <= {"/tf", "/tf_static", "/rosout",
                                                                     "/parameter_events"}, topics
 
-    right_req = h.reference_service_request()
-    requests = {"right": right_req, "left": _mirrored(h.reference_service_request())}
+    requests = {"right": h.reference_service_request(),
+                "left": _mirrored(h.reference_service_request())}
     subscriptions = [s for s in node.subscriptions if s.topic_name != TOPIC_TF_STATIC]
     assert h.wait_until(lambda: all(s.get_publisher_count() >= 1 for s in subscriptions), 20)
-    # our readers have matched the nodes' writers, but a writer may not have matched its reader
-    # yet (DDS matches both ends apart) and drop a first grip: call again until all arrived
-    def arrived():
-        return all(g["joints"] and g["evaluations"] for g in got.values()) and len(
-            {t.header.frame_id.split("/")[0] for m in tf for t in m.transforms}) >= 2
-    for _ in range(5):
+
+    def both():
         responses = {name: h.call(clients[name], req, 60) for name, req in requests.items()}
         for name, response in responses.items():
             assert response.success, (name, response.message)
             assert response.evaluation.header.frame_id == f"{name}/wall"
-        if h.wait_until(arrived, 4):
-            break
+        return responses
+
+    def arrived():
+        return all(g["joints"] and g["evaluations"] for g in got.values()) and len(
+            {t.header.frame_id.split("/")[0] for m in tf for t in m.transforms}) >= 2
+    responses = h.send_until_arrived(both, arrived)
     # the left node simulates a left hand: the mirrored request holds what the right hand holds
     right, left = (responses[n].evaluation for n in ("right", "left"))
     assert abs(right.max_force - left.max_force) <= 0.02 * right.max_force, \
@@ -165,7 +165,7 @@ def test_two_hands_answer_record_and_publish_apart(two, ros, h):
         client = node.create_client(LookupMaxForce, resolve("~/lookup_max_force", hand.namespace))
         assert client.wait_for_service(timeout_sec=20)
         req = LookupMaxForce.Request()
-        source = right_req if name == "right" else _mirrored(h.reference_service_request())
+        source = requests[name]
         req.hand_orientation, req.force_direction = (source.hand_pose_init.orientation,
                                                      source.force_direction)
         answers[name] = h.call(client, req, 20)
